@@ -1,0 +1,45 @@
+"""Command-line interface ``clearance-env``.
+
+Each sub-command lives in its own module exposing ``register(subparsers)``; the module list below is the
+one place where sub-commands are wired in. Bad input exits with status 2 and a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from . import hparams as _hparams
+from ._common import CliError, CliParser
+
+_SUBCOMMANDS = (_hparams,)
+
+__all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = CliParser(prog="clearance-env", description=__doc__.splitlines()[0])
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"clearance-env {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=CliParser)
+    for module in _SUBCOMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the process exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (CliError, ValueError) as exc:
+        message = " ".join(str(exc).split())
+        print(f"clearance-env {args.command}: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
