@@ -53,17 +53,20 @@ from .params import Counterweight, Scenario, SliderCrank
 
 __all__ = [
     "CouplerBody",
+    "CouplerMotion",
     "MohrCircle",
     "NominalAnalysis",
     "PointMotion",
     "bearing_force",
     "bearing_force_and_rate",
     "coupler_body",
+    "coupler_motion",
     "coupler_terms",
     "crank_angles",
     "generalized_inertia",
     "mohr_circle",
     "nominal_analysis",
+    "slider_joint_forces",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -301,13 +304,61 @@ def _coupler_point(p: PointMotion, cphi, sphi, w, alpha, xi: float, eta: float) 
     return PointMotion(pos, vel, acc)
 
 
+@dataclass(frozen=True)
+class CouplerMotion:
+    """Motion of the coupler assembly and slider for a given journal-centre motion."""
+
+    angle: FloatArray
+    """phi [rad]."""
+    angular_velocity: FloatArray
+    angular_acceleration: FloatArray
+    com: PointMotion
+    """Coupler centre of mass (mid-length)."""
+    slider: PointMotion
+    counterweight: PointMotion
+
+
+def coupler_motion(
+    mechanism: SliderCrank, counterweight: Counterweight, journal: PointMotion
+) -> CouplerMotion:
+    """Coupler, counterweight and slider motion from the journal centre's motion (any, not only nominal)."""
+    l3, s = mechanism.coupler_length, mechanism.offset
+    sphi = (s - journal.position[:, 1]) / l3
+    cphi = np.sqrt(1.0 - sphi**2)
+    j = -1.0 / (l3 * cphi)
+    w = j * journal.velocity[:, 1]
+    alpha = j * journal.acceleration[:, 1] + sphi * w * w / cphi
+    return CouplerMotion(
+        angle=np.arctan2(sphi, cphi),
+        angular_velocity=w,
+        angular_acceleration=alpha,
+        com=_coupler_point(journal, cphi, sphi, w, alpha, 0.5 * l3, 0.0),
+        slider=_coupler_point(journal, cphi, sphi, w, alpha, l3, 0.0),
+        counterweight=_coupler_point(
+            journal, cphi, sphi, w, alpha, 0.5 * l3 + counterweight.a, counterweight.b
+        ),
+    )
+
+
+def slider_joint_forces(
+    mechanism: SliderCrank, counterweight: Counterweight, motion: CouplerMotion, force_a: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Force at B on the slider from the coupler ``(n, 2)`` and the guide's normal force on it ``(n,)``.
+
+    From the coupler's force balance ``F_A - F_B = m3 a_G3 + m a_cw`` [N].
+    """
+    force_b = force_a - mechanism.coupler_mass * motion.com.acceleration
+    force_b -= counterweight.mass * motion.counterweight.acceleration
+    return force_b, -force_b[:, 1]
+
+
 def nominal_analysis(
     scenario: Scenario, theta: ArrayLike | None = None, *, n_angles: int = 3600
 ) -> NominalAnalysis:
     """Nominal analysis at crank angles ``theta`` [rad] (default ``n_angles`` over one revolution)."""
     th = crank_angles(n_angles) if theta is None else _as_angles(theta).real
     mech, cw, omega = scenario.mechanism, scenario.counterweight, scenario.omega
-    l2, l3, s = mech.crank_length, mech.coupler_length, mech.offset
+    l2 = mech.crank_length
     body = coupler_body(mech, cw)
 
     c, sn = np.cos(th), np.sin(th)
@@ -323,22 +374,13 @@ def nominal_analysis(
     force_a[:, 0] = m11 * acc[:, 0] + m12 * acc[:, 1] + hx
     force_a[:, 1] = m12 * acc[:, 0] + m22 * acc[:, 1] + hy
 
-    sphi = (s - pos[:, 1]) / l3
-    cphi = np.sqrt(1.0 - sphi**2)
-    j = -1.0 / (l3 * cphi)
-    w = j * vel[:, 1]
-    alpha = j * acc[:, 1] + sphi * w * w / cphi
-    g3 = _coupler_point(pin, cphi, sphi, w, alpha, 0.5 * l3, 0.0)
-    slider = _coupler_point(pin, cphi, sphi, w, alpha, l3, 0.0)
-    cwm = _coupler_point(pin, cphi, sphi, w, alpha, 0.5 * l3 + cw.a, cw.b)
-
-    force_b = force_a - mech.coupler_mass * g3.acceleration - cw.mass * cwm.acceleration
-    guide = -force_b[:, 1]
+    motion = coupler_motion(mech, cw, pin)
+    force_b, guide = slider_joint_forces(mech, cw, motion, force_a)
     force_o = mech.crank_mass * crank_com.acceleration + force_a
     torque = pos[:, 0] * force_a[:, 1] - pos[:, 1] * force_a[:, 0]
     shaking_force = -force_o.copy()
     shaking_force[:, 1] -= guide
-    shaking_moment = -(torque + slider.position[:, 0] * guide)
+    shaking_moment = -(torque + motion.slider.position[:, 0] * guide)
 
     def speed2(v: np.ndarray) -> np.ndarray:
         return v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1]
@@ -346,22 +388,22 @@ def nominal_analysis(
     kinetic = 0.5 * (
         mech.crank_mass * (0.5 * l2 * omega) ** 2
         + mech.crank_inertia * omega**2
-        + mech.coupler_mass * speed2(g3.velocity)
-        + mech.coupler_inertia * w**2
-        + cw.mass * speed2(cwm.velocity)
-        + mech.slider_mass * slider.velocity[:, 0] ** 2
+        + mech.coupler_mass * speed2(motion.com.velocity)
+        + mech.coupler_inertia * motion.angular_velocity**2
+        + cw.mass * speed2(motion.counterweight.velocity)
+        + mech.slider_mass * motion.slider.velocity[:, 0] ** 2
     )
     return NominalAnalysis(
         crank_angle=th,
         omega=omega,
         crank_pin=pin,
         crank_com=crank_com,
-        coupler_angle=np.arctan2(sphi, cphi),
-        coupler_angular_velocity=w,
-        coupler_angular_acceleration=alpha,
-        coupler_com=g3,
-        slider=slider,
-        counterweight=cwm,
+        coupler_angle=motion.angle,
+        coupler_angular_velocity=motion.angular_velocity,
+        coupler_angular_acceleration=motion.angular_acceleration,
+        coupler_com=motion.com,
+        slider=motion.slider,
+        counterweight=motion.counterweight,
         bearing_force=force_a,
         crank_pivot_force=force_o,
         slider_pin_force=force_b,

@@ -11,9 +11,13 @@ import sys
 from collections.abc import Sequence
 
 from . import hparams as _hparams
+from . import simulate as _simulate
 from ._common import CliError, CliParser
 
-_SUBCOMMANDS = (_hparams,)
+_SUBCOMMANDS = (
+    _hparams,
+    _simulate,
+)
 
 __all__ = ["build_parser", "main"]
 
