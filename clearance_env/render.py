@@ -16,7 +16,7 @@ from .haines.hparams import haines_parameters
 from .nominal import bearing_force
 from .params import Scenario
 
-__all__ = ["plot_contact_force", "require_matplotlib"]
+__all__ = ["close_window", "design_frame", "plot_contact_force", "require_matplotlib", "show_frame"]
 
 
 def require_matplotlib(interactive: bool = False) -> Any:
@@ -89,3 +89,86 @@ def plot_contact_force(
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def design_frame(scenario: Scenario, result: SimulationResult | None = None) -> np.ndarray:
+    """RGB image ``(H, W, 3)`` uint8: the mechanism at its critical flypast with the counterweight, and the
+    contact force over the last simulated revolution beside the nominal bearing force."""
+    plt = require_matplotlib()
+    from .nominal import nominal_analysis
+
+    ha = haines_parameters(scenario)
+    fp = ha.critical_flypast
+    na = nominal_analysis(scenario, np.array([fp.crank_angle]))
+    fig = plt.figure(figsize=(8, 3.6), dpi=80)
+    ax = fig.add_subplot(1, 2, 1)
+    o = np.zeros(2)
+    a = na.crank_pin.position[0]
+    b = na.slider.position[0]
+    p = na.counterweight.position[0]
+    g = na.coupler_com.position[0]
+    ax.plot([o[0], a[0]], [o[1], a[1]], "-", lw=4, color="tab:blue", solid_capstyle="round")
+    ax.plot([a[0], b[0]], [a[1], b[1]], "-", lw=4, color="tab:green", solid_capstyle="round")
+    ax.plot([b[0] - 0.02, b[0] + 0.02], [scenario.mechanism.offset] * 2, "-", lw=8, color="0.5")
+    ax.axhline(scenario.mechanism.offset, color="0.8", lw=0.8, zorder=0)
+    m = scenario.counterweight.mass
+    if m > 0:
+        ax.plot([g[0], p[0]], [g[1], p[1]], "-", lw=1.5, color="0.3")
+        ax.plot(*p, "o", ms=4 + 30 * m, color="tab:red")
+    r = fp.Ru * fp.u
+    scale = 0.05 / max(fp.Ru, 1e-9)
+    ax.annotate("", xy=a + scale * r, xytext=a, arrowprops=dict(arrowstyle="->", color="k"))
+    ax.plot(*o, "k^", ms=8)
+    ax.set_aspect("equal")
+    ax.set_title(f"critical flypast {fp.crank_angle_deg:.0f} deg: h1={fp.h1:.2f} h3={fp.h3:.2f}", fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax2 = fig.add_subplot(1, 2, 2)
+    th = np.linspace(0, 2 * np.pi, 721)
+    ax2.plot(
+        np.degrees(th), np.linalg.norm(bearing_force(scenario, th), axis=1), "k--", lw=1, label="nominal"
+    )
+    if result is not None and result.t.size > 1:
+        msk = _last_revolution(result, scenario.omega)
+        order = np.argsort(result.crank_angle_deg[msk])
+        ax2.plot(
+            result.crank_angle_deg[msk][order],
+            result.normal_force[msk][order],
+            lw=0.8,
+            label=f"{result.model} simulation",
+        )
+    ax2.set_xlim(0, 360)
+    ax2.set_xlabel("crank angle [deg]", fontsize=8)
+    ax2.set_ylabel("contact force [N]", fontsize=8)
+    ax2.tick_params(labelsize=7)
+    ax2.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.canvas.draw()
+    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return frame
+
+
+_WINDOW: dict[str, Any] = {}
+
+
+def show_frame(frame: np.ndarray) -> None:
+    """Show a frame in a window (render mode ``"human"``)."""
+    plt = require_matplotlib(interactive=True)
+    if "image" not in _WINDOW:
+        fig, ax = plt.subplots()
+        ax.axis("off")
+        _WINDOW["fig"], _WINDOW["image"] = fig, ax.imshow(frame)
+        plt.ion()
+        plt.show(block=False)
+    else:
+        _WINDOW["image"].set_data(frame)
+    _WINDOW["fig"].canvas.draw_idle()
+    plt.pause(0.001)
+
+
+def close_window() -> None:
+    if "fig" in _WINDOW:
+        plt = require_matplotlib(interactive=True)
+        plt.close(_WINDOW.pop("fig"))
+        _WINDOW.clear()
