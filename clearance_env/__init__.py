@@ -17,7 +17,7 @@ from .params import (
 
 __version__ = "0.1.0"
 
-from . import envs as _envs  # noqa: E402  (registers the Gymnasium ids; needs __version__ first)
+from . import envs as envs  # registers the Gymnasium ids (needs __version__ first)
 
 __all__ = [
     "ClearanceJoint",
