@@ -63,3 +63,57 @@ def test_console_script_runs_in_subprocess() -> None:
     )
     assert proc.returncode == 2
     assert "omega" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_simulate_rigid_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli(capsys, "simulate", "--model", "rigid", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["model"] == "rigid" and data["status"] == 0
+    for key in (
+        "loss_events_per_rev",
+        "loss_crank_angles_deg",
+        "free_flight_fraction",
+        "min_contact_force",
+        "max_contact_force",
+        "wall_time_s",
+    ):
+        assert key in data
+    assert data["loss_events_per_rev"] == pytest.approx(5.0)
+    assert all(300 < a < 330 for a in data["loss_crank_angles_deg"])
+
+
+def test_simulate_flexible_json(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
+    csv_path = tmp_path / "run.csv"
+    code, out, _ = run_cli(
+        capsys,
+        "simulate",
+        "--model",
+        "flexible",
+        "--no-clearance",
+        "--revolutions",
+        "2",
+        "--json",
+        "--csv",
+        str(csv_path),
+    )
+    data = json.loads(out)
+    assert code == 0 and data["model"] == "flexible" and data["clearance_joint"] is False
+    assert data["first_bending_frequency"] == pytest.approx(3166, rel=0.01)
+    assert data["midspan_deflection_min"] < 0 < data["midspan_deflection_max"]
+    rows = csv_path.read_text().splitlines()
+    assert rows[0].startswith("t_s,crank_angle_deg,Fx_N") and len(rows) == 2 * 3600 + 2
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--revolutions", "1"],
+        ["simulate", "--contact", "hertz"],
+        ["simulate", "--stiffness", "-1"],
+        ["simulate", "--no-clearance"],
+        ["simulate", "--model", "flexible", "--depth", "0"],
+    ],
+)
+def test_simulate_bad_input(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err

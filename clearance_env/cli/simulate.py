@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from ..events import SimulationResult
+from ..flexible import FlexibleLinks, simulate_flexible
 from ..params import CONTACT_LAWS, Scenario
 from ..rigid import simulate_rigid
 from ._common import CliError, add_scenario_options, print_json, scenario_from_args
 
-MODELS = ("rigid",)
+MODELS = ("rigid", "flexible")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,6 +35,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--damping-ratio", type=float, metavar="Z", help="Kelvin-Voigt damping ratio (default 0.1)"
     )
+    f = p.add_argument_group("flexible links (--model flexible)")
+    f.add_argument("--elements-crank", type=int, default=2, metavar="N", help="crank elements (default 2)")
+    f.add_argument(
+        "--elements-coupler", type=int, default=4, metavar="N", help="coupler elements (default 4)"
+    )
+    f.add_argument("--youngs-modulus", type=float, default=207e9, metavar="E", help="[Pa] (default 207e9)")
+    f.add_argument(
+        "--depth",
+        type=float,
+        default=0.005,
+        metavar="D",
+        help="in-plane depth of the link sections [m] (default 0.005)",
+    )
+    f.add_argument("--no-clearance", action="store_true", help="ideal joint A (pin tied, no contact)")
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object")
     o.add_argument("--csv", type=Path, metavar="PATH", help="write the sampled time history as CSV")
@@ -116,14 +131,36 @@ def run(args: argparse.Namespace) -> int:
     sc = contact_scenario(args)
     if not (np.isfinite(args.revolutions) and 1.0 < args.revolutions <= 1000.0):
         raise CliError(f"--revolutions = {args.revolutions!r} must lie in (1, 1000] (the first is transient)")
-    res = simulate_rigid(sc, revolutions=args.revolutions)
+    if args.model == "flexible":
+        links = FlexibleLinks(
+            youngs_modulus=args.youngs_modulus,
+            depth=args.depth,
+            elements_crank=args.elements_crank,
+            elements_coupler=args.elements_coupler,
+            clearance=not args.no_clearance,
+        )
+        res = simulate_flexible(sc, links=links, revolutions=args.revolutions)
+    else:
+        if args.no_clearance:
+            raise CliError("--no-clearance applies to --model flexible only")
+        res = simulate_rigid(sc, revolutions=args.revolutions)
     if args.csv is not None:
         write_csv(args.csv, res)
     if args.plot is not None:
         from ..render import plot_contact_force
 
-        plot_contact_force(sc, {f"{res.model} links, clearance {sc.clearance:g} m": res}, args.plot)
+        label = f"{res.model} links, " + (
+            "ideal joint" if args.no_clearance else f"clearance {sc.clearance:g} m"
+        )
+        plot_contact_force(sc, {label: res}, args.plot)
     data = summary(sc, res)
+    if res.model == "flexible":
+        steady = res.t >= res.t[-1] - (args.revolutions - 1.0) * 2.0 * np.pi / sc.omega - 1e-12
+        defl = res.extras["midspan_deflection"][steady]
+        data["midspan_deflection_min"] = float(defl.min()) if defl.size else None
+        data["midspan_deflection_max"] = float(defl.max()) if defl.size else None
+        data["first_bending_frequency"] = res.extras["first_bending_frequency"]
+        data["clearance_joint"] = not args.no_clearance
     if args.json:
         print_json(data)
     else:
