@@ -16,7 +16,14 @@ from .haines.hparams import haines_parameters
 from .nominal import bearing_force
 from .params import Scenario
 
-__all__ = ["close_window", "design_frame", "plot_contact_force", "require_matplotlib", "show_frame"]
+__all__ = [
+    "close_window",
+    "design_frame",
+    "force_vs_angle",
+    "plot_contact_force",
+    "require_matplotlib",
+    "show_frame",
+]
 
 
 def require_matplotlib(interactive: bool = False) -> Any:
@@ -36,6 +43,31 @@ def _last_revolution(result: SimulationResult, omega: float, revolutions: float 
     return result.t >= result.t[-1] - revolutions * 2.0 * np.pi / omega - 1e-12
 
 
+def force_vs_angle(
+    ax: Any, scenario: Scenario, results: dict[str, SimulationResult], nominal: bool = True
+) -> None:
+    """|F| at the clearance joint against crank angle over each run's last revolution (and the nominal)."""
+    if nominal:
+        th = np.linspace(0.0, 2 * np.pi, 3601)
+        ax.plot(
+            np.degrees(th),
+            np.linalg.norm(bearing_force(scenario, th), axis=1),
+            "k--",
+            lw=1.0,
+            label="nominal (zero clearance)",
+        )
+    for label, res in results.items():
+        m = _last_revolution(res, scenario.omega)
+        order = np.argsort(res.crank_angle_deg[m])
+        ax.plot(res.crank_angle_deg[m][order], res.normal_force[m][order], lw=0.8, label=label)
+    ax.set_xlabel("crank angle [deg]")
+    ax.set_ylabel("contact force at A [N]")
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 60))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=7)
+
+
 def plot_contact_force(
     scenario: Scenario, results: dict[str, SimulationResult], path: str | Path, title: str = ""
 ) -> Path:
@@ -45,20 +77,12 @@ def plot_contact_force(
     fig = plt.figure(figsize=(12, 5))
     ax = fig.add_subplot(1, 2, 1)
     ax_polar = fig.add_subplot(1, 2, 2)
+    force_vs_angle(ax, scenario, results)
     th = np.linspace(0.0, 2 * np.pi, 3601)
     nominal = bearing_force(scenario, th)
-    ax.plot(np.degrees(th), np.linalg.norm(nominal, axis=1), "k--", lw=1.2, label="nominal (zero clearance)")
     for label, res in results.items():
         m = _last_revolution(res, scenario.omega)
-        order = np.argsort(res.crank_angle_deg[m])
-        ax.plot(res.crank_angle_deg[m][order], res.normal_force[m][order], lw=0.8, label=label)
         ax_polar.plot(res.contact_force[m, 0], res.contact_force[m, 1], lw=0.8, label=label)
-    ax.set_xlabel("crank angle [deg]")
-    ax.set_ylabel("contact force at A [N]")
-    ax.set_xlim(0, 360)
-    ax.set_xticks(range(0, 361, 60))
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
     ax_polar.plot(nominal[:, 0], nominal[:, 1], "k--", lw=1.0, label="nominal")
     ha = haines_parameters(scenario)
     for i, fp in enumerate(ha.flypasts):
@@ -84,6 +108,11 @@ def plot_contact_force(
         f"counterweight m={cw.mass:g} kg at ({cw.a:g}, {cw.b:g}) m"
     )
     fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    plt = require_matplotlib()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)

@@ -50,7 +50,7 @@ class _ClearanceDesignEnv(gym.Env[np.ndarray, np.ndarray]):
         self,
         scenario: Scenario | str = "paper",
         *,
-        fidelity: str = "rigid",
+        fidelity: str = "flexible",
         objective: str = "seed",
         bounds: DesignBounds | None = None,
         omega: float | None = None,
@@ -303,7 +303,9 @@ class SliderCrankClearanceEnv(_ClearanceDesignEnv):
     seed's margin-1.4 design (r = -2.7) above the original mechanism (r = -5.1, five losses a
     revolution) and above a heavy counterweight far out (0.3 kg at (0.2, 0.1) m: r <= -15). Each term is
     in ``info`` (``reward_inertia``, ``reward_loss``, ``reward_flight``). A failed simulation gives
-    ``L = 10``, ``F = 1`` and the reason in ``info["failure"]``; it never raises.
+    ``L = 10``, ``F = 1`` and the reason in ``info["failure"]``; it never raises. (The ranking above is
+    with rigid links; with the default flexible links the original mechanism keeps contact at 100 rad/s,
+    the seed's own finding, and scores 0: the counterweight is then not needed at this speed.)
 
     ## Starting State
     ``reset`` draws the operating conditions listed in ``randomize`` from ``self.np_random`` (omega
@@ -314,11 +316,12 @@ class SliderCrankClearanceEnv(_ClearanceDesignEnv):
     After one step: ``terminated=True``, ``truncated=False``.
 
     ## Arguments
-    ``gymnasium.make("SliderCrankClearance-v0", fidelity="rigid", objective="seed", ...)``:
+    ``gymnasium.make("SliderCrankClearance-v0", fidelity="flexible", objective="seed", ...)``:
 
     * ``scenario``: a :class:`clearance_env.params.Scenario` or a preset name (default ``"paper"``).
-    * ``fidelity``: ``"rigid"`` (default), ``"flexible"`` (the seed's full model) or ``"chart"`` (Haines'
-      prediction only, no simulation).
+    * ``fidelity``: ``"flexible"`` (default: the seed's full model, flexible links with the clearance
+      joint), ``"rigid"`` (rigid links, about 20x faster) or ``"chart"`` (Haines' prediction only, no
+      simulation).
     * ``objective``: ``"seed"`` or ``"mass-and-inertia"``; ``reference_length``: l_ref [m].
     * ``bounds``: :class:`clearance_env.design.DesignBounds` of (m, a, b).
     * ``omega``, ``clearance``, ``contact_law`` (``"kv"``, ``"kv-eq32"``, ``"ln"``), ``contact_stiffness``:

@@ -15,7 +15,7 @@ import clearance_env  # noqa: F401  (registers the ids)
 from clearance_env.rigid import IntegratorOptions
 
 IDS = ["SliderCrankClearance-v0", "SliderCrankClearanceRefine-v0"]
-FIDELITIES = ["rigid"]
+FIDELITIES = ["rigid", "flexible"]
 # the seed's Table 2 margin-1.4 design and the original mechanism, as actions on the default bounds
 MARGIN_14 = np.array([2 * 0.1605 / 0.3 - 1, -0.1177 / 0.2, -0.0542 / 0.1], dtype=np.float32)
 ORIGINAL = np.array([-1.0, 0.0, 0.0], dtype=np.float32)
@@ -84,7 +84,7 @@ def test_one_trial_contract() -> None:
 
 
 def test_reward_ordering_promised_in_the_docstring() -> None:
-    env = gym.make("SliderCrankClearance-v0")
+    env = gym.make("SliderCrankClearance-v0", fidelity="rigid")
     rewards = {}
     for name, action in (("margin-1.4", MARGIN_14), ("original", ORIGINAL), ("heavy-far", HEAVY_FAR)):
         env.reset(seed=0)
@@ -114,7 +114,11 @@ def test_actions_clipped_and_nan_rejected() -> None:
 
 
 def test_failed_simulation_gives_a_penalized_step() -> None:
-    env = gym.make("SliderCrankClearance-v0", simulation_options={"options": IntegratorOptions(max_steps=20)})
+    env = gym.make(
+        "SliderCrankClearance-v0",
+        fidelity="rigid",
+        simulation_options={"options": IntegratorOptions(max_steps=20)},
+    )
     env.reset(seed=0)
     obs, reward, terminated, _, info = env.step(MARGIN_14)
     assert terminated and info["status"] == -1 and "budget" in info["failure"]
@@ -124,7 +128,7 @@ def test_failed_simulation_gives_a_penalized_step() -> None:
 
 def test_randomized_conditions_stay_in_range() -> None:
     ranges = {"omega": (60.0, 140.0), "clearance": (1e-5, 2e-4), "stiffness": (1e7, 1e9)}
-    env = gym.make("SliderCrankClearance-v0", randomize=ranges, revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", randomize=ranges, revolutions=2.0)
     seen = []
     obs, info = env.reset(seed=7)
     for _ in range(40):
@@ -167,7 +171,7 @@ def test_pickling_round_trip() -> None:
 
 
 def test_refine_observes_the_last_trial() -> None:
-    env = gym.make("SliderCrankClearanceRefine-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearanceRefine-v0", fidelity="rigid", revolutions=2.0)
     obs, _ = env.reset(seed=0)
     assert np.all(obs[3:] == 0.0)
     steps = 0
@@ -187,13 +191,16 @@ def test_make_from_a_fresh_process(env_id: str) -> None:
     code = (
         "import gymnasium, numpy as np\n"
         + ("import clearance_env\n" if ":" not in env_id else "")
-        + f"env = gymnasium.make({env_id!r}, revolutions=2.0)\n"
+        + f"env = gymnasium.make({env_id!r}, fidelity='rigid', revolutions=2.0)\n"
         "env.reset(seed=0)\n"
-        "print(env.step(np.zeros(3, dtype=np.float32))[1])\n"
+        "print(repr(env.step(np.array([0.2, -0.5, 0.3], dtype=np.float32))[1]))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
-    assert float(proc.stdout.strip().splitlines()[-1]) < 0.0
+    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", revolutions=2.0)
+    env.reset(seed=0)
+    expected = env.step(np.array([0.2, -0.5, 0.3], dtype=np.float32))[1]
+    assert float(proc.stdout.strip().splitlines()[-1]) == expected  # same numbers in another process
 
 
 def test_render_rgb_array() -> None:
@@ -210,10 +217,19 @@ def test_sac_trains_a_few_hundred_steps() -> None:
     from stable_baselines3 import SAC
 
     torch.set_num_threads(1)
-    env = gym.make("SliderCrankClearance-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", revolutions=2.0)
     model = SAC("MlpPolicy", env, learning_starts=50, batch_size=32, seed=0, verbose=0, device="cpu")
     model.learn(total_timesteps=200)
     assert model.num_timesteps == 200
     assert model.replay_buffer.size() == 200
     rewards = model.replay_buffer.rewards[:200, 0]
     assert np.all(np.isfinite(rewards)) and rewards.max() <= 0.0
+
+
+def test_flexible_fidelity_measures_the_seed_finding() -> None:
+    """Default fidelity (flexible links): the original mechanism keeps contact at 100 rad/s."""
+    env = gym.make("SliderCrankClearance-v0")
+    env.reset(seed=0)
+    info = env.step(ORIGINAL)[4]
+    assert info["fidelity"] == "flexible" and info["loss_events_per_rev"] == 0.0
+    assert info["min_contact_force"] > 20.0
