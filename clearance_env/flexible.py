@@ -113,7 +113,9 @@ class FlexibleLinks:
     """Material, section, mesh and damping of the flexible crank and coupler (DESIGN.md section 5)."""
 
     youngs_modulus: float = 207e9
-    """E [Pa] of both links (steel)."""
+    """E [Pa] of the coupler, and of the crank unless ``crank_youngs_modulus`` is given (steel)."""
+    crank_youngs_modulus: float | None = None
+    """E [Pa] of the crank; None: ``youngs_modulus`` (a large value gives a practically rigid crank)."""
     density: float = 7850.0
     """rho [kg/m^3]; the area follows from the link mass, A = m / (rho l)."""
     depth: float = 0.005
@@ -131,6 +133,10 @@ class FlexibleLinks:
         own = type(self).__name__
         for name in ("youngs_modulus", "density", "depth"):
             object.__setattr__(self, name, _check(own, name, getattr(self, name), 0.0))
+        if self.crank_youngs_modulus is None:
+            object.__setattr__(self, "crank_youngs_modulus", self.youngs_modulus)
+        object.__setattr__(self, "crank_youngs_modulus",
+                           _check(own, "crank_youngs_modulus", self.crank_youngs_modulus, 0.0))
         object.__setattr__(
             self, "damping_ratio", _check(own, "damping_ratio", self.damping_ratio, 0.0, 1.0, low_open=False)
         )
