@@ -773,6 +773,8 @@ def _integrate_flexible(
                 out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2] = fx, fy, fnn
             out_mode[j_out] = active
             j_out += 1
+        if law != 1:  # the refined minimum of a non-adhesive law at a graze: no negative force
+            f_lo = max(f_lo, 0.0)
         record_interval(acc, t, t_end, t_start, active, f_lo, f_hi)
         nacc += 1
         if switched:

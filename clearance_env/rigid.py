@@ -326,6 +326,8 @@ def _integrate(pm, cp, t0, t1, h0, rtol, atol, max_step, t_start, t_out, max_ste
             out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2] = fx, fy, fn
             out_mode[j_out] = active
             j_out += 1
+        if law != 1:  # the refined minimum of a non-adhesive law at a graze: no negative force
+            f_lo = max(f_lo, 0.0)
         record_interval(acc, t, t_end, t_start, active, f_lo, f_hi)
         nacc += 1
         if switched:
