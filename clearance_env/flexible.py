@@ -135,8 +135,9 @@ class FlexibleLinks:
             object.__setattr__(self, name, _check(own, name, getattr(self, name), 0.0))
         if self.crank_youngs_modulus is None:
             object.__setattr__(self, "crank_youngs_modulus", self.youngs_modulus)
-        object.__setattr__(self, "crank_youngs_modulus",
-                           _check(own, "crank_youngs_modulus", self.crank_youngs_modulus, 0.0))
+        object.__setattr__(
+            self, "crank_youngs_modulus", _check(own, "crank_youngs_modulus", self.crank_youngs_modulus, 0.0)
+        )
         object.__setattr__(
             self, "damping_ratio", _check(own, "damping_ratio", self.damping_ratio, 0.0, 1.0, low_open=False)
         )
@@ -220,14 +221,13 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     """Meshes, link matrices (counterweight included), DOF maps and damping of the flexible model."""
     links = links or FlexibleLinks()
     mech, cw = scenario.mechanism, scenario.counterweight
-    kw = dict(
-        depth=links.depth,
-        youngs_modulus=links.youngs_modulus,
-        density=links.density,
-        rotary_inertia=links.rotary_inertia,
+    kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
+    crank_sec = BeamElement.from_link(
+        mech.crank_length, mech.crank_mass, youngs_modulus=links.crank_youngs_modulus, **kw
     )
-    crank_sec = BeamElement.from_link(mech.crank_length, mech.crank_mass, **kw)
-    coupler_sec = BeamElement.from_link(mech.coupler_length, mech.coupler_mass, **kw)
+    coupler_sec = BeamElement.from_link(
+        mech.coupler_length, mech.coupler_mass, youngs_modulus=links.youngs_modulus, **kw
+    )
     crank_mesh = LineMesh(mech.crank_length, links.elements_crank)
     coupler_mesh = LineMesh(mech.coupler_length, links.elements_coupler)
     crank = _link_arrays(crank_mesh, crank_sec)

@@ -130,3 +130,14 @@ def test_invalid_links_and_options() -> None:
 def test_failure_is_reported(paper: Scenario) -> None:
     r = simulate_flexible(paper, options=FlexibleOptions(max_steps=30))
     assert not r.success and "budget" in r.message
+
+
+def test_crank_modulus_is_its_own(paper: Scenario) -> None:
+    """crank_youngs_modulus scales the crank's stiffness only (and defaults to youngs_modulus)."""
+    base = build_flexible_model(paper)
+    stiff = build_flexible_model(paper, FlexibleLinks(crank_youngs_modulus=207e9 * 10))
+    np.testing.assert_allclose(
+        stiff.crank[1], 10.0 * base.crank[1], rtol=1e-12, atol=1e-12 * stiff.crank[1].max()
+    )
+    np.testing.assert_array_equal(stiff.coupler[1], base.coupler[1])
+    assert FlexibleLinks(youngs_modulus=1e11).crank_youngs_modulus == 1e11
