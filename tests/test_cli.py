@@ -117,3 +117,52 @@ def test_simulate_flexible_json(capsys: pytest.CaptureFixture[str], tmp_path) ->
 def test_simulate_bad_input(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
     code, _, err = run_cli(capsys, *argv)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_hparams_json_has_chart_predictions(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli(capsys, "hparams", "--json")
+    data = json.loads(out)
+    for fp in data["flypasts"]:
+        assert {"h1_threshold", "margin", "physical_margin", "contact_lost_predicted"} <= set(fp)
+    margins = [fp["margin"] for fp in data["flypasts"]]
+    assert data["critical"] == margins.index(min(margins))
+    crit = data["flypasts"][data["critical"]]
+    assert code == 0 and crit["contact_lost_predicted"] is True and crit["margin"] < 0.0
+
+
+def test_chart_threshold_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli(capsys, "chart", "threshold", "--h3", "0.95", "--h2", "60", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert data["h1_threshold"] == pytest.approx(2.013805, abs=2e-6)
+    assert data["roots"] == pytest.approx([0.941426, 1.639758, 2.013805], abs=2e-6)
+    code, out, _ = run_cli(capsys, "chart", "threshold", "--h3", "0", "--h2", "-37")
+    assert code == 0 and "0.3186" in out
+
+
+def test_chart_plot(capsys: pytest.CaptureFixture[str], tmp_path) -> None:  # type: ignore[no-untyped-def]
+    pytest.importorskip("matplotlib")
+    path = tmp_path / "chart.png"
+    code, _, _ = run_cli(capsys, "chart", "plot", str(path))
+    assert code == 0 and path.stat().st_size > 10_000
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["chart", "threshold", "--h3", "1.0", "--h2", "0"],
+        ["chart", "threshold", "--h3", "-0.1", "--h2", "0"],
+        ["chart", "threshold", "--h3", "0.5", "--h2", "nan"],
+        ["chart", "threshold", "--h3", "0.5"],
+        ["chart", "threshold", "--h3", "x", "--h2", "0"],
+        ["chart", "plot", "out.txt"],
+        ["chart", "build", "--workers", "0"],
+        ["chart", "build", "--out", "chart.csv"],
+        ["chart"],
+    ],
+)
+def test_chart_bad_input_one_line_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -10,13 +10,17 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from . import chart as _chart
 from . import hparams as _hparams
+from . import reproduce as _reproduce
 from . import simulate as _simulate
 from ._common import CliError, CliParser
 
 _SUBCOMMANDS = (
     _hparams,
+    _chart,
     _simulate,
+    _reproduce,
 )
 
 __all__ = ["build_parser", "main"]

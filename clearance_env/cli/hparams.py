@@ -34,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
                 "conventions": {
                     "h1": "R_u*/(Rdot_v*^(2/3) e^(1/3) M0^(1/3))",
                     "h2": "2*eta [deg], eta from u towards v to the major axis of M_A",
+                    "margin": "f(h1, h2) - h3 on the shipped chart (seed eq. 33); critical = smallest",
+                    "physical_margin": "h1 / h1_threshold - 1, h1_threshold = h1*_chart(h3, h2)",
                 },
             }
         )
@@ -51,9 +53,15 @@ def run(args: argparse.Namespace) -> int:
             f"{f.h1:.4f}",
             f"{f.h2:.2f}",
             f"{f.h3:.4f}",
+            f"{f.h1_threshold:.4f}",
+            f"{f.margin:+.4f}",
+            f"{f.physical_margin:+.4f}",
+            "loss" if f.contact_lost_predicted else "kept",
         ]
         for i, f in enumerate(ha.flypasts)
     ]
-    print(format_table(["crank [deg]", "Ru* [N]", "Rdot_v* [N/s]", "M0 [kg]", "h1", "h2 [deg]", "h3"], rows))
-    print("* critical flypast (smallest h1)")
+    header = ["crank [deg]", "Ru* [N]", "Rdot_v* [N/s]", "M0 [kg]", "h1", "h2 [deg]", "h3"]
+    header += ["h1* chart", "margin", "phys. margin", "chart"]
+    print(format_table(header, rows))
+    print("* critical flypast (smallest chart margin f - h3; phys. margin = h1 / h1* - 1)")
     return 0

@@ -24,11 +24,19 @@ turns clockwise, and the dimensionless flypast equation of :mod:`clearance_env.h
 in that frame, so the threshold h1*(h3, h2) applies unchanged to both senses. The seed's own h2 sign and
 axis convention is not recoverable from its text, and its Table 2 h2 values are not reproduced by this
 (or any tried) convention.
+
+Chart prediction (seed eqs. 5, 33). Each flypast is placed on Haines' chart
+(:mod:`clearance_env.haines.chart`, the shipped threshold surface by default): ``margin = f(h1, h2) - h3``
+(the largest design margin M with ``Y1 = h3 + M - f <= 0``), ``h1_threshold = h1*_chart(h3, h2)``,
+``physical_margin = h1 / h1_threshold - 1`` and ``contact_lost_predicted = margin < 0``. The critical
+flypast is the one with the smallest margin.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,7 +44,10 @@ from numpy.typing import NDArray
 from ..nominal import bearing_force_and_rate, crank_angles, generalized_inertia, mohr_circle
 from ..params import Scenario
 
-__all__ = ["Flypast", "HainesAnalysis", "find_flypasts", "haines_parameters"]
+if TYPE_CHECKING:
+    from .chart import ThresholdSurface
+
+__all__ = ["Flypast", "HainesAnalysis", "find_flypasts", "haines_parameters", "place_on_chart"]
 
 FloatArray = NDArray[np.float64]
 
@@ -67,6 +78,14 @@ class Flypast:
     """T = (e M0 / Rdot_v*)^(1/3) [s]."""
     force_scale: float = 0.0
     """F0 = Rdot_v* T [N]."""
+    h1_threshold: float = math.nan
+    """h1*_chart(h3, h2) [-]: the chart keeps contact for h1 >= it (NaN until placed on a chart)."""
+    margin: float = math.nan
+    """Chart margin f(h1, h2) - h3 [-] (seed eq. 33: the largest M with h3 + M - f <= 0)."""
+    physical_margin: float = math.nan
+    """h1 / h1_threshold - 1 [-]: h1 >= (1 + physical_margin) h1*_chart."""
+    contact_lost_predicted: bool = False
+    """True when the chart predicts contact loss (margin < 0)."""
 
     @property
     def crank_angle_deg(self) -> float:
@@ -91,6 +110,10 @@ class Flypast:
             "time_scale": self.time_scale,
             "force_scale": self.force_scale,
             "turns_ccw": self.turns_counterclockwise,
+            "h1_threshold": self.h1_threshold,
+            "margin": self.margin,
+            "physical_margin": self.physical_margin,
+            "contact_lost_predicted": self.contact_lost_predicted,
         }
 
 
@@ -100,7 +123,7 @@ class HainesAnalysis:
 
     flypasts: tuple[Flypast, ...]
     critical: int
-    """Index of the critical flypast (smallest h1 until a design chart is used)."""
+    """Index of the critical flypast: the smallest chart margin."""
     clearance: float
     """e [m]."""
     omega: float
@@ -213,8 +236,37 @@ def find_flypasts(
     return np.sort(np.mod(roots, 2.0 * np.pi))
 
 
-def haines_parameters(scenario: Scenario, *, n_samples: int = 720, xtol: float = 1e-13) -> HainesAnalysis:
-    """Flypasts of one revolution with their h-parameters (seed eq. 1, DESIGN.md section 2)."""
+def place_on_chart(flypast: Flypast, surface: ThresholdSurface) -> Flypast:
+    """``flypast`` with its chart threshold, margins and prediction (seed eqs. 5, 33)."""
+    if not math.isfinite(flypast.h1):
+        return replace(flypast, h1_threshold=math.nan, margin=math.inf, physical_margin=math.inf)
+    margin = float(surface.margin(flypast.h1, flypast.h2, flypast.h3))
+    h1s = float(surface.h1_threshold(flypast.h3, flypast.h2))
+    return replace(
+        flypast,
+        h1_threshold=h1s,
+        margin=margin,
+        physical_margin=flypast.h1 / h1s - 1.0,
+        contact_lost_predicted=bool(margin < 0.0),
+    )
+
+
+def haines_parameters(
+    scenario: Scenario,
+    *,
+    n_samples: int = 720,
+    xtol: float = 1e-13,
+    surface: ThresholdSurface | None = None,
+) -> HainesAnalysis:
+    """Flypasts of one revolution with their h-parameters (seed eq. 1, DESIGN.md section 2).
+
+    Every flypast is placed on the threshold surface ``surface`` (default: the shipped chart); the
+    critical flypast is the one with the smallest chart margin.
+    """
+    if surface is None:
+        from .chart import shipped_surface
+
+        surface = shipped_surface()
     roots = find_flypasts(scenario, n_samples=n_samples, xtol=xtol)
     if roots.size == 0:
         raise RuntimeError("no flypast found: the bearing force magnitude has no local minimum")
@@ -262,5 +314,6 @@ def haines_parameters(scenario: Scenario, *, n_samples: int = 720, xtol: float =
                 force_scale=float(force_scale),
             )
         )
-    critical = int(np.argmin([f.h1 for f in flypasts]))
+    flypasts = [place_on_chart(f, surface) for f in flypasts]
+    critical = int(np.argmin([f.margin for f in flypasts]))
     return HainesAnalysis(tuple(flypasts), critical, e, scenario.omega)

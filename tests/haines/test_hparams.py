@@ -85,3 +85,44 @@ def test_flypasts_do_not_depend_on_sampling(sc: Scenario) -> None:
         assert a.h1 == pytest.approx(b.h1, rel=1e-9)
         assert a.h3 == pytest.approx(b.h3, rel=1e-9, abs=1e-12)
         assert abs((a.h2 - b.h2 + 180) % 360 - 180) < 1e-6
+
+
+# Chart predictions of DESIGN.md section 6 at the critical flypast (the smallest chart margin)
+PREDICTED_LOSS = {"original": True, "margin-0.0": True, "margin-1.0": False, "margin-1.4": False}
+
+
+@pytest.mark.parametrize("name", sorted(PREDICTED_LOSS))
+def test_chart_predictions_of_the_reference_designs(designs: dict[str, Scenario], name: str) -> None:
+    from clearance_env.haines.chart import shipped_surface
+
+    ha = haines_parameters(designs[name])
+    fp = ha.critical_flypast
+    assert fp.contact_lost_predicted is PREDICTED_LOSS[name]
+    assert abs(fp.crank_angle_deg - 299.4) < 1.0
+    s = shipped_surface()
+    assert fp.margin == pytest.approx(float(s(fp.h1, fp.h2)) - fp.h3, abs=1e-12)
+    assert fp.h1_threshold == pytest.approx(float(s.h1_threshold(fp.h3, fp.h2)), abs=1e-12)
+    assert fp.physical_margin == pytest.approx(fp.h1 / fp.h1_threshold - 1.0)
+    assert (fp.physical_margin < 0.0) is fp.contact_lost_predicted
+    # the critical flypast is the one with the smallest margin
+    assert ha.critical == int(np.argmin([f.margin for f in ha.flypasts]))
+    assert set(fp.as_dict()) >= {"h1_threshold", "margin", "physical_margin", "contact_lost_predicted"}
+
+
+def test_critical_flypast_follows_the_chart_not_h1(designs: dict[str, Scenario]) -> None:
+    """Lower f on the node column h2 = 180 deg only: the 90-deg flypast (h2 = 180.0, h1 = 2.01) becomes
+    critical although the 299-deg one (h2 = -178.7, inside the next element) has the smaller h1."""
+    from dataclasses import replace
+
+    from clearance_env.haines.chart import shipped_surface
+
+    s = shipped_surface()
+    base = haines_parameters(designs["original"])
+    assert base.critical_flypast.crank_angle_deg == pytest.approx(299.44, abs=0.01)
+    col = int(np.argmin(np.abs(s.h2_nodes + 180.0)))
+    f = s.f_nodes.copy()
+    f[:, col] -= 5.0
+    other = haines_parameters(designs["original"], surface=replace(s, f_nodes=f))
+    fp = other.critical_flypast
+    assert fp.crank_angle_deg == pytest.approx(90.0, abs=0.1) and fp.h1 > min(x.h1 for x in other.flypasts)
+    assert fp.margin < -4.0 and fp.contact_lost_predicted

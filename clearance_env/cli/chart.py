@@ -1,0 +1,139 @@
+"""``clearance-env chart``: build Haines' design chart, solve one threshold, draw the chart (seed Fig. 2)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from ._common import CliError, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "chart",
+        help="Haines' design chart: build the shipped data, solve a threshold, plot",
+        description="Haines' design chart from the dimensionless flypast equation (DESIGN.md section 3).",
+    )
+    cmds = p.add_subparsers(dest="chart_command", required=True, parser_class=type(p))
+    b = cmds.add_parser("build", help="solve h1*(h3, h2) on the default grid and write the chart file")
+    b.add_argument("--out", type=Path, metavar="PATH", help="output .npz (default: the shipped chart file)")
+    b.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all CPUs)")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=run_build)
+    t = cmds.add_parser("threshold", help="solve h1*(h3, h2) directly (every root, the outermost first)")
+    t.add_argument("--h3", type=float, required=True, metavar="H3", help="eps in [0, 1)")
+    t.add_argument("--h2", type=float, required=True, metavar="H2", help="h2 [deg]")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=run_threshold)
+    q = cmds.add_parser("plot", help="draw the chart (polar: radius h1, angle h2, one contour per h3)")
+    q.add_argument("path", type=Path, metavar="PATH.png", help="output image (.png, .pdf or .svg)")
+    q.add_argument("--chart", type=Path, metavar="NPZ", help="chart file (default: the shipped one)")
+    q.set_defaults(func=run_plot)
+
+
+def run_build(args: argparse.Namespace) -> int:
+    from ..haines.chart import build_chart, shipped_chart_path, threshold_surface
+
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers = {args.workers} must be >= 1")
+    out = args.out if args.out is not None else shipped_chart_path()
+    if out.suffix != ".npz":
+        raise CliError(f"--out {out} must end in .npz")
+    chart = build_chart(workers=args.workers, progress=not args.quiet)
+    surface = threshold_surface(chart)  # fails loudly if the data cannot make a surface
+    chart.save(out)
+    b = chart.metadata["build"]
+    n_multi = int((chart.n_roots > 1).sum())
+    print(
+        f"wrote {out} ({chart.metadata['grid']['points']} points, {b['wall_seconds']:.1f} s on "
+        f"{b['workers']} workers); "
+        f"h1*(0) = {chart.h1_threshold[0].min():.4f}..{chart.h1_threshold[0].max():.4f}; "
+        f"{n_multi} points with several roots; {len(chart.metadata['failures'])} failures; "
+        f"surface {surface.f_nodes.shape[0]} x {surface.f_nodes.shape[1]} nodes"
+    )
+    return 0 if not chart.metadata["failures"] else 1
+
+
+def run_threshold(args: argparse.Namespace) -> int:
+    from ..haines.flypast import h1_threshold
+
+    th = h1_threshold(args.h3, args.h2, all_roots=True)
+    if not th.success:
+        raise CliError(f"threshold search failed at h3={args.h3}, h2={args.h2}: {th.message}")
+    if args.json:
+        print_json(
+            {
+                "h3": th.h3,
+                "h2": th.h2,
+                "h1_threshold": th.h1_threshold,
+                "roots": list(th.roots),
+                "n_runs": th.n_runs,
+            }
+        )
+        return 0
+    roots = ", ".join(f"{r:.6f}" for r in th.roots)
+    print(f"h1*(h3={th.h3:g}, h2={th.h2:g} deg) = {th.h1_threshold:.6f}  (roots: {roots}; {th.n_runs} runs)")
+    return 0
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover
+        raise CliError("matplotlib is needed for plotting: pip install 'clearance-env[plot]'") from None
+    if args.path.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise CliError(f"{args.path}: the image must end in .png, .pdf or .svg")
+    import numpy as np
+
+    from ..haines.chart import load_chart, threshold_surface
+    from ..haines.hparams import haines_parameters
+    from ..params import REFERENCE_DESIGNS, preset
+
+    chart = load_chart(args.chart)
+    surface = threshold_surface(chart)
+    theta = np.radians(np.append(chart.h2, chart.h2[0] + 360.0))
+    fig = plt.figure(figsize=(9.5, 7.0))
+    ax = fig.add_subplot(projection="polar")
+    cmap = plt.get_cmap("viridis")
+    levels = [k for k, e in enumerate(chart.h3) if math.isclose(e * 10.0, round(e * 10.0), abs_tol=1e-9)]
+    levels += [chart.h3.size - 1] if chart.h3.size - 1 not in levels else []
+    for k in levels:
+        r = np.append(chart.h1_threshold[k], chart.h1_threshold[k, 0])
+        ax.plot(theta, r, color=cmap(chart.h3[k] / chart.h3[-1]), lw=1.1, label=f"h3 = {chart.h3[k]:.2f}")
+    sc = preset("paper")
+    fine = np.linspace(-180.0, 180.0, 721)
+    colors = ("crimson", "darkorange", "royalblue", "darkviolet")
+    for (name, cw), color in zip(REFERENCE_DESIGNS.items(), colors, strict=False):
+        fp = haines_parameters(sc.with_design(cw.mass, cw.a, cw.b), surface=surface).critical_flypast
+        verdict = "loss predicted" if fp.contact_lost_predicted else "contact kept"
+        ax.plot(np.radians(fine), surface.h1_threshold(fp.h3, fine), "--", color=color, lw=0.9)
+        ax.plot(
+            math.radians(fp.h2),
+            fp.h1,
+            "x" if fp.contact_lost_predicted else "o",
+            color=color,
+            ms=9,
+            mfc="none",
+            mew=2,
+            label=f"{name}: h1={fp.h1:.3f}, h3={fp.h3:.3f}\n  margin {fp.margin:+.3f}, {verdict}",
+        )
+    ax.set_rlim(0.0, float(np.nanmax(chart.h1_threshold)) * 1.4)
+    ax.set_xlabel("angle: h2 [deg]; radius: h1", fontsize=8)
+    ax.set_title(
+        "Haines' design chart from the flypast equation: contours h1*(h2) of constant h3\n"
+        "(contact lost inside a contour). Reference designs at their critical flypasts; dashed: the\n"
+        "chart's conservative contour at each design's own h3 (x: loss predicted, o: contact kept)",
+        fontsize=9,
+    )
+    ax.legend(loc="center left", bbox_to_anchor=(1.08, 0.5), fontsize=7)
+    fig.tight_layout()
+    args.path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.path, dpi=150)
+    plt.close(fig)
+    print(f"wrote {args.path}", file=sys.stderr)
+    return 0
