@@ -40,6 +40,7 @@ from .params import Scenario, preset
 
 __all__ = [
     "FIDELITIES",
+    "MARGIN_KINDS",
     "OBJECTIVES",
     "CounterweightProblem",
     "DesignBounds",
@@ -48,6 +49,8 @@ __all__ = [
 
 FIDELITIES = ("chart", "rigid", "flexible")
 OBJECTIVES = ("seed", "mass-and-inertia")
+MARGIN_KINDS = ("seed", "physical")
+MarginKind = Literal["seed", "physical"]
 Fidelity = Literal["chart", "rigid", "flexible"]
 Objective = Literal["seed", "mass-and-inertia"]
 
@@ -291,16 +294,85 @@ class CounterweightProblem:
         )
 
     def _chart_quantities(self, ha: HainesAnalysis) -> dict[str, float]:
-        """Chart margins at the critical flypast, when the chart module is available."""
+        """Chart margins at the critical flypast."""
         fp = ha.critical_flypast
-        threshold = getattr(fp, "h1_threshold", None)
-        if threshold is None:
+        if not math.isfinite(fp.h1_threshold):
             return {}
+        return {"h1_threshold": fp.h1_threshold, "margin": fp.margin, "physical_margin": fp.physical_margin}
+
+    # -- Haines-chart constraint (seed eqs. 5, 7-9, 33) ------------------------------------------------
+    def _chart_haines(self, x: ArrayLike) -> HainesAnalysis:
+        self.evaluation_counts["chart"] += 1
+        return haines_parameters(self.scenario_for(x))
+
+    @staticmethod
+    def _margin_of(fp: Any, kind: str) -> float:
+        return float(fp.margin if kind == "seed" else fp.physical_margin)
+
+    def chart_margin(self, x: ArrayLike, kind: MarginKind = "seed") -> float:
+        """Smallest chart margin over the flypasts of design ``x`` (counted as a chart evaluation).
+
+        ``kind="seed"``: ``f(h1, h2) - h3`` (seed eq. 33; the constraint ``Y1 = h3 + M - f <= 0`` is
+        ``margin >= M``); ``kind="physical"``: ``h1 / h1*(h3, h2) - 1``.
+        """
+        if kind not in MARGIN_KINDS:
+            raise ValueError(f"kind = {kind!r} must be one of {MARGIN_KINDS}")
+        ha = self._chart_haines(x)
+        return min(self._margin_of(fp, kind) for fp in ha.flypasts)
+
+    def chart_margin_gradient(
+        self, x: ArrayLike, kind: MarginKind = "seed", *, step: float = 1e-5, central: bool = False
+    ) -> FloatArray:
+        """d(margin)/dx of the critical flypast by the seed's chain rule (eqs. 7-9).
+
+        ``dmargin/dh`` comes from the threshold surface's shape-function derivatives (eq. 8) and
+        ``Dh_i/Db_j`` from finite differences of the h-parameters (eq. 9; forward by default, steps
+        ``step`` times the bounds' widths), the flypast being tracked by its crank angle; h2 differences
+        are wrapped to (-180, 180] deg.
+        """
+        from .haines.chart import shipped_surface
+
+        if kind not in MARGIN_KINDS:
+            raise ValueError(f"kind = {kind!r} must be one of {MARGIN_KINDS}")
+        x = self._design(x)
+        ha = self._chart_haines(x)
+        fp = ha.critical_flypast
+        surface = shipped_surface()
+        if kind == "seed":
+            _, f1, f2 = surface.value_and_gradient(fp.h1, fp.h2)
+            dm_dh = np.array([float(f1), float(f2), -1.0])
+        else:
+            dm_dh = np.asarray(surface.physical_margin_and_gradient(fp.h1, fp.h2, fp.h3)[1], dtype=float)
+        h0 = np.array([fp.h1, fp.h2, fp.h3])
+        widths = self.bounds.upper - self.bounds.lower
+        dh = np.zeros((3, 3))
+        for j in range(3):
+            d = step * widths[j]
+            pts = (x + d * np.eye(3)[j], x - d * np.eye(3)[j]) if central else (x + d * np.eye(3)[j],)
+            vals = []
+            for xp in pts:
+                xp[0] = max(xp[0], 0.0)
+                other = self._chart_haines(xp).flypasts
+                near = min(other, key=lambda f: abs(np.angle(np.exp(1j * (f.crank_angle - fp.crank_angle)))))
+                vals.append(np.array([near.h1, near.h2, near.h3]))
+            diff = vals[0] - (vals[1] if central else h0)
+            diff[1] = (diff[1] + 180.0) % 360.0 - 180.0
+            dh[:, j] = diff / ((2.0 if central else 1.0) * (pts[0][j] - x[j] if not central else d))
+        return dm_dh @ dh
+
+    def chart_constraint(self, design_margin: float = 0.0, kind: MarginKind = "seed") -> dict[str, Any]:
+        """SciPy-style inequality ``margin(x) - M >= 0`` (seed eq. 33), with its gradient."""
+        m = float(design_margin)
+        if not math.isfinite(m):
+            raise ValueError(f"design_margin = {design_margin!r} must be finite")
         return {
-            "h1_threshold": float(threshold),
-            "margin": float(fp.margin),
-            "physical_margin": float(fp.h1 / threshold - 1.0),
+            "type": "ineq",
+            "fun": lambda x: self.chart_margin(x, kind) - m,
+            "jac": lambda x: self.chart_margin_gradient(x, kind),
         }
+
+    def scipy_bounds(self) -> list[tuple[float, float]]:
+        return list(zip(self.bounds.lower.tolist(), self.bounds.upper.tolist(), strict=True))
 
     def reset_counts(self) -> None:
         self.evaluation_counts.clear()

@@ -1,0 +1,101 @@
+"""The counterweight problem: bounds, objectives, the seed's chart sensitivities, counting, degeneracy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from clearance_env.design import CounterweightProblem, DesignBounds
+from clearance_env.optimize import gradient_projection
+from clearance_env.rigid import simulate_rigid
+
+
+def test_bounds_map_and_validation() -> None:
+    b = DesignBounds()
+    np.testing.assert_allclose(b.from_unit([-1, -1, -1]), [0.0, -0.2, -0.1])
+    np.testing.assert_allclose(b.from_unit([1, 1, 1]), [0.3, 0.2, 0.1])
+    np.testing.assert_allclose(b.from_unit([5, -5, 0]), [0.3, -0.2, 0.0])  # clipped
+    x = np.array([0.1605, -0.1177, -0.0542])
+    np.testing.assert_allclose(b.from_unit(b.to_unit(x)), x, rtol=1e-12)
+    with pytest.raises(ValueError, match="mass"):
+        DesignBounds(mass=(-0.1, 0.3))
+    with pytest.raises(ValueError, match="low < high"):
+        DesignBounds(a=(0.2, -0.2))
+
+
+@pytest.mark.parametrize("objective", ["seed", "mass-and-inertia"])
+def test_objective_gradient(objective: str) -> None:
+    p = CounterweightProblem(objective=objective)  # type: ignore[arg-type]
+    x = np.array([0.12, -0.07, 0.03])
+    g = p.objective_gradient(x)
+    fd = np.array([(p.objective(x + 1e-7 * e) - p.objective(x - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+    if objective == "seed":
+        assert p.objective(x) == pytest.approx(0.12 * (0.07**2 + 0.03**2))
+
+
+@pytest.mark.parametrize("kind", ["seed", "physical"])
+def test_chart_margin_gradient_by_the_seed_chain_rule(kind: str) -> None:
+    """eq. (7): chart gradient (eq. 8) times Dh/Db (eq. 9) equals the direct derivative of the margin."""
+    p = CounterweightProblem()
+    x = np.array([0.15, -0.0873, -0.0197])
+    g = p.chart_margin_gradient(x, kind, central=True)  # type: ignore[arg-type]
+    d = np.array([0.3, -0.4, 0.2]) * 1e-4
+    direct = (p.chart_margin(x + d, kind) - p.chart_margin(x - d, kind)) / 2.0  # type: ignore[arg-type]
+    assert g @ d == pytest.approx(direct, rel=2e-2)
+    forward = p.chart_margin_gradient(x, kind)  # type: ignore[arg-type]
+    np.testing.assert_allclose(forward, g, rtol=1e-2, atol=1e-3 * np.abs(g).max())
+
+
+def test_evaluations_are_counted_per_fidelity() -> None:
+    p = CounterweightProblem(fidelity="rigid", revolutions=2.0)
+    x = np.array([0.1605, -0.1177, -0.0542])
+    ev = p.evaluate(x)
+    assert p.evaluation_counts["rigid"] == 1
+    ref = simulate_rigid(p.scenario_for(x), revolutions=2.0).statistics
+    assert ev.statistics == ref and not ev.contact_lost
+    ev_chart = p.evaluate(np.zeros(3), "chart")
+    assert p.evaluation_counts["chart"] == 1 and ev_chart.contact_lost  # the original: loss predicted
+    assert ev_chart.chart["margin"] < 0 and ev_chart.statistics is None
+
+
+def test_invalid_designs_and_arguments() -> None:
+    p = CounterweightProblem()
+    with pytest.raises(ValueError, match="3 components"):
+        p.objective([0.1, 0.0])
+    with pytest.raises(ValueError, match="finite"):
+        p.evaluate([np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="mass"):
+        p.objective([-0.1, 0.0, 0.0])
+    with pytest.raises(ValueError, match="fidelity"):
+        CounterweightProblem(fidelity="exact")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="objective"):
+        CounterweightProblem(objective="cheap")  # type: ignore[arg-type]
+
+
+def test_seed_objective_is_degenerate() -> None:
+    """DESIGN.md section 6: minimizing Y0 under the chart constraint puts m on its upper bound."""
+    p = CounterweightProblem()
+    widths = p.bounds.upper - p.bounds.lower
+    res = gradient_projection(
+        p.objective,
+        [0.1, 0.0, 0.0],
+        jac=p.objective_gradient,
+        constraints=[p.chart_constraint(1.0)],
+        bounds=p.scipy_bounds(),
+        options={"weights": 1 / widths**2, "maxiter": 300, "ctol": 1e-4},
+    )
+    assert res.success
+    assert res.x[0] == pytest.approx(0.3, abs=1e-6)
+    assert p.chart_margin(res.x) >= 1.0 - 1e-4
+    # the mass-and-inertia objective is not degenerate: its optimum uses far less mass
+    q = CounterweightProblem(objective="mass-and-inertia")
+    res2 = gradient_projection(
+        q.objective,
+        [0.1, 0.0, 0.0],
+        jac=q.objective_gradient,
+        constraints=[q.chart_constraint(1.0)],
+        bounds=q.scipy_bounds(),
+        options={"weights": 1 / widths**2, "maxiter": 300, "ctol": 1e-4},
+    )
+    assert res2.success and res2.x[0] < 0.25 and q.chart_margin(res2.x) >= 1.0 - 1e-4
