@@ -15,7 +15,7 @@ import clearance_env  # noqa: F401  (registers the ids)
 from clearance_env.rigid import IntegratorOptions
 
 IDS = ["SliderCrankClearance-v0", "SliderCrankClearanceRefine-v0"]
-FIDELITIES = ["rigid", "flexible"]
+FIDELITIES = ["chart", "rigid", "flexible"]
 # the seed's Table 2 margin-1.4 design and the original mechanism, as actions on the default bounds
 MARGIN_14 = np.array([2 * 0.1605 / 0.3 - 1, -0.1177 / 0.2, -0.0542 / 0.1], dtype=np.float32)
 ORIGINAL = np.array([-1.0, 0.0, 0.0], dtype=np.float32)
@@ -233,3 +233,16 @@ def test_flexible_fidelity_measures_the_seed_finding() -> None:
     info = env.step(ORIGINAL)[4]
     assert info["fidelity"] == "flexible" and info["loss_events_per_rev"] == 0.0
     assert info["min_contact_force"] > 20.0
+
+
+def test_chart_fidelity_predicts_like_the_chart() -> None:
+    """Chart fidelity: loss term 1 when Haines' chart predicts a loss, the margin shortfall as F."""
+    env = gym.make("SliderCrankClearance-v0", fidelity="chart")
+    env.reset(seed=0)
+    lost = env.step(ORIGINAL)[4]
+    assert lost["contact_lost"] and lost["reward_loss"] == -1.0
+    assert lost["chart_shortfall"] == pytest.approx(-lost["physical_margin"]) and lost["physical_margin"] < 0
+    env.reset()
+    kept = env.step(MARGIN_14)[4]
+    assert not kept["contact_lost"] and kept["reward_loss"] == 0.0 and kept["reward_flight"] == 0.0
+    assert kept["chart_margin"] == pytest.approx(0.585, abs=0.01)
