@@ -11,7 +11,7 @@ B. All methods on the well-posed problem (objective J = Y0 + m l_ref^2, :mod:`cl
    (random search, Nelder-Mead, SB3 SAC / TD3 / PPO on the rigid-link environment) at the same budget of
    simulator calls; the finals judged by the same rigid and flexible simulations and the same reward.
 
-Writes ``comparison.md``, ``comparison.json`` and ``comparison.png`` into ``--out`` (default results/).
+Writes ``comparison_<budget>.md``, ``.json`` and ``.png`` into ``--out`` (default results/).
 Deterministic for a given ``--seed``.
 """
 
@@ -234,9 +234,13 @@ def _write(
     ]
     for item in report["B"]:
         lines.append(_row(item["method"], item["result"], item["judged"], "J_mass_and_inertia"))
-    lines += ["", "Figure: `comparison.png` (best reward against simulator calls; final designs).", ""]
-    (out_dir / "comparison.md").write_text("\n".join(lines))
-    (out_dir / "comparison.json").write_text(json.dumps(report, indent=1, default=float))
+    lines += [
+        "",
+        f"Figure: `comparison_{budget}.png` (best reward against simulator calls; final designs).",
+        "",
+    ]
+    (out_dir / f"comparison_{budget}.md").write_text("\n".join(lines))
+    (out_dir / f"comparison_{budget}.json").write_text(json.dumps(report, indent=1, default=float))
     from clearance_env.render import require_matplotlib
 
     plt = require_matplotlib()
@@ -265,7 +269,7 @@ def _write(
     ax2.set_ylabel("min contact force, rigid links [N] (0: contact lost)")
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out_dir / "comparison.png", dpi=110)
+    fig.savefig(out_dir / f"comparison_{budget}.png", dpi=110)
     plt.close(fig)
 
 
@@ -276,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     run(args.budget, args.out, args.seed)
-    print((args.out / "comparison.md").read_text())
+    print((args.out / f"comparison_{args.budget}.md").read_text())
     return 0
 
 
