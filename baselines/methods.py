@@ -281,7 +281,7 @@ def sb3_agent(
         "PPO": lambda: PPO(
             "MlpPolicy",
             env,
-            n_steps=max(16, min(128, n // 4)),
+            n_steps=16 * max(1, min(128, n // 4) // 16),
             batch_size=16,
             seed=seed,
             device="cpu",

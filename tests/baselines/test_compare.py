@@ -1,0 +1,37 @@
+"""The main job (``python -m baselines.compare --budget quick``) end to end: its robust claims."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from baselines.compare import run
+
+
+@pytest.mark.slow
+def test_quick_comparison(tmp_path) -> None:
+    report = run("quick", tmp_path, seed=0)
+    assert {p.name for p in tmp_path.iterdir()} >= {
+        "comparison_quick.md",
+        "comparison_quick.json",
+        "comparison_quick.png",
+    }
+    assert json.loads((tmp_path / "comparison_quick.json").read_text())["budget"] == "quick"
+    a = {(item["margin"], item["method"]): item for item in report["A"]}
+    for margin in (0.0, 1.0, 1.4):
+        for method in ("gradient projection (seed, chart)", "SLSQP (chart)"):
+            j = a[(margin, method)]["judged"]
+            assert j["chart_margin"] >= margin - 1e-3  # the chart constraint of eq. (33) holds
+        # DESIGN.md section 6: with the seed's objective the optimum sits on the mass bound (0.3 kg) at M=0
+    assert a[(0.0, "gradient projection (seed, chart)")]["judged"]["m"] == pytest.approx(0.3, abs=1e-4)
+    b = {item["method"]: item for item in report["B"]}
+    original = b["original mechanism (no counterweight)"]["judged"]
+    assert original["rigid_losses_per_rev"] == pytest.approx(5.0)
+    for item in report["B"]:
+        res, j = item["result"], item["judged"]
+        assert j["reward_rigid"] is not None and math.isfinite(j["reward_rigid"])
+        if res is not None and res["nfev_sim"]:
+            assert res["nfev_sim"] <= 120  # the budget
+            assert j["reward_rigid"] > original["reward_rigid"]  # every method beats doing nothing
