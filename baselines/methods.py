@@ -259,6 +259,8 @@ def sb3_agent(
 
     env = Track(env)
     n = int(budget)
+    # PPO collects whole rollouts: a divisor of the budget keeps it exact (one mini-batch per rollout)
+    rollout = max(d for d in range(1, max(2, n // 4) + 1) if n % d == 0)
     algos: dict[str, Callable[..., Any]] = {
         "SAC": lambda: SAC(
             "MlpPolicy",
@@ -281,8 +283,8 @@ def sb3_agent(
         "PPO": lambda: PPO(
             "MlpPolicy",
             env,
-            n_steps=16 * max(1, min(128, n // 4) // 16),
-            batch_size=16,
+            n_steps=rollout,
+            batch_size=rollout,
             seed=seed,
             device="cpu",
             verbose=0,
