@@ -222,7 +222,10 @@ def _write(
         lines.append("")
     lines += [
         "The seed's objective is degenerate (DESIGN.md section 6): a counterweight at the coupler's centre "
-        "of mass costs no Y0 and helps contact, so the optima sit on the mass bound (0.3 kg).",
+        "of mass costs no Y0 and helps contact, so the optima run into the box (the mass bound 0.3 kg, or "
+        "a at -0.2 m) and use far more balancing inertia than the seed's Table 2 designs, whose chart "
+        "margins (our chart) fall short of the seed's M = 1.0 / 1.4. The rewards in B count losses only: "
+        "the simulator-driven optima therefore sit at the edge of contact (min force near 0).",
         "",
         "## B. All methods, well-posed objective J = Y0 + m (l3/2)^2",
         "",
