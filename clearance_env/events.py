@@ -19,6 +19,7 @@ traces from other codes use :func:`statistics_from_trace` with the same definiti
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,6 +30,7 @@ from numpy.typing import NDArray
 __all__ = [
     "ContactStatistics",
     "SimulationResult",
+    "check_run_arguments",
     "new_accumulator",
     "push_force_sample",
     "record_interval",
@@ -229,6 +231,20 @@ def statistics_from_trace(
             max(f[i - 1], f[i]),
         )
     return ContactStatistics.from_log(acc, log_t, log_kind, omega, t_start, float(t[-1]))
+
+
+def check_run_arguments(revolutions: float, transient_revolutions: float, samples_per_revolution: int) -> int:
+    """Validate the run length of a simulation; returns the samples per revolution as an int."""
+    if not (math.isfinite(revolutions) and revolutions > 0):
+        raise ValueError(f"revolutions = {revolutions!r} must be finite and > 0")
+    if not (math.isfinite(transient_revolutions) and 0 <= transient_revolutions < revolutions):
+        raise ValueError(
+            f"transient_revolutions = {transient_revolutions!r} must lie in [0, revolutions={revolutions})"
+        )
+    n_per = int(samples_per_revolution)
+    if n_per != samples_per_revolution or n_per < 8:
+        raise ValueError(f"samples_per_revolution = {samples_per_revolution!r} must be an integer >= 8")
+    return n_per
 
 
 @dataclass(frozen=True)

@@ -75,6 +75,7 @@ from .events import (
     LOSS,
     ContactStatistics,
     SimulationResult,
+    check_run_arguments,
     new_accumulator,
     push_force_sample,
     record_interval,
@@ -863,15 +864,7 @@ def simulate_flexible(
     mesh, damping, ``clearance=False`` for an ideal joint). ``extras`` holds ``midspan_deflection`` [m]
     (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model.
     """
-    if not (math.isfinite(revolutions) and revolutions > 0):
-        raise ValueError(f"revolutions = {revolutions!r} must be finite and > 0")
-    if not (math.isfinite(transient_revolutions) and 0 <= transient_revolutions < revolutions):
-        raise ValueError(
-            f"transient_revolutions = {transient_revolutions!r} must lie in [0, revolutions={revolutions})"
-        )
-    n_per = int(samples_per_revolution)
-    if n_per != samples_per_revolution or n_per < 8:
-        raise ValueError(f"samples_per_revolution = {samples_per_revolution!r} must be an integer >= 8")
+    n_per = check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
     options = options or FlexibleOptions()
     links = links or FlexibleLinks()
     model = build_flexible_model(scenario, links)

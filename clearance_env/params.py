@@ -17,9 +17,10 @@ Conventions
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
+
+from ._validate import require_finite, require_nonnegative, require_positive
 
 __all__ = [
     "CONTACT_LAWS",
@@ -39,27 +40,15 @@ ContactLaw = Literal["kv", "kv-eq32", "ln"]
 
 
 def _require_finite(owner: str, name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} = {value!r} is not a number; it must be a finite float") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} = {value!r} is not finite; allowed range is a finite real number")
-    return v
+    return require_finite(f"{owner}.{name}", value)
 
 
 def _require_positive(owner: str, name: str, value: float) -> float:
-    v = _require_finite(owner, name, value)
-    if v <= 0.0:
-        raise ValueError(f"{owner}.{name} = {value!r} must be > 0 (allowed range: (0, inf))")
-    return v
+    return require_positive(f"{owner}.{name}", value)
 
 
 def _require_nonnegative(owner: str, name: str, value: float) -> float:
-    v = _require_finite(owner, name, value)
-    if v < 0.0:
-        raise ValueError(f"{owner}.{name} = {value!r} must be >= 0 (allowed range: [0, inf))")
-    return v
+    return require_nonnegative(f"{owner}.{name}", value)
 
 
 def _set(obj: object, name: str, value: object) -> None:

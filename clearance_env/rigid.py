@@ -47,6 +47,7 @@ from .events import (
     LOSS,
     ContactStatistics,
     SimulationResult,
+    check_run_arguments,
     new_accumulator,
     push_force_sample,
     record_interval,
@@ -389,15 +390,7 @@ def simulate_rigid(
     options : integrator settings.
     effective_mass : m_eff [kg] of the default Kelvin-Voigt damping; None gives the cycle mean of M0.
     """
-    if not (math.isfinite(revolutions) and revolutions > 0):
-        raise ValueError(f"revolutions = {revolutions!r} must be finite and > 0")
-    if not (math.isfinite(transient_revolutions) and 0 <= transient_revolutions < revolutions):
-        raise ValueError(
-            f"transient_revolutions = {transient_revolutions!r} must lie in [0, revolutions={revolutions})"
-        )
-    n_per = int(samples_per_revolution)
-    if n_per != samples_per_revolution or n_per < 8:
-        raise ValueError(f"samples_per_revolution = {samples_per_revolution!r} must be an integer >= 8")
+    n_per = check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
     options = options or IntegratorOptions()
     m_eff = cycle_mean_inertia(scenario) if effective_mass is None else float(effective_mass)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff)

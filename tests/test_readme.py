@@ -23,7 +23,7 @@ def _python_blocks() -> list[str]:
 
 def test_readme_physics_example_runs_and_says_what_it_prints(capsys) -> None:
     code = _python_blocks()[0]
-    exec(compile(code, "README.md", "exec"), {})  # noqa: S102
+    exec(compile(code, "README.md", "exec"), {})
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "flypast 299.5 deg: h1=3.273 h2=-176.7 h3=0.463, chart margin +0.585"
     assert lines[1].startswith("5.0 (308.9") and lines[2] == "False"

@@ -232,6 +232,19 @@ class _ClearanceDesignEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last = ev
         return reward, info, float(loss), float(flight)
 
+    def _on_reset(self) -> None:
+        """Per-environment state to clear at reset (nothing by default)."""
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._conditions = self._draw_conditions()
+        self._scenario = self._scenario_for(self._conditions)
+        self._last = None
+        self._on_reset()
+        return self._obs(), {"conditions": dict(self._conditions)}  # type: ignore[attr-defined]
+
     # -- rendering ------------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -342,15 +355,6 @@ class SliderCrankClearanceEnv(_ClearanceDesignEnv):
     def _obs(self) -> np.ndarray:
         return self._condition_features().astype(np.float32)
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        self._conditions = self._draw_conditions()
-        self._scenario = self._scenario_for(self._conditions)
-        self._last = None
-        return self._obs(), {"conditions": dict(self._conditions)}
-
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         reward, info, _, _ = self._trial(action)
         return self._obs(), reward, True, False, info
@@ -400,20 +404,13 @@ class SliderCrankClearanceRefineEnv(_ClearanceDesignEnv):
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(10,), dtype=np.float32)
         self._memory = np.zeros(7)
 
+    def _on_reset(self) -> None:
+        self._memory = np.zeros(7)
+
     def _obs(self) -> np.ndarray:
         return np.clip(np.concatenate([self._condition_features(), self._memory]), -1.0, 1.0).astype(
             np.float32
         )
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        self._conditions = self._draw_conditions()
-        self._scenario = self._scenario_for(self._conditions)
-        self._memory = np.zeros(7)
-        self._last = None
-        return self._obs(), {"conditions": dict(self._conditions)}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         reward, info, loss, flight = self._trial(action)

@@ -147,6 +147,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import require_finite, require_nonnegative, require_positive
+
 __all__ = [
     "DOFS_PER_ELEMENT",
     "DOF_NAMES",
@@ -207,27 +209,15 @@ def _dof_scale(length: ArrayLike) -> FloatArray:
 
 
 def _finite(owner: str, name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} = {value!r} is not a number; it must be a finite float") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} = {value!r} is not finite; allowed range is a finite real number")
-    return v
+    return require_finite(f"{owner}.{name}", value)
 
 
 def _positive(owner: str, name: str, value: float) -> float:
-    v = _finite(owner, name, value)
-    if v <= 0.0:
-        raise ValueError(f"{owner}.{name} = {value!r} must be > 0 (allowed range: (0, inf))")
-    return v
+    return require_positive(f"{owner}.{name}", value)
 
 
 def _nonnegative(owner: str, name: str, value: float) -> float:
-    v = _finite(owner, name, value)
-    if v < 0.0:
-        raise ValueError(f"{owner}.{name} = {value!r} must be >= 0 (allowed range: [0, inf))")
-    return v
+    return require_nonnegative(f"{owner}.{name}", value)
 
 
 @dataclass(frozen=True)

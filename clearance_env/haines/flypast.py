@@ -62,6 +62,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import require_finite as _require_finite
+
 __all__ = [
     "FlypastRun",
     "FlypastSettings",
@@ -92,16 +94,6 @@ def _dop853_tableau() -> tuple[NDArray[np.float64], ...]:
 
 _FD_STEP = 1e-2
 """Central-difference step in tau for the quasi-static start (the manifold varies on the scale |tau|)."""
-
-
-def _require_finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number; it must be a finite float") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} = {value!r} is not finite; it must be a finite float")
-    return v
 
 
 def _check_h(h1: float | None, h2: float, h3: float) -> tuple[float | None, float, float]:
