@@ -37,6 +37,7 @@ __all__ = [
     "record_transition",
     "reset_force_samples",
     "statistics_from_trace",
+    "status_message",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -231,6 +232,20 @@ def statistics_from_trace(
             max(f[i - 1], f[i]),
         )
     return ContactStatistics.from_log(acc, log_t, log_kind, omega, t_start, float(t[-1]))
+
+
+_STATUS_MESSAGES = {
+    0: "The solver successfully reached the end of the integration interval.",
+    1: "Accepted-step budget ({options}.max_steps) exhausted.",
+    2: "Step size underflow: the solution could not be advanced.",
+    3: "Non-finite state or error estimate.",
+    4: "Transition log full ({options}.max_events): chattering contact.",
+}
+
+
+def status_message(status: int, options_name: str) -> str:
+    """The message of a compiled integrator's status code (0 success; 1-4 failures)."""
+    return _STATUS_MESSAGES[int(status)].format(options=options_name)
 
 
 def check_run_arguments(revolutions: float, transient_revolutions: float, samples_per_revolution: int) -> int:

@@ -82,6 +82,7 @@ from .events import (
     record_transition,
     reset_force_samples,
     statistics_from_trace,
+    status_message,
 )
 from .fem.assembly import link_matrices, natural_frequencies
 from .fem.element import BeamElement, point_mass_matrices
@@ -839,15 +840,6 @@ def _integrate_flexible(
     return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done
 
 
-_STATUS_MESSAGES = {
-    0: "The solver successfully reached the end of the integration interval.",
-    1: "Accepted-step budget (FlexibleOptions.max_steps) exhausted.",
-    2: "Step size underflow: the solution could not be advanced.",
-    3: "Non-finite state or error estimate.",
-    4: "Transition log full (FlexibleOptions.max_events): chattering contact.",
-}
-
-
 def simulate_flexible(
     scenario: Scenario,
     *,
@@ -923,7 +915,7 @@ def simulate_flexible(
     return SimulationResult(
         model="flexible",
         status=0 if status == 0 else -1,
-        message=_STATUS_MESSAGES[int(status)],
+        message=status_message(status, "FlexibleOptions"),
         nfev=int(nsol),
         nsteps=int(nacc),
         nrejected=int(nrej),

@@ -53,6 +53,7 @@ from .events import (
     record_interval,
     record_transition,
     reset_force_samples,
+    status_message,
 )
 from .nominal import (
     PointMotion,
@@ -356,15 +357,6 @@ def _integrate(pm, cp, t0, t1, h0, rtol, atol, max_step, t_start, t_out, max_ste
     return status, t, y, nfev, nacc, nrej, out_y, out_f, out_mode, acc, v_imp, active
 
 
-_STATUS_MESSAGES = {
-    0: "The solver successfully reached the end of the integration interval.",
-    1: "Accepted-step budget (IntegratorOptions.max_steps) exhausted.",
-    2: "Step size underflow: the solution could not be advanced.",
-    3: "Non-finite state or error estimate.",
-    4: "Transition log full (IntegratorOptions.max_events): chattering contact.",
-}
-
-
 def _mechanism_array(scenario: Scenario) -> np.ndarray:
     body = coupler_body(scenario.mechanism, scenario.counterweight)
     return np.array([scenario.mechanism.crank_length, scenario.omega, *body.as_tuple()])
@@ -438,7 +430,7 @@ def simulate_rigid(
         scenario,
         "rigid",
         status,
-        _STATUS_MESSAGES[status],
+        status_message(status, "IntegratorOptions"),
         nfev,
         nacc,
         nrej,
