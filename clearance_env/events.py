@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "ContactStatistics",
+    "RunGrid",
     "SimulationResult",
     "check_run_arguments",
     "new_accumulator",
@@ -36,6 +37,7 @@ __all__ = [
     "record_interval",
     "record_transition",
     "reset_force_samples",
+    "run_grid",
     "statistics_from_trace",
     "status_message",
 ]
@@ -260,6 +262,43 @@ def check_run_arguments(revolutions: float, transient_revolutions: float, sample
     if n_per != samples_per_revolution or n_per < 8:
         raise ValueError(f"samples_per_revolution = {samples_per_revolution!r} must be an integer >= 8")
     return n_per
+
+
+@dataclass(frozen=True)
+class RunGrid:
+    """Times of one simulation run and the buffers of its transition log."""
+
+    period: float
+    """One crank revolution [s]."""
+    t_end: float
+    """End of the run [s]."""
+    t_start: float
+    """Start of the steady window (statistics) [s]."""
+    t_out: FloatArray
+    """Uniform output times [s]."""
+    log_t: FloatArray
+    log_kind: NDArray[np.int64]
+
+
+def run_grid(
+    omega: float,
+    revolutions: float,
+    transient_revolutions: float,
+    samples_per_revolution: int,
+    max_events: int,
+) -> RunGrid:
+    """Validate the run length (:func:`check_run_arguments`) and lay out its times and event log."""
+    n_per = check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
+    period = 2.0 * np.pi / omega
+    t_end = revolutions * period
+    return RunGrid(
+        period=period,
+        t_end=t_end,
+        t_start=transient_revolutions * period,
+        t_out=np.linspace(0.0, t_end, round(revolutions * n_per) + 1),
+        log_t=np.empty(int(max_events)),
+        log_kind=np.empty(int(max_events), dtype=np.int64),
+    )
 
 
 @dataclass(frozen=True)

@@ -75,12 +75,12 @@ from .events import (
     LOSS,
     ContactStatistics,
     SimulationResult,
-    check_run_arguments,
     new_accumulator,
     push_force_sample,
     record_interval,
     record_transition,
     reset_force_samples,
+    run_grid,
     statistics_from_trace,
     status_message,
 )
@@ -856,20 +856,17 @@ def simulate_flexible(
     mesh, damping, ``clearance=False`` for an ideal joint). ``extras`` holds ``midspan_deflection`` [m]
     (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model.
     """
-    n_per = check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
     options = options or FlexibleOptions()
+    grid = run_grid(
+        scenario.omega, revolutions, transient_revolutions, samples_per_revolution, options.max_events
+    )
     links = links or FlexibleLinks()
     model = build_flexible_model(scenario, links)
     m_eff = cycle_mean_inertia(scenario) if effective_mass is None else float(effective_mass)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff)
     omega = scenario.omega
-    period = 2.0 * np.pi / omega
-    t1 = revolutions * period
-    t_start = transient_revolutions * period
-    n_out = round(revolutions * n_per) + 1
-    t_out = np.linspace(0.0, t1, n_out)
-    log_t = np.empty(int(options.max_events))
-    log_kind = np.empty(int(options.max_events), dtype=np.int64)
+    period, t1, t_start = grid.period, grid.t_end, grid.t_start
+    t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind
     mech = scenario.mechanism
     kin = np.array([mech.crank_length, omega, mech.coupler_length, mech.offset])
     wall = time.perf_counter()

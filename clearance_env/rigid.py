@@ -47,12 +47,12 @@ from .events import (
     LOSS,
     ContactStatistics,
     SimulationResult,
-    check_run_arguments,
     new_accumulator,
     push_force_sample,
     record_interval,
     record_transition,
     reset_force_samples,
+    run_grid,
     status_message,
 )
 from .nominal import (
@@ -382,14 +382,15 @@ def simulate_rigid(
     options : integrator settings.
     effective_mass : m_eff [kg] of the default Kelvin-Voigt damping; None gives the cycle mean of M0.
     """
-    n_per = check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
     options = options or IntegratorOptions()
+    grid = run_grid(
+        scenario.omega, revolutions, transient_revolutions, samples_per_revolution, options.max_events
+    )
     m_eff = cycle_mean_inertia(scenario) if effective_mass is None else float(effective_mass)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff)
     omega = scenario.omega
-    period = 2.0 * np.pi / omega
-    t1 = revolutions * period
-    t_start = transient_revolutions * period
+    period, t1, t_start = grid.period, grid.t_end, grid.t_start
+    t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind
     e = scenario.clearance
     if contact.law == "ln":
         k_lin = contact.stiffness * (0.1 * e) ** (contact.exponent - 1.0)
@@ -399,10 +400,6 @@ def simulate_rigid(
     atol = np.array(
         [options.rtol * e, options.rtol * e, options.rtol * e * w_contact, options.rtol * e * w_contact]
     )
-    n_out = round(revolutions * n_per) + 1
-    t_out = np.linspace(0.0, t1, n_out)
-    log_t = np.empty(int(options.max_events))
-    log_kind = np.empty(int(options.max_events), dtype=np.int64)
     pm = _mechanism_array(scenario)
     cp = contact.as_array()
     wall = time.perf_counter()
@@ -422,7 +419,7 @@ def simulate_rigid(
         log_kind,
     )
     wall = time.perf_counter() - wall
-    n_done = int(np.searchsorted(t_out, t_reached, side="right")) if status else n_out
+    n_done = int(np.searchsorted(t_out, t_reached, side="right")) if status else t_out.size
     t = t_out[:n_done]
     stats = ContactStatistics.from_log(acc, log_t, log_kind, omega, t_start, min(t_reached, t1))
     n_log = int(acc[6])
