@@ -127,14 +127,21 @@ def _save(fig: Any, path: str | Path, fmt: str | None = None) -> Path:
 
 def design_frame(scenario: Scenario, result: SimulationResult | None = None) -> np.ndarray:
     """RGB image ``(H, W, 3)`` uint8: the mechanism at its critical flypast with the counterweight, and the
-    contact force over the last simulated revolution beside the nominal bearing force."""
-    plt = require_matplotlib()
+    contact force over the last simulated revolution beside the nominal bearing force.
+
+    Drawn on its own Agg canvas, without pyplot, so that drawing a frame never switches the process's
+    backend (the ``"human"`` render mode shows the frames through pyplot's interactive backend)."""
+    require_matplotlib(interactive=True)  # the import check only: the backend is left alone
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     from .nominal import nominal_analysis
 
     ha = haines_parameters(scenario)
     fp = ha.critical_flypast
     na = nominal_analysis(scenario, np.array([fp.crank_angle]))
-    fig = plt.figure(figsize=(8, 3.6), dpi=80)
+    fig = Figure(figsize=(8, 3.6), dpi=80)
+    FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 2, 1)
     o = np.zeros(2)
     a = na.crank_pin.position[0]
@@ -178,17 +185,45 @@ def design_frame(scenario: Scenario, result: SimulationResult | None = None) -> 
     ax2.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.canvas.draw()
-    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    plt.close(fig)
-    return frame
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
 
 _WINDOW: dict[str, Any] = {}
 
 
+def _non_interactive_backend() -> str | None:
+    """The name of matplotlib's backend if it cannot open a window (e.g. ``agg`` without a display), else None."""
+    import matplotlib
+
+    backend = str(matplotlib.get_backend()).lower()
+    try:
+        from matplotlib.backends import BackendFilter, backend_registry
+
+        batch = backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
+    except ImportError:  # matplotlib < 3.9
+        from matplotlib import rcsetup
+
+        batch = rcsetup.non_interactive_bk
+    return backend if backend in {b.lower() for b in batch} else None
+
+
 def show_frame(frame: np.ndarray) -> None:
-    """Show a frame in a window (render mode ``"human"``)."""
+    """Show a frame in a window (render mode ``"human"``); warns once, naming the backend, if none can open."""
     plt = require_matplotlib(interactive=True)
+    backend = _non_interactive_backend()
+    if backend is not None:
+        if not _WINDOW.get("warned"):
+            import warnings
+
+            warnings.warn(
+                f"render_mode='human': matplotlib's backend {backend!r} is non-interactive (no display?), so "
+                "no window is shown; use render_mode='rgb_array', or set MPLBACKEND to an interactive backend "
+                "(e.g. TkAgg, QtAgg) on a machine with a display",
+                UserWarning,
+                stacklevel=2,
+            )
+            _WINDOW["warned"] = True
+        return
     if "image" not in _WINDOW:
         fig, ax = plt.subplots()
         ax.axis("off")
@@ -202,6 +237,7 @@ def show_frame(frame: np.ndarray) -> None:
 
 
 def close_window() -> None:
+    _WINDOW.pop("warned", None)
     if "fig" in _WINDOW:
         plt = require_matplotlib(interactive=True)
         plt.close(_WINDOW.pop("fig"))

@@ -99,7 +99,21 @@ def contact_scenario(args: argparse.Namespace) -> Scenario:
     sc = sc.with_contact(**changes) if changes else sc
     if args.pin_radius is not None:
         sc = sc.with_pin_radius(args.pin_radius)
+    _refuse_unused_contact_options(args, sc.joint.contact.law)
     return sc
+
+
+def _refuse_unused_contact_options(args: argparse.Namespace, law: str) -> None:
+    """CliError for a contact-law option that ``law`` has no parameter for (it would be silently ignored)."""
+    from ..contact import CONTACT_LAWS as LAW_TABLE
+
+    entry = LAW_TABLE[law]
+    if args.damping_ratio is not None and not entry.damping_from_ratio:
+        users = ", ".join(n for n, t in LAW_TABLE.items() if t.damping_from_ratio)
+        raise CliError(
+            f"--damping-ratio does not apply to --contact {law} ({entry.title}: no damping ratio); it applies "
+            f"to --contact {users}"
+        )
 
 
 def _settings_fields(sim: Simulator) -> list[Any]:

@@ -59,9 +59,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--law", choices=("kv", "ln", "kv-eq32"), help="compliant: the contact law (default kv)")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=run_threshold)
-    q = cmds.add_parser("plot", help="draw the chart (polar: radius h1, angle h2, one contour per h3)")
+    q = cmds.add_parser(
+        "plot",
+        help="draw the chart (polar: radius h1, angle h2, one contour per h3)",
+        description="Draw the rigid chart, or with --chart of a compliant chart (`chart build --compliant`) its "
+        "layer at --pi and --zeta.",
+    )
     q.add_argument("path", type=Path, metavar="PATH.png", help="output image (.png, .pdf or .svg)")
-    q.add_argument("--chart", type=Path, metavar="NPZ", help="chart file (default: the shipped one)")
+    q.add_argument("--chart", type=Path, metavar="NPZ", help="chart file (default: the shipped rigid one)")
+    q.add_argument(
+        "--pi", type=float, metavar="P", help="compliant chart: Pi of the layer (>= 2; inf: rigid)"
+    )
+    q.add_argument("--zeta", type=float, metavar="Z", help="compliant chart: zeta of the layer (in [0, 0.3])")
+    q.add_argument(
+        "--compliant-surface",
+        choices=("conservative", "raw"),
+        default="conservative",
+        help="compliant chart: its conservative surface (default) or the raw interpolant",
+    )
     q.set_defaults(func=run_plot)
     _register_validity(cmds)
 
@@ -120,6 +135,23 @@ def run_validity(args: argparse.Namespace) -> int:
         raise CliError(f"--workers = {args.workers} must lie in [1, 1024]")
     if not 1 <= args.designs <= 1_000_000:
         raise CliError(f"--designs = {args.designs} must lie in [1, 1000000]")
+    from ..simulation.grid import MAX_REVOLUTIONS, check_run_arguments
+
+    try:
+        check_run_arguments(args.revolutions, 1.0, 8)
+    except ValueError:
+        raise CliError(
+            f"--revolutions {args.revolutions}: must be a number in [2, {MAX_REVOLUTIONS:g}] (the first "
+            "revolution is discarded, the rest is the steady window)"
+        ) from None
+    for flag, values in (
+        ("--stiffness", args.stiffness),
+        ("--friction", [args.friction]),
+        ("--pin-radius", [args.pin_radius]),
+    ):
+        bad = [v for v in values if not math.isfinite(v)]
+        if bad:
+            raise CliError(f"{flag} {bad[0]}: must be a finite number")
     opts = sweep_options(args)
     opts["checkpoint"] = opts.pop("out")
     from ..render import require_matplotlib
@@ -283,6 +315,13 @@ def run_plot(args: argparse.Namespace) -> int:
     from ..haines.surface import threshold_surface
     from ..params import REFERENCE_DESIGNS, preset
 
+    if args.chart is not None and _is_compliant_chart(args.chart):
+        return _plot_compliant(args, plt)
+    if args.pi is not None or args.zeta is not None or args.compliant_surface != "conservative":
+        raise CliError(
+            "--pi, --zeta and --compliant-surface apply to a compliant chart (--chart FILE written by "
+            "`chart build --compliant`)"
+        )
     chart = load_chart(args.chart)
     surface = threshold_surface(chart)
     theta = np.radians(np.append(chart.h2, chart.h2[0] + 360.0))
@@ -317,6 +356,64 @@ def run_plot(args: argparse.Namespace) -> int:
         "Haines' design chart from the flypast equation: contours h1*(h2) of constant h3\n"
         "(contact lost inside a contour). Reference designs at their critical flypasts; dashed: the\n"
         "chart's conservative contour at each design's own h3 (x: loss predicted, o: contact kept)",
+        fontsize=9,
+    )
+    ax.legend(loc="center left", bbox_to_anchor=(1.08, 0.5), fontsize=7)
+    fig.tight_layout()
+    with atomic_output(args.path) as tmp:
+        fig.savefig(tmp, dpi=150, format=args.path.suffix.lstrip(".").lower())
+    plt.close(fig)
+    print(f"wrote {args.path}", file=sys.stderr)
+    return 0
+
+
+def _is_compliant_chart(path: Path) -> bool:
+    """True when ``path`` is an .npz archive with the compliant chart's arrays (no pickle is ever loaded)."""
+    import zipfile
+
+    import numpy as np
+
+    if not (path.is_file() and zipfile.is_zipfile(path)):
+        return False
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {"pi", "zeta", "h1_rigid"} <= set(z.files)
+    except (OSError, ValueError):
+        return False
+
+
+def _plot_compliant(args: argparse.Namespace, plt: Any) -> int:
+    """One (Pi, zeta) layer of a compliant chart: contours h1*(h2) at its h3 nodes."""
+    import numpy as np
+
+    from ..haines.compliant_chart import compliant_surface, load_compliant_chart
+
+    chart = load_compliant_chart(args.chart)
+    lo_z, hi_z = float(chart.zeta[0]), float(chart.zeta[-1])
+    if args.pi is None or args.zeta is None:
+        raise CliError(
+            f"{args.chart} is a compliant chart: give the layer to draw, --pi P (>= {chart.pi[0]:g}; inf: the "
+            f"rigid limit) and --zeta Z (in [{lo_z:g}, {hi_z:g}])"
+        )
+    if not (args.pi >= chart.pi[0]):  # NaN fails too
+        raise CliError(f"--pi {args.pi}: must be >= {chart.pi[0]:g} (the smallest tabulated Pi; inf allowed)")
+    if not (lo_z <= args.zeta <= hi_z):
+        raise CliError(f"--zeta {args.zeta}: must lie in [{lo_z:g}, {hi_z:g}] (the tabulated range)")
+    surface = compliant_surface(chart, conservative=args.compliant_surface == "conservative")
+    h2 = np.linspace(-180.0, 180.0, 721)
+    fig = plt.figure(figsize=(8.5, 7.0))
+    ax = fig.add_subplot(projection="polar")
+    cmap = plt.get_cmap("viridis")
+    rmax = 0.0
+    for h3 in chart.h3:
+        r = surface.h1_threshold(float(h3), h2, args.pi, args.zeta)
+        rmax = max(rmax, float(np.nanmax(r)))
+        ax.plot(np.radians(h2), r, color=cmap(h3 / chart.h3[-1]), lw=1.1, label=f"h3 = {h3:.3f}")
+    ax.set_rlim(0.0, rmax * 1.1)
+    ax.set_xlabel("angle: h2 [deg]; radius: h1", fontsize=8)
+    ax.set_title(
+        f"Compliant chart (Kelvin-Voigt), Pi = {args.pi:g}, zeta = {args.zeta:g}, {args.compliant_surface} "
+        "surface:\ncontours h1*(h2) of constant h3 (contact lost inside a contour)",
         fontsize=9,
     )
     ax.legend(loc="center left", bbox_to_anchor=(1.08, 0.5), fontsize=7)

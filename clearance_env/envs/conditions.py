@@ -38,8 +38,10 @@ __all__ = [
     "HELD_OUT_CONDITIONS",
     "OBS_LIMIT",
     "ConditionSpace",
+    "RESET_OPTIONS",
     "apply_conditions",
     "reference_conditions",
+    "reset_conditions",
 ]
 
 CONDITIONS = ("omega", "clearance", "stiffness", "length_scale", "mass_scale")
@@ -70,6 +72,29 @@ HELD_OUT_CONDITIONS: tuple[dict[str, float], ...] = tuple(
     ]
 )
 """The held-out condition set: 16 inside the contextual envelope, then 6 outside it (extrapolation)."""
+
+
+RESET_OPTIONS = ("conditions",)
+"""The keys ``reset(options=...)`` of the design environments accepts."""
+
+
+def reset_conditions(options: Mapping[str, object] | None) -> Mapping[str, float] | None:
+    """The ``conditions`` of ``reset(options=...)``; ValueError for an unknown key or a non-mapping value.
+
+    An unknown key (e.g. the typo ``"condition"``) is refused rather than ignored: ignoring it would run the
+    episode at drawn conditions while the caller believes it set them.
+    """
+    if options is None:
+        return None
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options = {options!r} must be a dict (allowed keys: {RESET_OPTIONS})")
+    unknown = [k for k in options if k not in RESET_OPTIONS]
+    if unknown:
+        raise ValueError(f"reset options: unknown key {unknown[0]!r}; allowed keys: {RESET_OPTIONS}")
+    given = options.get("conditions")
+    if given is not None and not isinstance(given, Mapping):
+        raise ValueError(f"options['conditions'] = {given!r} must be a mapping of condition values")
+    return given  # type: ignore[return-value]
 
 
 def reference_conditions(scenario: Scenario) -> dict[str, float]:

@@ -17,7 +17,14 @@ from gymnasium import spaces
 from ..design import DesignBounds, DesignEvaluation
 from ..params import Scenario
 from ..rewards import RewardWeights
-from .conditions import CONDITIONS, CONTEXTUAL_ENVELOPE, OBS_LIMIT, ConditionSpace, apply_conditions
+from .conditions import (
+    CONDITIONS,
+    CONTEXTUAL_ENVELOPE,
+    OBS_LIMIT,
+    ConditionSpace,
+    apply_conditions,
+    reset_conditions,
+)
 from .trials import DesignTrials, resolve_scenario
 
 __all__ = ["SliderCrankClearanceContextualEnv", "SliderCrankClearanceEnv", "SliderCrankClearanceRefineEnv"]
@@ -99,11 +106,9 @@ class _ClearanceDesignEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        given = reset_conditions(options)  # refused before any state changes
         super().reset(seed=seed)
         drawn = self.conditions_space.sample(self.np_random)
-        given = (options or {}).get("conditions")
-        if given is not None and not isinstance(given, Mapping):
-            raise ValueError(f"options['conditions'] = {given!r} must be a mapping of condition values")
         self._conditions = self.conditions_space.override(drawn, given)
         self._scenario = apply_conditions(self.base_scenario, self._conditions)
         self._last = None
@@ -203,7 +208,8 @@ class SliderCrankClearanceEnv(_ClearanceDesignEnv):
     ## Starting State
     ``reset`` draws the operating conditions listed in ``randomize`` from ``self.np_random`` (one uniform number
     per condition of the table); ``reset(options={"conditions": {"omega": 95.0, "clearance": 6e-5}})`` sets any
-    of them explicitly. The simulated mechanism always starts with the journal centred on the pin at the nominal
+    of them explicitly; any other key of ``options`` raises ``ValueError`` (naming it and the allowed keys). The
+    simulated mechanism always starts with the journal centred on the pin at the nominal
     velocities; the first simulated revolution is discarded.
 
     ## Episode End

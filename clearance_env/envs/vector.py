@@ -24,7 +24,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .conditions import apply_conditions
+from .conditions import apply_conditions, reset_conditions
 from .slider_crank import SliderCrankClearanceContextualEnv, SliderCrankClearanceEnv
 
 __all__ = ["SliderCrankClearanceVectorEnv", "make_contextual_vector_env", "make_vector_env"]
@@ -82,6 +82,7 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every sub-environment; ``seed`` an int (sub-env i gets ``seed + i``) or one seed per sub-env."""
+        given = reset_conditions(options)  # refused before any state changes
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int | np.integer):
@@ -93,9 +94,6 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
         for i, s in enumerate(seeds):
             if s is not None:
                 self._rngs[i] = seeding.np_random(s)[0]
-        given = (options or {}).get("conditions")
-        if given is not None and not isinstance(given, Mapping):
-            raise ValueError(f"options['conditions'] = {given!r} must be a mapping of condition values")
         infos: dict[str, Any] = {}
         for i in range(self.num_envs):
             infos = self._add_info(infos, self._draw(i, given), i)

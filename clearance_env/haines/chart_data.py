@@ -132,8 +132,14 @@ class ChartData:
     def load(cls, path: str | os.PathLike[str]) -> ChartData:
         """Read a chart file, checking its structure, checksum and values (ValueError naming the file)."""
         p = Path(path)
+        if p.is_file() and not zipfile.is_zipfile(p):
+            raise ValueError(
+                f"{p}: not a chart file (a chart is the .npz archive `clearance-env chart build` writes)"
+            )
         try:
             with np.load(p, allow_pickle=False) as z:
+                if {"pi", "zeta", "h1_rigid"} <= set(z.files):
+                    raise _CompliantChartGiven
                 missing = sorted({*_ARRAYS, "metadata"} - set(z.files))
                 if missing:
                     raise ValueError(f"missing entries {missing}")
@@ -141,6 +147,12 @@ class ChartData:
                 data = {name: np.asarray(z[name]) for name in _ARRAYS}
         except FileNotFoundError:
             raise
+        except _CompliantChartGiven:
+            raise ValueError(
+                f"{p} is a compliant chart (h1*(h3, h2; Pi, zeta) of Kelvin-Voigt contact), not the rigid chart; "
+                "read it with clearance_env.haines.compliant_chart.load_compliant_chart, or draw one of its "
+                "(Pi, zeta) layers with `clearance-env chart plot --chart FILE --pi P --zeta Z`"
+            ) from None
         except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
             raise ValueError(
                 f"chart file {p} is unreadable or corrupt ({type(exc).__name__}: {exc})"
@@ -182,6 +194,10 @@ class ChartData:
 def shipped_chart_path() -> Path:
     """Path of the chart shipped with the package."""
     return Path(str(resources.files("clearance_env").joinpath(*_CHART_FILE)))
+
+
+class _CompliantChartGiven(Exception):
+    """Raised inside :meth:`ChartData.load` when the file is a compliant chart."""
 
 
 def load_chart(path: str | os.PathLike[str] | None = None) -> ChartData:
