@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
+from collections.abc import Sequence
 from dataclasses import fields
 from typing import Any, NoReturn
 
@@ -18,9 +20,26 @@ class CliError(Exception):
 
 
 class CliParser(argparse.ArgumentParser):
-    """ArgumentParser that reports usage errors as a single line (exit status 2)."""
+    """ArgumentParser that reports usage errors as a single line (exit status 2).
+
+    A value that starts with ``-`` (``--design -0.1,0,0``) reads as an option to argparse, which then reports
+    "expected one argument"; the message adds how to pass it (``--design=-0.1,0,0``).
+    """
+
+    _argv: Sequence[str] = ()
+
+    def parse_known_args(self, args: Sequence[str] | None = None, namespace: Any = None) -> Any:  # type: ignore[override]
+        CliParser._argv = tuple(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str) -> NoReturn:
+        match = re.fullmatch(r"argument ([-\w]+)(?:/[-\w]+)*: expected one argument", message)
+        if match:
+            flag = match.group(1)
+            argv = list(CliParser._argv)
+            after = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == flag]
+            if after and after[0].startswith("-"):
+                message += f" (a value starting with '-' must be attached with '=': {flag}={after[0]})"
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         raise SystemExit(2)
 
