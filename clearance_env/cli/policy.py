@@ -2,13 +2,16 @@
 
 A policy trained on ``SliderCrankClearanceContextual-v0`` (e.g. ``results/policies/sac_contextual.zip`` from
 ``python -m baselines.compare --budget full``) maps the observed conditions to a counterweight in one forward pass.
-The conditions not given are those of the reference scenario. With ``--evaluate`` the design is also simulated
-(rigid links) and scored by the environment's reward.
+The conditions not given are those of the reference scenario (100 rad/s, 5e-5 m, 1e8 N/m). A condition outside the
+policy's training envelope (its sidecar JSON) gives a warning on stderr (the design is an extrapolation); one beyond
+what the policy observes (its normalized observation clipped: every such value would give the same design) is
+refused. With ``--evaluate`` the design is also simulated (rigid links) and scored by the environment's reward.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ._common import CliError, print_json
@@ -56,7 +59,13 @@ def run(args: argparse.Namespace) -> int:
         for k, v in (("omega", args.omega), ("clearance", args.clearance), ("stiffness", args.stiffness))
         if v is not None
     }
-    data = policy_design(model, meta, given, evaluate=args.evaluate) | {"policy": str(args.policy)}
+    try:
+        data = policy_design(model, meta, given, evaluate=args.evaluate) | {"policy": str(args.policy)}
+    except ValueError as exc:
+        named = next((k for k in given if str(exc).startswith(f"{k} = ")), None)
+        raise CliError(str(exc) if named is None else f"--{named}: {exc}") from None
+    for warning in data["warnings"]:
+        print(f"clearance-env policy: warning: {warning}", file=sys.stderr)
     if args.json:
         print_json(data)
     else:

@@ -16,6 +16,7 @@ VecEnvs do, so SAC, TD3 and PPO see the same data as with ``DummyVecEnv``.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,10 +28,21 @@ import stable_baselines3 as sb3
 from gymnasium.vector import AutoresetMode, VectorEnv
 from stable_baselines3.common.vec_env import VecEnv
 
-__all__ = ["POLICY_ALGOS", "VectorEnvAdapter", "load_policy", "policy_design"]
+__all__ = [
+    "POLICY_ALGOS",
+    "POLICY_ENV_IDS",
+    "VectorEnvAdapter",
+    "envelope_check",
+    "load_policy",
+    "policy_design",
+]
 
 POLICY_ALGOS = ("SAC", "TD3", "PPO")
 """SB3 algorithms a saved design policy may be."""
+POLICY_ENV_IDS = ("SliderCrankClearance-v0", "SliderCrankClearanceContextual-v0")
+"""Environments whose observation is the operating conditions alone, so that a policy trained on one maps
+conditions to a design (the default, when a sidecar names none: the contextual one)."""
+_UNITS = {"omega": "rad/s", "clearance": "m", "stiffness": "N/m", "length_scale": "", "mass_scale": ""}
 
 
 class VectorEnvAdapter(VecEnv):
@@ -132,9 +144,22 @@ def load_policy(path: str | os.PathLike[str], algo: str | None = None) -> tuple[
     sidecar = path.with_suffix(".json")
     if sidecar.is_file():
         try:
-            meta = json.loads(sidecar.read_text())
-        except json.JSONDecodeError as exc:
+            meta = json.loads(sidecar.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise ValueError(f"{sidecar}: not valid JSON ({exc})") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{sidecar}: expected a JSON object (algo, env_id, envelope), got {meta!r}")
+        env_id = meta.get("env_id", POLICY_ENV_IDS[-1])
+        if env_id not in POLICY_ENV_IDS:
+            raise ValueError(
+                f"{sidecar}: env_id {env_id!r} is not an environment whose observation is the operating "
+                f"conditions; a design policy is trained on one of {POLICY_ENV_IDS}"
+            )
+        envelope = meta.get("envelope", {})
+        if not isinstance(envelope, dict) or not all(
+            isinstance(v, list | tuple) and len(v) == 2 for v in envelope.values()
+        ):
+            raise ValueError(f"{sidecar}: envelope = {envelope!r} must map conditions to [low, high]")
     names = [algo] if algo else ([meta["algo"]] if meta.get("algo") in POLICY_ALGOS else list(POLICY_ALGOS))
     errors = []
     for name in names:
@@ -151,16 +176,25 @@ def policy_design(
     """The design the deterministic policy ``model`` gives for ``conditions`` (the others: the reference).
 
     The environment is the one the policy was trained on (``meta``: ``env_id``, ``revolutions``, ``envelope``, as
-    :func:`load_policy` reads them). Returns ``design`` (``m``, ``a``, ``b``), ``conditions``, ``observation``,
-    ``algo``, ``env_id`` and, with ``evaluate``, ``evaluation``: the environment's step on that action (rigid
+    :func:`load_policy` reads them). Conditions not given are those of the reference scenario (never a random
+    draw). A condition outside the training envelope is answered with a warning (extrapolation); one beyond
+    what the policy can observe (its normalized value clipped, :func:`envelope_check`) raises ``ValueError``.
+    Returns ``design`` (``m``, ``a``, ``b``), ``conditions``, ``observation``, ``algo``, ``env_id``,
+    ``warnings`` (strings) and, with ``evaluate``, ``evaluation``: the environment's step on that action (rigid
     links; ``reward``, ``objective``, ``contact_lost``, ``loss_events_per_rev``, ``contact_margin``).
     """
-    env_id = meta.get("env_id", "SliderCrankClearanceContextual-v0")
+    from .conditions import reference_conditions
+
+    env_id = meta.get("env_id", POLICY_ENV_IDS[-1])
+    if env_id not in POLICY_ENV_IDS:
+        raise ValueError(f"env_id {env_id!r}: a design policy is trained on one of {POLICY_ENV_IDS}")
     kwargs: dict[str, Any] = {"revolutions": float(meta.get("revolutions", 4.0))}
     if "envelope" in meta and env_id.startswith("SliderCrankClearanceContextual"):
         kwargs["envelope"] = {k: tuple(v) for k, v in meta["envelope"].items()}
     env = gym.make(env_id, **kwargs)
-    obs, info = env.reset(seed=0, options={"conditions": dict(conditions)})
+    full = reference_conditions(env.unwrapped.base_scenario) | dict(conditions)
+    warnings = envelope_check(env.unwrapped.conditions_space, full, given=tuple(conditions))
+    obs, info = env.reset(seed=0, options={"conditions": full})
     if model.observation_space.shape != obs.shape:
         raise ValueError(f"the policy observes {model.observation_space.shape}, the environment {obs.shape}")
     action, _ = model.predict(obs, deterministic=True)
@@ -171,6 +205,7 @@ def policy_design(
         "observation": [float(v) for v in obs],
         "algo": type(model).__name__,
         "env_id": env_id,
+        "warnings": warnings,
     }
     if evaluate:
         _, reward, _, _, step_info = env.step(action)
@@ -182,3 +217,51 @@ def policy_design(
             },
         }
     return data
+
+
+def envelope_check(space: Any, conditions: Mapping[str, float], given: Sequence[str] = ()) -> list[str]:
+    """Warnings for ``conditions`` outside the training ranges of ``space`` (a
+    :class:`clearance_env.envs.conditions.ConditionSpace`); ValueError for a value the policy cannot observe.
+
+    A varying condition is observed as ``2 (v - low) / (high - low) - 1`` (on logarithms for the log-sampled
+    ones) clipped to ``[-OBS_LIMIT, OBS_LIMIT]``: beyond one range width past either end every value gives the
+    same observation, hence the same design, so such a value is refused, naming the observable range. Inside
+    that range but outside ``[low, high]``, the design is an extrapolation: a warning. A condition that was fixed
+    in training (``low == high``) and is ``given`` at another value is not observed at all: a warning.
+    """
+    from .conditions import LOG_SAMPLED, OBS_LIMIT
+
+    out = []
+    for name, value in conditions.items():
+        lo, hi = space.ranges[name]
+        unit = f" {_UNITS[name]}".rstrip()
+        if hi == lo:
+            if name in given and not math.isclose(value, lo, rel_tol=1e-12):
+                out.append(
+                    f"{name} = {value:g}{unit}: the policy was trained with {name} fixed at {lo:g}{unit} and does "
+                    f"not observe it: the design is the one for {lo:g}{unit} (evaluating it simulates at "
+                    f"{value:g}{unit})"
+                )
+            continue
+        if LOG_SAMPLED[name]:
+            span = math.log(hi / lo)
+            vmin, vmax = (
+                lo * math.exp(-0.5 * (OBS_LIMIT - 1.0) * span),
+                hi * math.exp(0.5 * (OBS_LIMIT - 1.0) * span),
+            )
+        else:
+            span = hi - lo
+            vmin, vmax = lo - 0.5 * (OBS_LIMIT - 1.0) * span, hi + 0.5 * (OBS_LIMIT - 1.0) * span
+        tol = 1e-9 * abs(vmax)
+        if not vmin - tol <= value <= vmax + tol:
+            raise ValueError(
+                f"{name} = {value:g}{unit} is beyond what the policy observes: its observation saturates outside "
+                f"[{vmin:g}, {vmax:g}]{unit} (training envelope [{lo:g}, {hi:g}]{unit}), where every value gives "
+                "the same design"
+            )
+        if not lo <= value <= hi:
+            out.append(
+                f"{name} = {value:g}{unit} lies outside the training envelope [{lo:g}, {hi:g}]{unit}: the design "
+                "is an extrapolation"
+            )
+    return out
