@@ -28,24 +28,22 @@ Row (besides ``index`` and ``task_hash``)::
      "chart": {"contact_lost_predicted", "critical", "margin", "physical_margin", "flypasts": [...]}  (chart)
      "wall_time_s"}
 
-Designs file (:func:`read_designs_file`): CSV with a header naming the columns ``m``, ``a``, ``b`` and
-optionally ``name``; ``#`` starts a comment line.
+Designs file (:func:`read_designs_file`, the reader every command shares: :mod:`clearance_env.designs_file`):
+CSV with a header naming the columns ``m``, ``a``, ``b`` and optionally ``name``; ``#`` starts a comment line.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import itertools
-import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .designs_file import read_designs_table
 from .params import Scenario, preset
 from .simulation.grid import check_run_arguments
 from .simulation.registry import get_simulator, simulator_names
@@ -99,64 +97,15 @@ class DesignRow:
 
 
 def read_designs_file(path: str | os.PathLike[str]) -> list[DesignRow]:
-    """The designs of a CSV file (module docstring), each checked to make a valid scenario.
+    """The designs of a CSV file (:mod:`clearance_env.designs_file`: header ``m, a, b`` and optionally ``name``,
+    ``#`` comment lines, blank lines, a byte-order mark), each checked to make a valid scenario.
 
     Raises
     ------
     ValueError
-        One line naming the file, the line and the column: a missing file, a header without the columns
-        ``m, a, b`` (or with unknown ones), a row with the wrong number of values, a value that is not a
-        finite number, a design the scenario refuses (e.g. a negative mass), or no design at all.
+        One line naming the file and the line (:func:`clearance_env.designs_file.read_designs_table`).
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"designs file {str(p)!r} does not exist or is not a file")
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"designs file {str(p)!r} cannot be read: {exc}") from None
-    lines = [(n, line) for n, line in enumerate(text.splitlines(), start=1)]
-    lines = [(n, line) for n, line in lines if line.strip() and not line.lstrip().startswith("#")]
-    if not lines:
-        raise ValueError(f"designs file {p}: empty (a header m,a,b and one design per line expected)")
-    n_head, header_line = lines[0]
-    header = [h.strip() for h in next(csv.reader([header_line]))]
-    allowed = (*_DESIGN_COLUMNS, "name")
-    missing = [c for c in _DESIGN_COLUMNS if c not in header]
-    unknown = [c for c in header if c not in allowed]
-    if missing or unknown or len(set(header)) != len(header):
-        raise ValueError(
-            f"designs file {p}: line {n_head}: the header must name the columns m, a, b (and optionally "
-            f"name), each once; got {header!r}"
-        )
-    base = preset("paper")
-    designs = []
-    for n, line in lines[1:]:
-        values = [v.strip() for v in next(csv.reader([line]))]
-        if len(values) != len(header):
-            raise ValueError(
-                f"designs file {p}: line {n}: {len(values)} values, the header has {len(header)} columns"
-            )
-        rec = dict(zip(header, values, strict=True))
-        nums = {}
-        for c in _DESIGN_COLUMNS:
-            try:
-                v = float(rec[c])
-            except ValueError:
-                raise ValueError(
-                    f"designs file {p}: line {n}: column {c!r}: {rec[c]!r} is not a number"
-                ) from None
-            if not math.isfinite(v):
-                raise ValueError(f"designs file {p}: line {n}: column {c!r}: {rec[c]!r} is not finite")
-            nums[c] = v
-        try:
-            base.with_design(nums["m"], nums["a"], nums["b"])
-        except ValueError as exc:
-            raise ValueError(f"designs file {p}: line {n}: {exc}") from None
-        designs.append(DesignRow(nums["m"], nums["a"], nums["b"], rec.get("name") or None))
-    if not designs:
-        raise ValueError(f"designs file {p}: no design rows after the header")
-    return designs
+    return [DesignRow(r.m, r.a, r.b, r.name) for r in read_designs_table(path)]
 
 
 def scan_conditions(**lists: Sequence[float] | None) -> list[dict[str, float]]:

@@ -101,8 +101,8 @@ def test_designs_file(tmp_path: Path) -> None:
     ("text", "match"),
     [
         ("", "empty"),
-        ("m,a\n0,0\n", "header must name the columns m, a, b"),
-        ("m,a,b,colour\n0,0,0,red\n", "header must name"),
+        ("m,a\n0,0\n", "the header lacks the required column 'b'"),
+        ("m,a,b,colour\n0,0,0,red\n", "line 1: unknown column 'colour'"),
         ("m,a,b\n", "no design rows"),
         ("m,a,b\n0,0\n", "line 2: 2 values, the header has 3 columns"),
         ("m,a,b\n0,x,0\n", "line 2: column 'a': 'x' is not a number"),

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import math
 from pathlib import Path
 from typing import Any
 
+from ..designs_file import read_designs_table
 from ..haines.compliant_criteria import COMPLIANT_CRITERIA, ChartCriterion, CompliantCriterion
 from ..haines.hparams import HainesAnalysis, haines_parameters, haines_parameters_batch
 from ..params import Scenario
@@ -20,8 +19,6 @@ from ._common import (
     print_json,
 )
 
-DESIGN_COLUMNS = ("m", "a", "b")
-"""Required columns of a designs file."""
 OPTIONAL_COLUMNS = ("omega", "clearance")
 """Optional columns of a designs file (default: the scenario options)."""
 
@@ -66,9 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--designs-file",
         type=Path,
         metavar="F.csv",
-        help="many designs: a CSV file with a header and columns m,a,b (optional omega,clearance); one "
-        "result per "
-        "row, in order",
+        help="many designs: a CSV file with a header and columns m,a,b (optional omega, clearance, name; "
+        "'#' comment lines), as scan reads it; one result per row, in order",
     )
     p.add_argument(
         "--json",
@@ -91,63 +87,20 @@ def _criterion(args: argparse.Namespace) -> str | CompliantCriterion | None:
 
 
 def read_designs(path: Path, base: Scenario) -> list[tuple[int, Scenario]]:
-    """``(line number, scenario)`` of every row of a designs file; ValueError naming the line and column."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CliError(f"--designs-file {path}: cannot read it ({exc.strerror or exc})") from None
-    rows = [(n, r) for n, r in enumerate(csv.reader(text.splitlines()), start=1) if any(c.strip() for c in r)]
-    if not rows:
-        raise CliError(f"{path}: empty; expected a header line with columns m,a,b[,omega,clearance]")
-    n_head, header = rows[0]
-    names = [h.strip() for h in header]
-    allowed = (*DESIGN_COLUMNS, *OPTIONAL_COLUMNS)
-    unknown = [h for h in names if h not in allowed]
-    if unknown:
-        hint = " (the header line is required)" if all(_is_number(h) for h in names) else ""
-        raise CliError(
-            f"{path} line {n_head}: unknown column {unknown[0]!r}{hint}; allowed columns: {allowed}"
-        )
-    if len(set(names)) != len(names):
-        raise CliError(f"{path} line {n_head}: a column appears twice in the header {names}")
-    missing = [c for c in DESIGN_COLUMNS if c not in names]
-    if missing:
-        raise CliError(f"{path} line {n_head}: the header lacks the required column {missing[0]!r}")
-    if len(rows) == 1:
-        raise CliError(f"{path}: no design rows after the header")
+    """``(line number, scenario)`` of every row of a designs file (the reader every command shares,
+    :mod:`clearance_env.designs_file`); ValueError naming the file, the line and the column."""
     out = []
-    for n, row in rows[1:]:
-        if len(row) != len(names):
-            raise CliError(f"{path} line {n}: {len(row)} fields, the header has {len(names)}")
-        vals: dict[str, float] = {}
-        for name, cell in zip(names, row, strict=True):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise CliError(
-                    f"{path} line {n}, column {name!r}: {cell.strip()!r} is not a number"
-                ) from None
-            if not math.isfinite(v):
-                raise CliError(f"{path} line {n}, column {name!r}: {cell.strip()!r} must be finite")
-            vals[name] = v
+    for r in read_designs_table(path, OPTIONAL_COLUMNS):
         try:
-            sc = base.with_design(vals["m"], vals["a"], vals["b"])
-            if "omega" in vals:
-                sc = sc.with_omega(vals["omega"])
-            if "clearance" in vals:
-                sc = sc.with_clearance(vals["clearance"])
+            sc = base.with_design(r.m, r.a, r.b)
+            if "omega" in r.extra:
+                sc = sc.with_omega(r.extra["omega"])
+            if "clearance" in r.extra:
+                sc = sc.with_clearance(r.extra["clearance"])
         except ValueError as exc:
-            raise CliError(f"{path} line {n}: {exc}") from None
-        out.append((n, sc))
+            raise CliError(f"designs file {path}: line {r.line}: {exc}") from None
+        out.append((r.line, sc))
     return out
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def payload(sc: Scenario, ha: HainesAnalysis) -> dict[str, Any]:
