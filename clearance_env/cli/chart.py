@@ -287,6 +287,7 @@ def _compliant_threshold(args: argparse.Namespace) -> int:
                 "roots": list(th.roots),
                 "kept_down_to": th.kept_down_to,
                 "message": th.message,
+                "method": th.method,
                 "n_runs": th.n_runs,
                 "h1_threshold_rigid": rigid_value,
             }
@@ -300,6 +301,8 @@ def _compliant_threshold(args: argparse.Namespace) -> int:
         roots = ", ".join(f"{r:.6f}" for r in th.roots)
         print(f"{head} = {th.h1_threshold:.6f}  (roots: {roots}; {th.n_runs} runs)", end="")
     print(f"; rigid h1* = {rigid_value:.6f}")
+    if th.method != "direct":
+        print(f"  {th.message}")
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
@@ -204,6 +205,44 @@ def _simulated_lines(sim: dict[str, Any]) -> list[str]:
     return [*out, f"simulated flypast criterion: {verdict}"]
 
 
+def _pi_range_error(args: argparse.Namespace, sc: Scenario, exc: ValueError, where: str = "") -> CliError:
+    """The solver's Pi range error in terms of the options the user typed (Pi ~ 1 / omega, ~ sqrt(stiffness))."""
+    from ..haines.compliant import PI_RUN_MAX, contact_groups
+    from ..haines.compliant_criteria import scenario_contact
+
+    contact = scenario_contact(sc)
+    groups = [
+        (contact_groups(f, contact).pi, f) for f in haines_parameters(sc).flypasts if math.isfinite(f.h1)
+    ]
+    pi, fp = max(groups, key=lambda t: t[0])
+    law, k = sc.joint.contact.law, sc.joint.contact.stiffness
+    typed = [
+        f"--{name} {value:g}"
+        for name, value in (
+            ("omega", args.omega),
+            ("clearance", args.clearance),
+            ("stiffness", args.stiffness),
+        )
+        if value is not None
+    ]
+    return CliError(
+        f"{where}{' '.join(typed) or 'the scenario'} with --contact {law} gives Pi = {pi:.4g} at the flypast at "
+        f"{fp.crank_angle_deg:.1f} deg, above {PI_RUN_MAX:g}, the range of the compliant solver for this law (Pi "
+        f"is proportional to 1/omega and to sqrt(stiffness)): use --omega >= {sc.omega * pi / PI_RUN_MAX:.3g} "
+        f"rad/s, or --stiffness <= {k * (PI_RUN_MAX / pi) ** 2:.3g}, or --compliant-criterion none (law kv has no "
+        "such limit: its threshold tends to the rigid one)"
+    )
+
+
+def _analyse(args: argparse.Namespace, sc: Scenario, criterion: Any, where: str = "") -> HainesAnalysis:
+    try:
+        return haines_parameters(sc, compliant=criterion)
+    except ValueError as exc:
+        if "largest Pi of a direct compliant run" in str(exc):
+            raise _pi_range_error(args, sc, exc, where) from None
+        raise
+
+
 def run(args: argparse.Namespace) -> int:
     criterion = _criterion(args)
     base = contact_scenario(args)
@@ -212,7 +251,14 @@ def run(args: argparse.Namespace) -> int:
             raise CliError("--design and --designs-file exclude each other")
         items = read_designs(args.designs_file, base)
         scenarios = [sc for _, sc in items]
-        analyses = haines_parameters_batch(scenarios, compliant=criterion)
+        try:
+            analyses = haines_parameters_batch(scenarios, compliant=criterion)
+        except ValueError as exc:
+            if "largest Pi of a direct compliant run" not in str(exc):
+                raise
+            for line, sc in items:  # the first design out of range, by line
+                _analyse(args, sc, criterion, f"designs file {args.designs_file}: line {line}: ")
+            raise
         for (line, sc), ha in zip(items, analyses, strict=True):
             sim = _simulated(sc, ha) if args.simulated_flypast else None
             if args.json:
@@ -224,7 +270,7 @@ def run(args: argparse.Namespace) -> int:
                 print(w)
             print()
         return 0
-    ha = haines_parameters(base, compliant=criterion)
+    ha = _analyse(args, base, criterion)
     sim = _simulated(base, ha) if args.simulated_flypast else None
     if args.json:
         print_json(payload(base, ha) | ({} if sim is None else {"simulated_flypast": sim}))

@@ -160,6 +160,15 @@ _STATUS = {
     -3: "non-finite state",
 }
 
+PI_DIRECT_MAX = 300.0
+"""Largest Pi at which :func:`h1_threshold_compliant` solves the "kv" threshold directly (the shipped compliant
+chart's largest Pi); above it the threshold is the rigid one plus its Pi^-2 tail fitted here (module docstring,
+"Large Pi")."""
+PI_RUN_MAX = 3000.0
+"""Largest Pi of a direct compliant run. The step is bounded by a fraction of the contact period 2 pi
+sqrt(1 - eps) / Pi, so a run costs ~Pi steps (~2e5 at Pi = 3000, about a second; a threshold needs 30-100 runs):
+above it a run, and the threshold of a law without a rigid tail ("ln", "kv-eq32"), is refused at once."""
+
 _FD_STEP_FRACTION = 0.0025
 """Central-difference step of the quasi-static start as a fraction of |tau| (the manifold varies on the
 scale |tau|; nested differences of order k amplify rounding by step^-2k, so the step must not be small)."""
@@ -182,7 +191,8 @@ class CompliantContact:
     """Dimensionless contact law of the compliant flypast (module docstring)."""
 
     pi: float
-    """Pi [-]: sqrt(k e / F0) for the Kelvin-Voigt laws, sqrt(K e^n / F0) for "ln"; in (0, 1e6]."""
+    """Pi [-]: sqrt(k e / F0) for the Kelvin-Voigt laws, sqrt(K e^n / F0) for "ln"; finite, > 0 (a direct run
+    needs Pi <= PI_RUN_MAX; the threshold of "kv" above PI_DIRECT_MAX is the rigid limit plus its tail)."""
     zeta: float = 0.1
     """Damping ratio on the local M0 [-] (Kelvin-Voigt laws; ignored by "ln"), in [0, 10]."""
     law: str = "kv"
@@ -201,8 +211,8 @@ class CompliantContact:
         if self.law not in LAWS:
             raise ValueError(f"{own}.law = {self.law!r} is not a known contact law; allowed: {tuple(LAWS)}")
         pi = _require_finite(f"{own}.pi", self.pi)
-        if not 0.0 < pi <= 1e6:
-            raise ValueError(f"{own}.pi = {self.pi!r} must be in (0, 1e6]")
+        if not 0.0 < pi:
+            raise ValueError(f"{own}.pi = {self.pi!r} must be > 0 (allowed range: (0, inf))")
         z = _require_finite(f"{own}.zeta", self.zeta)
         if not 0.0 <= z <= 10.0:
             raise ValueError(f"{own}.zeta = {self.zeta!r} must be in [0, 10]")
@@ -447,6 +457,9 @@ class CompliantThreshold:
     message: str
     kept_down_to: float = math.nan
     """No root (success False): contact is kept at every scan point down to this h1 [-]."""
+    method: str = "direct"
+    """"direct" (solved at this Pi) or "rigid-tail" (law "kv", Pi > PI_DIRECT_MAX: the rigid threshold plus
+    the Pi^-2 tail fitted at PI_DIRECT_MAX; ``roots`` then holds the outermost root only)."""
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -858,6 +871,19 @@ def quasi_static_state(
     )
 
 
+def _check_run_pi(ct: CompliantContact) -> None:
+    if ct.pi > PI_RUN_MAX:
+        tail = (
+            "; the threshold of law kv there is the rigid one plus its Pi^-2 tail (h1_threshold_compliant)"
+            if ct.law == "kv"
+            else f"; law {ct.law} has no rigid tail, its threshold is solved directly: Pi in (0, {PI_RUN_MAX:g}]"
+        )
+        raise ValueError(
+            f"Pi = {ct.pi:g} is above {PI_RUN_MAX:g}, the largest Pi of a direct compliant run (its step follows "
+            f"the contact period 2 pi sqrt(1 - h3) / Pi: ~{ct.pi * 60:.2g} steps a run){tail}"
+        )
+
+
 def _run(
     h1: float,
     h2: float,
@@ -867,6 +893,7 @@ def _run(
     unilateral: bool,
     stop_at_loss: bool,
 ) -> tuple:  # type: ignore[type-arg]
+    _check_run_pi(ct)
     r = math.radians(h2)
     tau0 = -float(st.start_time)
     vimp = _initial_impact_speed(ct)
@@ -998,15 +1025,22 @@ def h1_threshold_compliant(
     zeta: float | None = None,
     law: str | None = None,
     all_roots: bool = False,
+    rigid_tail: bool = True,
 ) -> CompliantThreshold:
     """Outermost root h1*(h3, h2 [deg]; contact) of the compliant contact indicator ``min s``.
 
     Contact is kept over the whole flypast for every ``h1 > h1*``; the search is the rigid chart's
-    (:func:`clearance_env.haines.flypast.outermost_root_search`).
+    (:func:`clearance_env.haines.flypast.outermost_root_search`). For law "kv" at ``Pi > PI_DIRECT_MAX`` (with
+    ``rigid_tail``, the default) the threshold is the rigid one plus its Pi^-2 tail fitted at ``PI_DIRECT_MAX``
+    (module docstring, "Large Pi"; ``method`` "rigid-tail"); ``rigid_tail=False`` solves directly up to
+    ``PI_RUN_MAX``. Any other law above ``PI_RUN_MAX`` raises ``ValueError`` at once.
     """
     _, h2, h3 = _check_h(None, h2, h3)
     ct = _as_contact(contact, zeta, law)
     st = settings or CompliantThresholdSettings()
+    if rigid_tail and ct.law == "kv" and ct.pi > PI_DIRECT_MAX:
+        return _rigid_tail_threshold(h3, h2, ct, st)
+    _check_run_pi(ct)
 
     def run(h1: float, stop_at_loss: bool, fs: CompliantSettings) -> tuple[float, bool, str]:
         r = compliant_indicator(h1, h2, h3, ct, fs, stop_at_loss=stop_at_loss)
@@ -1053,3 +1087,27 @@ def _refine_root(
             return _bracketed_root(fun, a, b, xtol)
         delta *= 4.0
     return None
+
+
+def _rigid_tail_threshold(
+    h3: float, h2: float, ct: CompliantContact, st: CompliantThresholdSettings
+) -> CompliantThreshold:
+    """h1*(Pi) = h1*_rigid + (h1*(PI_DIRECT_MAX) - h1*_rigid) (PI_DIRECT_MAX / Pi)^2 (module docstring)."""
+    from .flypast import h1_threshold
+
+    at_max = h1_threshold_compliant(h3, h2, replace(ct, pi=PI_DIRECT_MAX), st, rigid_tail=False)
+    if not at_max.success:
+        msg = f"rigid tail not formed: at Pi = {PI_DIRECT_MAX:g} {at_max.message}"
+        return replace(at_max, contact=ct, message=msg, method="rigid-tail")
+    rigid = h1_threshold(h3, h2)
+    if not rigid.success:
+        msg = f"rigid tail not formed: the rigid threshold search failed ({rigid.message})"
+        return CompliantThreshold(h3, h2, ct, math.nan, (), at_max.n_runs, False, msg, method="rigid-tail")
+    h1s = rigid.h1_threshold + (at_max.h1_threshold - rigid.h1_threshold) * (PI_DIRECT_MAX / ct.pi) ** 2
+    msg = (
+        f"ok (Pi = {ct.pi:.4g} > {PI_DIRECT_MAX:g}: rigid h1* {rigid.h1_threshold:.6f} plus its Pi^-2 tail from "
+        f"h1*(Pi = {PI_DIRECT_MAX:g}) = {at_max.h1_threshold:.6f})"
+    )
+    return CompliantThreshold(
+        h3, h2, ct, h1s, (h1s,), at_max.n_runs + rigid.n_runs, True, msg, method="rigid-tail"
+    )

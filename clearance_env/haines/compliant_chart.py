@@ -129,7 +129,9 @@ def solve_compliant_task(task: dict[str, Any]) -> dict[str, Any]:
     st = _settings_from_dict(task["settings"])
     ct = CompliantContact(pi=float(task["pi"]), zeta=float(task["zeta"]), law="kv")
     t0 = time.perf_counter()
-    th = h1_threshold_compliant(float(task["h3"]), float(task["h2"]), ct, st)
+    th = h1_threshold_compliant(
+        float(task["h3"]), float(task["h2"]), ct, st, rigid_tail=False
+    )  # direct: a table
     return {
         "h1_threshold": th.h1_threshold if th.success else None,
         "kept_down_to": None if math.isnan(th.kept_down_to) else th.kept_down_to,

@@ -163,7 +163,8 @@ class SolverCriterion:
             ct = contact_groups(fp, contact)
             th = h1_threshold_compliant(fp.h3, fp.h2, ct, self.settings)
             if th.success:
-                out.append(_prediction(self.name, ct, fp.h1, th.h1_threshold, True, "ok"))
+                msg = "ok" if th.method == "direct" else th.message
+                out.append(_prediction(self.name, ct, fp.h1, th.h1_threshold, True, msg))
             elif math.isfinite(th.kept_down_to):
                 msg = (
                     f"no root: contact kept down to h1 = {th.kept_down_to:.4g} (threshold = that upper bound)"

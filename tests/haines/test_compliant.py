@@ -48,7 +48,9 @@ def test_threshold_converges_to_the_shipped_rigid_chart(h3: float, h2: float, ze
     rigid = h1_threshold(h3, h2).h1_threshold
     pis = (300.0, 600.0, 1000.0)
     dev = [
-        h1_threshold_compliant(h3, h2, CompliantContact(pi=p, zeta=zeta)).h1_threshold / rigid - 1
+        h1_threshold_compliant(h3, h2, CompliantContact(pi=p, zeta=zeta), rigid_tail=False).h1_threshold
+        / rigid
+        - 1
         for p in pis
     ]
     assert all(d > 0.0 for d in dev)
