@@ -99,6 +99,7 @@ nav:
       - clearance_env.simulation.convergence: api/simulation.convergence.md
       - clearance_env.rigid: api/rigid.md
       - clearance_env.scan: api/scan.md
+      - clearance_env.designs_file: api/designs_file.md
       - clearance_env.fem.element: api/fem.element.md
       - clearance_env.fem.mesh: api/fem.mesh.md
       - clearance_env.fem.assembly: api/fem.assembly.md

@@ -93,6 +93,21 @@ Threshold
 ``h1*(h3, h2; Pi, zeta[, law])``: the outermost root in ``h1`` of ``min s`` by the same robust scan,
 local-minimum probing and Brent refinement as the rigid chart
 (:func:`clearance_env.haines.flypast.outermost_root_search`, shared code).
+
+Large Pi
+--------
+A run costs about ``60 Pi`` steps (the step follows the contact period), so the threshold at ``Pi = 1e5``
+would take minutes and exhaust the step budget. For "kv" above ``PI_DIRECT_MAX`` (300) the threshold is the
+rigid one (:func:`clearance_env.haines.flypast.h1_threshold`, the limit ``Pi -> infinity``) plus its ``Pi^-2``
+tail fitted by one direct solve at ``PI_DIRECT_MAX``::
+
+    h1*(Pi) = h1*_rigid + (h1*(PI_DIRECT_MAX) - h1*_rigid) (PI_DIRECT_MAX / Pi)^2
+
+Tested bound (``python -m studies.compliant_large_pi``: 24 random ``(h3, h2, zeta)`` in [0, 0.95] x
+[-180, 180) x [0, 0.3], direct solves at ``Pi`` = 600 and 1200): ``|tail - direct| <= 5.2e-6`` in ``h1*``
+(3.5e-6 relative; the tail is the lower one), against up to 3.4e-4 relative for the rigid limit alone. "ln"
+approaches the rigid limit more slowly and not as a clean power, "kv-eq32" has no rigid limit: both are
+solved directly, and any direct run above ``PI_RUN_MAX`` (3000) raises ``ValueError`` at once.
 """
 
 from __future__ import annotations
