@@ -153,13 +153,14 @@ def test_a_leading_minus_gets_the_equals_hint(capsys: pytest.CaptureFixture[str]
     assert one_line_status_2(code, err) and "--design=-0.1,0,0" in err
 
 
-def test_readme_hparams_example_is_a_valid_design(capsys: pytest.CaptureFixture[str]) -> None:
-    line = next(
-        ln for ln in (ROOT / "README.md").read_text().splitlines() if ln.startswith("clearance-env hparams")
-    )
-    argv = line.split("#")[0].split()[1:]
-    code, _, err = cli(capsys, *argv, "--compliant-criterion", "none")
-    assert code == 0, err
+def test_readme_hparams_examples_are_valid_designs(capsys: pytest.CaptureFixture[str]) -> None:
+    text = (ROOT / "README.md").read_text()
+    lines = [ln for ln in text.splitlines() if ln.startswith("clearance-env hparams")]
+    assert len(lines) >= 2
+    for line in lines:
+        argv = line.split("#")[0].split()[1:]
+        code, _, err = cli(capsys, *argv, "--compliant-criterion", "none")
+        assert code == 0, (line, err)
 
 
 # -- the compliant solver's Pi range, in the options the user typed --------------------------------------------

@@ -475,3 +475,38 @@ def test_soft_damped_contact_at_high_h3_has_no_root() -> None:
     assert not th.success and math.isnan(th.h1_threshold) and "no root" in th.message
     assert 0.05 < th.kept_down_to < 0.1
     assert compliant_indicator(th.kept_down_to, -180.0, 0.95, ct).indicator > 0.0
+
+
+# ---------------------------------------------------------------------------------------------------
+# large Pi: the rigid tail, and the run limit
+
+
+def test_large_pi_threshold_is_the_rigid_tail_within_the_documented_bound() -> None:
+    """Above PI_DIRECT_MAX the "kv" threshold is the rigid one plus its Pi^-2 tail; against the direct solve at
+    Pi = 600 it is within the bound the docs state (5.2e-6, ``python -m studies.compliant_large_pi``)."""
+    from clearance_env.haines.compliant import PI_DIRECT_MAX
+
+    ct = CompliantContact(pi=2.0 * PI_DIRECT_MAX, zeta=0.1)
+    tail = h1_threshold_compliant(0.5, 120.0, ct)
+    direct = h1_threshold_compliant(0.5, 120.0, ct, rigid_tail=False)
+    assert tail.method == "rigid-tail" and direct.method == "direct" and tail.success and direct.success
+    assert abs(tail.h1_threshold - direct.h1_threshold) <= 5.2e-6
+    rigid = h1_threshold(0.5, 120.0).h1_threshold
+    assert abs(tail.h1_threshold - rigid) > 1e-5  # the tail is not the rigid limit alone at this Pi
+
+
+def test_pi_beyond_the_direct_range_is_answered_at_once() -> None:
+    """Pi = 1e5 (k / omega^2 far above the reference): "kv" takes the tail (equal to the rigid root to
+    Pi^-2 ~ 1e-9), the laws without a rigid tail and any direct run are refused at once."""
+    from clearance_env.haines.compliant import PI_RUN_MAX
+
+    th = h1_threshold_compliant(0.5883, -177.468, CompliantContact(pi=1e5, zeta=0.1))
+    rigid = h1_threshold(0.5883, -177.468).h1_threshold
+    assert th.success and th.method == "rigid-tail" and abs(th.h1_threshold - rigid) < 1e-8
+    for law in ("ln", "kv-eq32"):
+        with pytest.raises(ValueError, match=f"above {PI_RUN_MAX:g}.*law {law} has no rigid tail"):
+            h1_threshold_compliant(0.5883, -177.468, CompliantContact(pi=1e5, zeta=0.1, law=law))
+    with pytest.raises(ValueError, match=f"above {PI_RUN_MAX:g}"):
+        compliant_indicator(1.0, 60.0, 0.5, CompliantContact(pi=2.0 * PI_RUN_MAX))
+    with pytest.raises(ValueError, match=f"above {PI_RUN_MAX:g}"):
+        h1_threshold_compliant(0.5, 60.0, CompliantContact(pi=2.0 * PI_RUN_MAX), rigid_tail=False)
