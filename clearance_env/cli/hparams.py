@@ -205,6 +205,17 @@ def _simulated_lines(sim: dict[str, Any]) -> list[str]:
     return [*out, f"simulated flypast criterion: {verdict}"]
 
 
+def _typed(args: argparse.Namespace) -> str:
+    """The options that set Pi and zeta, as the user typed them."""
+    pairs = (
+        ("omega", args.omega),
+        ("clearance", args.clearance),
+        ("stiffness", args.stiffness),
+        ("damping-ratio", args.damping_ratio),
+    )
+    return " ".join(f"--{name} {value:g}" for name, value in pairs if value is not None)
+
+
 def _pi_range_error(args: argparse.Namespace, sc: Scenario, exc: ValueError, where: str = "") -> CliError:
     """The solver's Pi range error in terms of the options the user typed (Pi ~ 1 / omega, ~ sqrt(stiffness))."""
     from ..haines.compliant import PI_RUN_MAX, contact_groups
@@ -216,17 +227,8 @@ def _pi_range_error(args: argparse.Namespace, sc: Scenario, exc: ValueError, whe
     ]
     pi, fp = max(groups, key=lambda t: t[0])
     law, k = sc.joint.contact.law, sc.joint.contact.stiffness
-    typed = [
-        f"--{name} {value:g}"
-        for name, value in (
-            ("omega", args.omega),
-            ("clearance", args.clearance),
-            ("stiffness", args.stiffness),
-        )
-        if value is not None
-    ]
     return CliError(
-        f"{where}{' '.join(typed) or 'the scenario'} with --contact {law} gives Pi = {pi:.4g} at the flypast at "
+        f"{where}{_typed(args) or 'the scenario'} with --contact {law} gives Pi = {pi:.4g} at the flypast at "
         f"{fp.crank_angle_deg:.1f} deg, above {PI_RUN_MAX:g}, the range of the compliant solver for this law (Pi "
         f"is proportional to 1/omega and to sqrt(stiffness)): use --omega >= {sc.omega * pi / PI_RUN_MAX:.3g} "
         f"rad/s, or --stiffness <= {k * (PI_RUN_MAX / pi) ** 2:.3g}, or --compliant-criterion none (law kv has no "
@@ -240,6 +242,11 @@ def _analyse(args: argparse.Namespace, sc: Scenario, criterion: Any, where: str 
     except ValueError as exc:
         if "largest Pi of a direct compliant run" in str(exc):
             raise _pi_range_error(args, sc, exc, where) from None
+        if "outside the compliant chart" in str(exc):
+            raise CliError(
+                f"{where}{_typed(args) or 'the scenario'}: {exc} (Pi is proportional to 1/omega and to "
+                "sqrt(stiffness))"
+            ) from None
         raise
 
 
@@ -254,7 +261,9 @@ def run(args: argparse.Namespace) -> int:
         try:
             analyses = haines_parameters_batch(scenarios, compliant=criterion)
         except ValueError as exc:
-            if "largest Pi of a direct compliant run" not in str(exc):
+            if not any(
+                s in str(exc) for s in ("largest Pi of a direct compliant run", "outside the compliant chart")
+            ):
                 raise
             for line, sc in items:  # the first design out of range, by line
                 _analyse(args, sc, criterion, f"designs file {args.designs_file}: line {line}: ")

@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         data = policy_design(model, meta, given, evaluate=args.evaluate) | {"policy": str(args.policy)}
     except ValueError as exc:
-        named = next((k for k in given if str(exc).startswith(f"{k} = ")), None)
+        named = next((k for k in given if str(exc).startswith((f"{k} = ", f"condition {k} = "))), None)
         raise CliError(str(exc) if named is None else f"--{named}: {exc}") from None
     for warning in data["warnings"]:
         print(f"clearance-env policy: warning: {warning}", file=sys.stderr)

@@ -133,7 +133,9 @@ def load_policy(path: str | os.PathLike[str], algo: str | None = None) -> tuple[
     """A saved SB3 policy and its JSON sidecar (``<path>.json``: algorithm, env id, envelope; ``{}`` when absent).
 
     ``algo`` (one of :data:`POLICY_ALGOS`): its algorithm; default the sidecar's, else each is tried. ValueError
-    naming the file when it is missing, its sidecar is not JSON, or no algorithm loads it.
+    naming the file when it is missing, its sidecar is not a JSON object, names an environment that does not
+    observe the conditions (not one of :data:`POLICY_ENV_IDS`) or has a malformed envelope, or no algorithm
+    loads it.
     """
     path = Path(path)
     if algo is not None and algo not in POLICY_ALGOS:
@@ -192,8 +194,11 @@ def policy_design(
     if "envelope" in meta and env_id.startswith("SliderCrankClearanceContextual"):
         kwargs["envelope"] = {k: tuple(v) for k, v in meta["envelope"].items()}
     env = gym.make(env_id, **kwargs)
-    full = reference_conditions(env.unwrapped.base_scenario) | dict(conditions)
-    warnings = envelope_check(env.unwrapped.conditions_space, full, given=tuple(conditions))
+    space = env.unwrapped.conditions_space
+    full = space.override(
+        reference_conditions(env.unwrapped.base_scenario), conditions
+    )  # validates the values
+    warnings = envelope_check(space, full, given=tuple(conditions))
     obs, info = env.reset(seed=0, options={"conditions": full})
     if model.observation_space.shape != obs.shape:
         raise ValueError(f"the policy observes {model.observation_space.shape}, the environment {obs.shape}")
