@@ -339,3 +339,16 @@ def test_pi_scaling_used_in_the_hint_is_exact() -> None:
         contact = scenario_contact(sc)
         pis.append([contact_groups(f, contact).pi for f in haines_parameters(sc).flypasts])
     assert all(math.isclose(a, 10.0 * b, rel_tol=1e-9) for a, b in zip(pis[0], pis[1], strict=True))
+
+
+def test_hparams_at_a_crawl_speed_takes_the_rigid_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    """--omega 1e-4 puts Pi near 1e7 (Pi ~ 1/omega): the solver's kv threshold is then the rigid one to Pi^-2,
+    instead of the old 'CompliantContact.pi must be in (0, 1e6]' refusal."""
+    from clearance_env.haines.flypast import h1_threshold
+
+    code, out, err = cli(capsys, "hparams", "--omega", "1e-4", "--json")
+    assert code == 0, err
+    for fp in json.loads(out)["flypasts"]:
+        assert fp["Pi"] > 1e6
+        rigid = h1_threshold(fp["h3"], fp["h2"]).h1_threshold
+        assert fp["h1_threshold_compliant"] == pytest.approx(rigid, rel=1e-8)

@@ -133,6 +133,12 @@ class ChartData:
         """Read a chart file, checking its structure, checksum and values (ValueError naming the file)."""
         p = Path(path)
         if p.is_file() and not zipfile.is_zipfile(p):
+            with p.open("rb") as fh:
+                damaged_archive = fh.read(4) == b"PK\x03\x04"  # a zip's start without its directory
+            if damaged_archive:
+                raise ValueError(
+                    f"chart file {p} is unreadable or corrupt (a truncated or damaged .npz archive)"
+                )
             raise ValueError(
                 f"{p}: not a chart file (a chart is the .npz archive `clearance-env chart build` writes)"
             )

@@ -33,7 +33,10 @@ def test_checkers_pass_without_warnings(env_id: str, fidelity: str) -> None:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
         sb3_check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught] == []
+    # Gymnasium's checker also renders in "human" mode; without a display that mode warns that no window can open
+    # (a property of the machine, tested in tests/test_refusals.py), which is not an API warning.
+    machine = "render_mode='human': matplotlib's backend"
+    assert [str(w.message) for w in caught if not str(w.message).startswith(machine)] == []
 
 
 @pytest.mark.parametrize("env_id", IDS)

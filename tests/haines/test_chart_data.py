@@ -88,8 +88,8 @@ def _rewrite(path, **changes):  # type: ignore[no-untyped-def]
     ("damage", "match"),
     [
         ("truncated", "unreadable or corrupt"),
-        ("empty", "unreadable or corrupt"),
-        ("random bytes", "unreadable or corrupt"),
+        ("empty", "not a chart file"),
+        ("random bytes", "not a chart file"),
         ("flipped byte", "unreadable or corrupt|checksum"),
         ("key removed", "missing entries"),
         ("thresholds negated", "checksum"),
