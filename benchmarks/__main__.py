@@ -14,7 +14,7 @@ import pkgutil
 import sys
 from pathlib import Path
 
-from .harness import format_rows, measure
+from .harness import format_rows, machine_load, measure
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,17 +26,19 @@ def main(argv: list[str] | None = None) -> int:
     names = sorted(m.name for m in pkgutil.iter_modules([str(here)]) if m.name.startswith("bench_"))
     if args.names:
         names = [n for n in names if any(a in n for a in args.names)]
+    start_load = machine_load()
+    print(f"start: {start_load}", file=sys.stderr, flush=True)
     timings = []
     for name in names:
         module = importlib.import_module(f"benchmarks.{name}")
         for case in module.cases():
             t = measure(case)
             timings.append(t)
-            print(f"  measured {case.name}", file=sys.stderr, flush=True)
+            load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+            print(f"  measured {case.name} (load {load:.2f})", file=sys.stderr, flush=True)
     print(format_rows(timings))
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     missed = [t.case.name for t in timings if t.ok is False]
-    print(f"\nload average {load:.2f} on {os.cpu_count()} CPUs; {len(missed)} floor(s) missed")
+    print(f"\nat start: {start_load}\nat end:   {machine_load()}\n{len(missed)} floor(s) missed")
     return 1 if (args.check and missed) else 0
 
 

@@ -1,11 +1,26 @@
-"""Floor: 4 revolutions at 100 rad/s of the rigid clearance model (converged settings) <= 0.1 s."""
+"""Rigid clearance model, 4 revolutions at 100 rad/s (converged settings).
+
+Floors: a run <= 0.1 s; on the original design at the default 3600 samples a revolution, ``simulate_rigid``
+<= 9 ms and within 20 % of its compiled kernel (the same integrator call with the same output grid, timed
+alternately with it, so the ratio holds under any load: everything outside the kernel, i.e. the setup, the
+statistics and the result assembly, costs at most a fifth of it).
+"""
 
 from __future__ import annotations
 
 from clearance_env.params import preset
-from clearance_env.rigid import simulate_rigid
+from clearance_env.rigid import IntegratorOptions, _integrate, _setup, simulate_rigid, simulate_rigid_batch
+from clearance_env.simulation.grid import run_grid
 
 from .harness import Case
+
+
+def _kernel(scenario, samples_per_revolution: int = 3600):  # type: ignore[no-untyped-def]
+    """The compiled integrator of one ``simulate_rigid`` call, with the call's own inputs built once."""
+    options = IntegratorOptions()
+    grid = run_grid(scenario.omega, 4, 1, samples_per_revolution, options.max_events)
+    pm, contact, run, _, _ = _setup(scenario, options, grid.period, grid.t_end, grid.t_start, None)
+    return lambda: _integrate(pm, contact.params, run, grid.t_out, grid.log_t, grid.log_kind)
 
 
 def cases() -> list[Case]:
@@ -13,10 +28,31 @@ def cases() -> list[Case]:
     kept = orig.with_design(0.1605, -0.1177, -0.0542)
     return [
         Case(
-            "rigid clearance sim, 4 rev @100 rad/s, original (loses contact)",
-            lambda: simulate_rigid(orig, revolutions=4),
-            floor=0.1,
+            "rigid kernel alone, 4 rev @100 rad/s, original, 3600/rev",
+            _kernel(orig),
+            floor=None,
             repeat=20,
+        ),
+        Case(
+            "rigid statistics only (simulate_rigid_batch of 1), original",
+            lambda: simulate_rigid_batch([orig]),
+            floor=None,
+            repeat=20,
+        ),
+        Case(
+            "simulate_rigid, 4 rev @100 rad/s, original, 3600/rev",
+            lambda: simulate_rigid(orig, revolutions=4),
+            floor=0.009,
+            repeat=20,
+            reference=_kernel(orig),
+            ratio_floor=1.2,
+        ),
+        Case(
+            "simulate_rigid, 4 rev @100 rad/s, original, 360/rev",
+            lambda: simulate_rigid(orig, revolutions=4, samples_per_revolution=360),
+            floor=None,
+            repeat=20,
+            reference=_kernel(orig, 360),
         ),
         Case(
             "rigid clearance sim, 4 rev @100 rad/s, margin-1.4 (keeps contact)",

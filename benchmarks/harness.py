@@ -1,7 +1,13 @@
-"""A tiny timing harness: warm up, repeat, report the median (and the floor it must meet)."""
+"""A tiny timing harness: warm up, repeat, report the median (and the floor it must meet).
+
+A case may name a ``reference`` callable (e.g. the compiled kernel a call wraps): the two are then timed
+alternately, run after run, so that a change of the machine's load during the measurement affects both alike,
+and the row reports the ratio of the medians, bounded by ``ratio_floor`` when one is given.
+"""
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -18,6 +24,10 @@ class Case:
     repeat: int = 20
     unit: str = "ms"
     per: str = "call"
+    reference: Callable[[], object] | None = None
+    """Timed alternately with ``run``; the row reports ``median(run) / median(reference)``."""
+    ratio_floor: float | None = None
+    """Upper bound of that ratio (None: report only)."""
 
 
 @dataclass(frozen=True)
@@ -26,37 +36,70 @@ class Timing:
     median: float
     best: float
     n: int
+    reference_median: float | None = None
+
+    @property
+    def ratio(self) -> float | None:
+        return None if self.reference_median is None else self.median / self.reference_median
 
     @property
     def ok(self) -> bool | None:
-        return None if self.case.floor is None else self.median <= self.case.floor
+        checks = []
+        if self.case.floor is not None:
+            checks.append(self.median <= self.case.floor)
+        if self.case.ratio_floor is not None and self.ratio is not None:
+            checks.append(self.ratio <= self.case.ratio_floor)
+        return None if not checks else all(checks)
 
 
 def measure(case: Case, min_time: float = 0.5) -> Timing:
     case.run()  # warm-up (JIT compilation, caches)
+    if case.reference is not None:
+        case.reference()
     times: list[float] = []
+    ref_times: list[float] = []
     start = time.perf_counter()
     while len(times) < case.repeat or (
         time.perf_counter() - start < min_time and len(times) < 10 * case.repeat
     ):
+        if case.reference is not None:
+            t0 = time.perf_counter()
+            case.reference()
+            ref_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         case.run()
         times.append(time.perf_counter() - t0)
-    return Timing(case, statistics.median(times), min(times), len(times))
+    ref = statistics.median(ref_times) if ref_times else None
+    return Timing(case, statistics.median(times), min(times), len(times), ref)
+
+
+def machine_load() -> str:
+    """``uptime``'s load averages (1, 5, 15 min), the CPUs and the CPUs this process may use."""
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return (
+        f"load average {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} (1, 5, 15 min) on {os.cpu_count()} CPUs "
+        f"({usable} usable)"
+    )
 
 
 _SCALE = {"s": 1.0, "ms": 1e3, "us": 1e6}
 
 
 def format_rows(timings: list[Timing]) -> str:
-    header = f"{'benchmark':58s} {'median':>12s} {'best':>12s} {'floor':>12s} {'runs':>5s}  verdict"
+    header = (
+        f"{'benchmark':58s} {'median':>12s} {'best':>12s} {'floor':>12s} {'ratio':>14s} {'runs':>5s}  verdict"
+    )
     lines = [header, "-" * len(header)]
     for t in timings:
         s = _SCALE[t.case.unit]
         floor = "-" if t.case.floor is None else f"{t.case.floor * s:.3g} {t.case.unit}"
+        ratio = "-" if t.ratio is None else f"{t.ratio:.3f}"
+        if t.ratio is not None and t.case.ratio_floor is not None:
+            ratio += f" <={t.case.ratio_floor:g}"
         verdict = {None: "", True: "ok", False: "SLOWER THAN FLOOR"}[t.ok]
         lines.append(
             f"{t.case.name:58s} {t.median * s:9.3f} {t.case.unit:2s} {t.best * s:9.3f} {t.case.unit:2s} "
-            f"{floor:>12s} {t.n:5d}  {verdict}"
+            f"{floor:>12s} {ratio:>14s} {t.n:5d}  {verdict}"
         )
     return "\n".join(lines)

@@ -83,6 +83,7 @@ from .simulation.grid import check_run_arguments
 from .simulation.registry import get_simulator, simulator_names
 from .simulation.result import SimulationResult
 from .simulation.statistics import ContactStatistics
+from .simulation.threads import ThreadPolicy
 
 __all__ = [
     "CHARTS",
@@ -289,6 +290,8 @@ class CounterweightProblem:
         if self.simulation_options and self.fidelity != "chart":
             get_simulator(self.fidelity).check_arguments(self.simulation_options, exclude=("revolutions",))
         self.evaluation_counts: Counter[str] = Counter()
+        # serial or threaded batches of rigid runs, whichever measures faster (changes no number)
+        self.thread_policy = ThreadPolicy()
 
     @staticmethod
     def _check_fidelity(fidelity: str) -> str:
@@ -435,7 +438,7 @@ class CounterweightProblem:
             kw = {
                 k: v for k, v in self.simulation_options.items() if k in ("options", "transient_revolutions")
             }
-            runs = simulate_rigid_batch(scs, revolutions=self.revolutions, **kw)
+            runs = simulate_rigid_batch(scs, revolutions=self.revolutions, threads=self.thread_policy, **kw)
             return [
                 DesignEvaluation(
                     contact_lost=True if not r.success else r.statistics.contact_lost,

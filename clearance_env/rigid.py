@@ -77,7 +77,7 @@ from .nominal import (
 )
 from .params import Scenario
 from .simulation.grid import MAX_REVOLUTIONS, check_run_arguments, run_grid
-from .simulation.result import SimulationResult
+from .simulation.result import Deferred, SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
 from .simulation.statistics import (
     IMPACT,
@@ -91,6 +91,7 @@ from .simulation.statistics import (
     reset_force_samples,
 )
 from .simulation.status import status_message
+from .simulation.threads import ThreadPolicy, threads_for_batch
 
 __all__ = [
     "IntegratorOptions",
@@ -483,13 +484,22 @@ _integrate_parallel = njit(cache=True, parallel=True)(
 )
 
 
-def _integrate_many(pms, cps, runs, rtols, atols, y0s, t_out, max_events):  # type: ignore[no-untyped-def]
-    """Serial for one run (a thread team costs more than it saves there); otherwise threads over the runs in
-    numba's default static chunks (``numba.parallel_chunksize(1)``, one run at a time, measured slower than
-    the serial loop with the OpenMP layer: 74 ms against 59 ms serial and 34 ms static for 8 runs on 2 cores)."""
-    if pms.shape[0] == 1:
+def _integrate_many(pms, cps, runs, rtols, atols, y0s, t_out, max_events, threads=1):  # type: ignore[no-untyped-def]
+    """Serial with ``threads`` < 2 (always for one run: a thread team costs more than it saves there);
+    otherwise ``threads`` numba threads over the runs in numba's default static chunks
+    (``numba.parallel_chunksize(1)``, one run at a time, measured slower than the serial loop with the OpenMP
+    layer: 74 ms against 59 ms serial and 34 ms static for 8 runs on 2 cores). The count is chosen by
+    :mod:`clearance_env.simulation.threads`."""
+    if pms.shape[0] == 1 or threads < 2:
         return _integrate_serial(pms, cps, runs, rtols, atols, y0s, t_out, max_events)
-    return _integrate_parallel(pms, cps, runs, rtols, atols, y0s, t_out, max_events)
+    import numba
+
+    previous = numba.get_num_threads()
+    numba.set_num_threads(min(int(threads), int(numba.config.NUMBA_NUM_THREADS)))
+    try:
+        return _integrate_parallel(pms, cps, runs, rtols, atols, y0s, t_out, max_events)
+    finally:
+        numba.set_num_threads(previous)
 
 
 @dataclass(frozen=True)
@@ -554,6 +564,7 @@ def simulate_rigid_batch(
     transient_revolutions: float = 1.0,
     options: IntegratorOptions | None = None,
     max_events: int = 20_000,
+    threads: int | ThreadPolicy | None = None,
 ) -> list[RigidSummary]:
     """The statistics of :func:`simulate_rigid` for many scenarios at once, in parallel, without time histories.
 
@@ -569,6 +580,10 @@ def simulate_rigid_batch(
         As for :func:`simulate_rigid`.
     max_events : int
         Capacity of each run's transition log.
+    threads : int, ThreadPolicy or None
+        numba threads over the batch: an int (1: serial), a :class:`~clearance_env.simulation.threads.
+        ThreadPolicy` that measures serial against threaded and keeps the faster, or None: as many as there are
+        free cores (:func:`~clearance_env.simulation.threads.threads_for_batch`). It changes no number.
 
     Returns
     -------
@@ -590,9 +605,20 @@ def simulate_rigid_batch(
     rtols = np.array([s[2].rtol for s in setups])
     atols = np.array([s[2].atol for s in setups])
     y0s = np.array([s[2].y0 for s in setups])
+    if isinstance(threads, ThreadPolicy):
+        n_threads = threads.choose(len(scenarios))
+    elif threads is None:
+        n_threads = threads_for_batch(len(scenarios))
+    elif isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise ValueError(f"threads = {threads!r} must be an integer >= 1, a ThreadPolicy or None")
+    else:
+        n_threads = int(threads)
+    wall = time.perf_counter()
     status, t_reached, counts, accs, logs_t, logs_kind = _integrate_many(
-        pms, cps, runs, rtols, atols, y0s, np.zeros(0), max_events
+        pms, cps, runs, rtols, atols, y0s, np.zeros(0), max_events, n_threads
     )
+    if isinstance(threads, ThreadPolicy):
+        threads.record(n_threads, len(scenarios), time.perf_counter() - wall)
     out = []
     for i, (sc, g) in enumerate(zip(scenarios, grids, strict=True)):
         st = ContactStatistics.from_log(
@@ -783,10 +809,49 @@ def _assemble_result(
     event_kind: np.ndarray,
     extras: dict,
 ) -> SimulationResult:
-    """Post-process samples: driving torque, slider guide force, penetration (vectorized)."""
+    """Post-process samples: penetration now; driving torque and slider guide force on first access (they cost
+    more than the rest of the result and most callers read only the statistics; same code either way)."""
+    th = scenario.omega * t
+    x = out_y[:, 0:2]
+    return SimulationResult(
+        model="rigid",
+        status=0 if status == 0 else -1,
+        message=status_message(status, "IntegratorOptions"),
+        nfev=int(nfev),
+        nsteps=int(nacc),
+        nrejected=int(nrej),
+        t=t,
+        crank_angle=th,
+        contact_force=out_f[:, 0:2],
+        normal_force=out_f[:, 2],
+        penetration=np.hypot(x[:, 0], x[:, 1]) - scenario.clearance,
+        in_contact=out_mode,
+        journal_offset=x,
+        driving_torque=Deferred(_driving_torque, (scenario, th, out_f)),
+        slider_force=Deferred(_slider_guide_force, (scenario, th, out_y, out_f)),
+        statistics=stats,
+        steady_start=t_start,
+        event_times=event_t,
+        event_kinds=event_kind,
+        extras=extras,
+    )
+
+
+def _driving_torque(scenario: Scenario, th: np.ndarray, out_f: np.ndarray) -> np.ndarray:
+    """Motor torque on the crank [N m] from the sampled contact forces at crank angles ``th``."""
+    l2, r_p = scenario.mechanism.crank_length, scenario.joint.pin_radius
+    p = l2 * np.stack([np.cos(th), np.sin(th)], -1)
+    force, ft = out_f[:, 0:2], out_f[:, 3]
+    return p[:, 0] * force[:, 1] - p[:, 1] * force[:, 0] + r_p * ft
+
+
+def _slider_guide_force(
+    scenario: Scenario, th: np.ndarray, out_y: np.ndarray, out_f: np.ndarray
+) -> np.ndarray:
+    """Normal force on the slider from its guide [N]: eq. (4.1) solved for the journal's acceleration at each
+    sample, then the coupler's motion and joint forces (vectorized)."""
     mech, cw, omega = scenario.mechanism, scenario.counterweight, scenario.omega
     r_p = scenario.joint.pin_radius
-    th = omega * t
     l2 = mech.crank_length
     p = l2 * np.stack([np.cos(th), np.sin(th)], -1)
     pv = omega * l2 * np.stack([-np.sin(th), np.cos(th)], -1)
@@ -801,29 +866,7 @@ def _assemble_result(
     qdd = np.stack([(m22 * rx - m12 * ry) / det, (m11 * ry - m12 * rx) / det], -1)
     motion = coupler_motion(mech, cw, PointMotion(q, qd, qdd))
     _, guide = slider_joint_forces(mech, cw, motion, force)
-    torque = p[:, 0] * force[:, 1] - p[:, 1] * force[:, 0] + r_p * ft
-    return SimulationResult(
-        model="rigid",
-        status=0 if status == 0 else -1,
-        message=status_message(status, "IntegratorOptions"),
-        nfev=int(nfev),
-        nsteps=int(nacc),
-        nrejected=int(nrej),
-        t=t,
-        crank_angle=th,
-        contact_force=force,
-        normal_force=out_f[:, 2],
-        penetration=np.hypot(x[:, 0], x[:, 1]) - scenario.clearance,
-        in_contact=out_mode,
-        journal_offset=x,
-        driving_torque=torque,
-        slider_force=guide,
-        statistics=stats,
-        steady_start=t_start,
-        event_times=event_t,
-        event_kinds=event_kind,
-        extras=extras,
-    )
+    return guide
 
 
 def subsystem_energy(scenario: Scenario, result: SimulationResult) -> np.ndarray:

@@ -1,7 +1,14 @@
-"""The result of a clearance-joint simulation, shaped like SciPy's ``OdeResult``."""
+"""The result of a clearance-joint simulation, shaped like SciPy's ``OdeResult``.
+
+Derived histories (the driving torque and the slider's guide force) cost more to assemble than the rest of a
+rigid run's result, and most callers (designs, environments, sweeps) read only the statistics. A simulator may
+therefore pass them as a :class:`Deferred` computation: it runs once, on first access, with the same numpy code
+and inputs as an eager evaluation, so the values are identical.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -10,9 +17,36 @@ from numpy.typing import NDArray
 
 from .statistics import ContactStatistics
 
-__all__ = ["SimulationResult"]
+__all__ = ["Deferred", "SimulationResult"]
 
 FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Deferred:
+    """A result array computed on first access: ``function(*arguments)`` (picklable when its parts are)."""
+
+    function: Callable[..., np.ndarray]
+    arguments: tuple[Any, ...] = ()
+
+
+class _DeferredField:
+    """Dataclass field descriptor: holds an array or a :class:`Deferred`, evaluated once when first read."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._name = name
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        if obj is None:  # class access: the field has no default (dataclasses' descriptor protocol)
+            raise AttributeError(self._name)
+        value = obj.__dict__[self._name]
+        if isinstance(value, Deferred):
+            value = value.function(*value.arguments)
+            obj.__dict__[self._name] = value
+        return value
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__[self._name] = value
 
 
 @dataclass(frozen=True)
@@ -46,10 +80,10 @@ class SimulationResult:
     in_contact: NDArray[np.bool_]
     journal_offset: FloatArray
     """x: journal centre minus pin centre [m], ``(n, 2)``."""
-    driving_torque: FloatArray
-    """Motor torque on the crank [N m]."""
-    slider_force: FloatArray
-    """Normal force on the slider from its guide [N]."""
+    driving_torque: FloatArray = _DeferredField()  # type: ignore[assignment]
+    """Motor torque on the crank [N m] (may be given as a :class:`Deferred`)."""
+    slider_force: FloatArray = _DeferredField()  # type: ignore[assignment]
+    """Normal force on the slider from its guide [N] (may be given as a :class:`Deferred`)."""
     statistics: ContactStatistics
     steady_start: float
     """Start of the steady window [s]: samples with ``t >= steady_start`` are the ones statistics describe."""
