@@ -2,6 +2,7 @@
 
     python -m baselines.compare --budget quick                 # about 2 minutes on 2 cores
     python -m baselines.compare --budget full --workers 2      # about 30-40 minutes; saves the trained policies
+    python -m baselines.compare --budget full --replot         # redraw the figure from the saved JSON only
 
 A. The seed's design method (section 2.3): gradient projection on Haines' rigid chart, objective Y0 (seed eq. 4),
    margins M = 0, 1.0, 1.4 (eq. 33), beside SLSQP on the same problem and the seed's own Table 2 designs; every
@@ -511,54 +512,26 @@ def _write(report: dict[str, Any], out_dir: Path, budget: str) -> str:
 
 
 def _figure(report: dict[str, Any], path: Path) -> None:
-    plt = require_matplotlib()
-    fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(17, 4.8))
-    curves: dict[str, list[list[tuple[int, float]]]] = {}
-    for row in report["B"]:
-        if row.get("curve"):
-            curves.setdefault(row["method"], []).append(row["curve"])
-    for name, runs in curves.items():
-        n = min(len(c) for c in runs)
-        arr = np.array([[r for _, r in c[:n]] for c in runs])
-        calls = [c for c, _ in runs[0][:n]]
-        ax1.plot(calls, np.maximum(np.median(arr, axis=0), -10.0), label=name, lw=1.2)
-    ax1.set_xlabel("simulator calls")
-    ax1.set_ylabel("best reward so far, median over seeds (clipped at -10)")
-    ax1.set_title("B: fixed conditions", fontsize=10)
-    ax1.grid(alpha=0.3)
-    ax1.legend(fontsize=7)
-    for row in report["B"]:
-        j = row["judged"]
-        if j["rigid_min_force"] is None or row["seed"] != report["seed"]:
-            continue
-        ax2.scatter(j["J_mass_and_inertia"] * 1e3, j["rigid_min_force_ratio"], s=30)
-        ax2.annotate(
-            row["method"],
-            (j["J_mass_and_inertia"] * 1e3, j["rigid_min_force_ratio"]),
-            fontsize=7,
-            xytext=(3, 3),
-            textcoords="offset points",
-        )
-    ax2.axhline(0.1, color="k", lw=0.8, ls="--")
-    ax2.set_xlabel("J = Y0 + m (l3/2)^2 [1e-3 kg m^2]")
-    ax2.set_ylabel("rigid min contact force / mean nominal force (0: lost)")
-    ax2.set_title("B: designs (first seed); dashed: target margin 0.1", fontsize=10)
-    ax2.grid(alpha=0.3)
-    for row in report["C"]:
-        if row.get("curve"):
-            steps, rew = zip(*row["curve"], strict=True)
-            ax3.plot(steps, rew, "o-", ms=3, lw=1, label=f"{row['method'].split()[0]} seed {row['seed']}")
-    for row in report["C"]:
-        for r in row.get("rows", []):
-            ax3.axhline(r["mean_reward"], lw=0.8, ls=":", color="k")
-    ax3.set_xlabel("training steps")
-    ax3.set_ylabel("held-out mean reward of the deployable policy")
-    ax3.set_title("C: amortized design (dotted: fixed designs)", fontsize=10)
-    ax3.grid(alpha=0.3)
-    ax3.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    from .figures import comparison_figure
+
+    comparison_figure(report, path)
+
+
+def replot(out_dir: Path, budget: str) -> Path:
+    """Redraw ``comparison_<budget>.png`` in ``out_dir`` from its ``comparison_<budget>.json`` (no rerun)."""
+    import json
+
+    from clearance_env._io import atomic_output
+
+    source = out_dir / f"comparison_{budget}.json"
+    try:
+        report = json.loads(source.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"--replot needs a readable report {source}: {exc}") from None
+    target = out_dir / f"comparison_{budget}.png"
+    with atomic_output(target) as tmp:
+        _figure(report, tmp)
+    return target
 
 
 def _int_option(option: str, lo: int, hi: int, shown: str) -> Callable[[str], int]:
@@ -610,7 +583,19 @@ def main(argv: list[str] | None = None) -> int:
         "--tensorboard", metavar="DIR", help="write TensorBoard logs of the SB3 agents into DIR"
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--replot",
+        action="store_true",
+        help="only redraw comparison_<budget>.png in --out from its comparison_<budget>.json (no rerun)",
+    )
     args = parser.parse_args(argv)
+    if args.replot:
+        try:
+            require_matplotlib()
+            print(f"wrote {replot(args.out, args.budget)}")
+        except (ValueError, ImportError) as exc:
+            parser.error(str(exc))
+        return 0
     try:
         check_output_dir(args.out)
         require_matplotlib()

@@ -1,15 +1,17 @@
 """Batched vector env against Gymnasium's SyncVectorEnv (same-step autoreset) at 8 envs; the cost of one rigid
 evaluation around its kernel. The harness reports seconds per call; one call is one step of 8 design trials.
 
-Floor: the batched env makes >= 3 times the trials per second of SyncVectorEnv, for the chart and the rigid
-fidelities (the floor below is the sync median / 3, measured in the same run).
+Floors: the batched env makes >= 3 times the trials per second of SyncVectorEnv, for the chart and the rigid
+fidelities (the floor below is the sync median / 3, measured in the same run); and it is never slower than
+SyncVectorEnv (ratio of the step times <= 1, the two timed alternately), measured as the machine is and with an
+artificial load, one process spinning on one core (:func:`benchmarks.harness.busy_core`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .harness import Case, measure
+from .harness import Case, busy_core, measure
 
 N_ENVS = 8
 
@@ -72,6 +74,18 @@ def cases() -> list[Case]:
                 repeat=10,
             )
         )
+    for fid in ("chart", "rigid"):
+        for loaded in (False, True):
+            out.append(
+                Case(
+                    f"batched / sync step, fidelity={fid}" + (", one core busy" if loaded else ""),
+                    _vector(fid, "vector_entry_point"),
+                    repeat=10,
+                    reference=_vector(fid, "sync"),
+                    ratio_floor=1.0,
+                    setting=busy_core if loaded else None,
+                )
+            )
     out += [
         Case(
             "rigid design evaluation, full simulation + h-parameters (evaluate)",

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import os
 import statistics
+import subprocess
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass
 
 
@@ -28,6 +31,8 @@ class Case:
     """Timed alternately with ``run``; the row reports ``median(run) / median(reference)``."""
     ratio_floor: float | None = None
     """Upper bound of that ratio (None: report only)."""
+    setting: Callable[[], AbstractContextManager[object]] | None = None
+    """Entered around the warm-up and the timing (e.g. :func:`busy_core`, an artificial load)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,11 @@ class Timing:
 
 
 def measure(case: Case, min_time: float = 0.5) -> Timing:
+    with case.setting() if case.setting is not None else nullcontext():
+        return _measure(case, min_time)
+
+
+def _measure(case: Case, min_time: float) -> Timing:
     case.run()  # warm-up (JIT compilation, caches)
     if case.reference is not None:
         case.reference()
@@ -71,6 +81,19 @@ def measure(case: Case, min_time: float = 0.5) -> Timing:
         times.append(time.perf_counter() - t0)
     ref = statistics.median(ref_times) if ref_times else None
     return Timing(case, statistics.median(times), min(times), len(times), ref)
+
+
+@contextmanager
+def busy_core(core: int = 0) -> Iterator[None]:
+    """An artificial load: one process spinning on CPU ``core`` while the block runs (then killed)."""
+    code = f"import os\nif hasattr(os, 'sched_setaffinity'): os.sched_setaffinity(0, {{{core}}})\nwhile True: pass"
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        time.sleep(0.2)  # let it start spinning
+        yield
+    finally:
+        proc.kill()
+        proc.wait()
 
 
 def machine_load() -> str:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from ._errors import SweepTaskError, WorkerLostError
+from ._eta import WarmRate
 from ._rows import load_finished, row_line, task_hash, write_rows_atomically
 from ._worker import Chunk, ChunkResult, WorkerSetup, run_chunk
 from .executors import Executor, LocalExecutor, ProcessExecutor, RayExecutor
@@ -241,8 +242,16 @@ def _run_chunks(
         path.parent.mkdir(parents=True, exist_ok=True)
         sink = path.open("a", encoding="ascii", newline="\n")
     bar = tqdm(
-        total=len(rows), initial=finished, desc=desc, unit="row", file=sys.stderr, disable=not progress
+        total=len(rows),
+        initial=finished,
+        desc=desc,
+        unit="row",
+        file=sys.stderr,
+        disable=not progress,
+        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]",  # eta: WarmRate, not tqdm's
     )
+    eta = WarmRate(len(rows) - finished, min(backend.workers, len(chunks)))
+    bar.set_postfix_str(eta.postfix())
     results = backend.map_unordered(work, chunks, retries=retries)
     try:
         for position, result in results:
@@ -261,6 +270,8 @@ def _run_chunks(
             if sink is not None and new:
                 sink.write("".join(row_line(r) + "\n" for r in new))
                 sink.flush()
+            eta.landed(len(new))
+            bar.set_postfix_str(eta.postfix(), refresh=False)
             bar.update(len(new))
             if result.failure is not None:
                 f = result.failure
