@@ -16,7 +16,7 @@ import numpy as np
 
 from clearance_env.render import require_matplotlib
 
-__all__ = ["comparison_figure"]
+__all__ = ["comparison_figure", "draw_comparison"]
 
 _MARKERS = ("o", "s", "^", "v", "D", "P", "X", "*", "<", ">", "h", "p")
 _TARGET_MARGIN = 0.1
@@ -163,13 +163,20 @@ def _panel_amortized(ax: Any, report: dict[str, Any]) -> None:
     ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
 
 
-def comparison_figure(report: dict[str, Any], path: str | Path) -> None:
-    """Draw the comparison's three panels from ``report`` (the JSON the comparison writes) into ``path`` (PNG)."""
+def draw_comparison(report: dict[str, Any]) -> Any:
+    """The comparison's figure (matplotlib ``Figure``) from ``report``, the JSON the comparison writes."""
     plt = require_matplotlib()
     fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(18, 6.6))
     _panel_curves(ax1, report)
     _panel_designs(ax2, report)
     _panel_amortized(ax3, report)
     fig.tight_layout()
+    return fig
+
+
+def comparison_figure(report: dict[str, Any], path: str | Path) -> None:
+    """Draw :func:`draw_comparison` into ``path`` (PNG)."""
+    plt = require_matplotlib()
+    fig = draw_comparison(report)
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
