@@ -1,0 +1,58 @@
+"""Deferred result arrays: computed once on first read, identical to the eager value, picklable, still frozen."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+
+import numpy as np
+import pytest
+
+from clearance_env.simulation.result import Deferred
+
+CALLS: list[int] = []
+
+
+def _torque(n: int) -> np.ndarray:
+    CALLS.append(n)
+    return np.arange(float(n))
+
+
+def _result(torque: object) -> object:
+    from clearance_env import preset
+    from clearance_env.rigid import simulate_rigid
+
+    r = simulate_rigid(preset("paper"), revolutions=2.0, samples_per_revolution=8)
+    return dataclasses.replace(r, driving_torque=torque)
+
+
+def test_a_deferred_field_is_computed_once_when_first_read() -> None:
+    CALLS.clear()
+    r = _result(Deferred(_torque, (17,)))
+    assert CALLS == []  # not at construction
+    first = r.driving_torque
+    assert CALLS == [17] and np.array_equal(first, np.arange(17.0))
+    assert r.driving_torque is first and CALLS == [17]  # cached
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.driving_torque = np.zeros(3)  # type: ignore[misc]
+
+
+def test_a_deferred_field_survives_pickling_and_equals_the_eager_result() -> None:
+    CALLS.clear()
+    lazy = pickle.loads(pickle.dumps(_result(Deferred(_torque, (5,)))))
+    eager = _result(np.arange(5.0))
+    assert np.array_equal(lazy.driving_torque, eager.driving_torque)
+    assert np.array_equal(lazy.slider_force, eager.slider_force)
+
+
+def test_the_rigid_simulator_defers_torque_and_guide_force_only() -> None:
+    """Statistics and sampled states are ready; the two derived histories wait for their first read."""
+    from clearance_env import preset
+    from clearance_env.rigid import simulate_rigid
+
+    r = simulate_rigid(preset("paper"), revolutions=2.0, samples_per_revolution=8)
+    assert isinstance(r.__dict__["driving_torque"], Deferred) and isinstance(
+        r.__dict__["slider_force"], Deferred
+    )
+    assert isinstance(r.__dict__["normal_force"], np.ndarray)
+    assert r.slider_force.shape == r.t.shape and isinstance(r.__dict__["slider_force"], np.ndarray)
