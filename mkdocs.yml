@@ -97,6 +97,7 @@ nav:
       - clearance_env.simulation.rootfind: api/simulation.rootfind.md
       - clearance_env.simulation.registry: api/simulation.registry.md
       - clearance_env.simulation.convergence: api/simulation.convergence.md
+      - clearance_env.simulation.threads: api/simulation.threads.md
       - clearance_env.rigid: api/rigid.md
       - clearance_env.scan: api/scan.md
       - clearance_env.fem.element: api/fem.element.md

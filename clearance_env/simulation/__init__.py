@@ -3,10 +3,11 @@ event location and the simulator registry.
 
 * :mod:`.grid`: times of a run (revolutions, steady window, output samples, transition log buffers).
 * :mod:`.statistics`: the compiled statistics accumulator and :class:`ContactStatistics`.
-* :mod:`.result`: :class:`SimulationResult`, shaped like SciPy's ``OdeResult``.
+* :mod:`.result`: :class:`SimulationResult`, shaped like SciPy's ``OdeResult`` (derived arrays may be deferred).
 * :mod:`.status`: integrator status codes and their messages.
 * :mod:`.rootfind`: the Illinois (modified regula falsi) rule used by every event locator.
 * :mod:`.registry`: the simulators by fidelity name (``"rigid"``, ``"flexible"``).
+* :mod:`.threads`: how many numba threads a batch of runs uses (free cores; serial when it measures faster).
 """
 
 from .grid import RunGrid, run_grid
