@@ -786,9 +786,9 @@ def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_k
             "wall_time_s": wall,
             "effective_mass": m_eff,
             "contact": contact,
-            "work_by_crank": out_y[:n_done, 4].copy(),
-            "journal_offset_rate": out_y[:n_done, 2:4].copy(),
-            "tangential_force": out_f[:n_done, 3].copy(),
+            "work_by_crank": out_y[:n_done, 4],  # views of the kernel's output, as the other arrays are
+            "journal_offset_rate": out_y[:n_done, 2:4],
+            "tangential_force": out_f[:n_done, 3],
         },
     )
 
@@ -809,8 +809,8 @@ def _assemble_result(
     event_kind: np.ndarray,
     extras: dict,
 ) -> SimulationResult:
-    """Post-process samples: penetration now; driving torque and slider guide force on first access (they cost
-    more than the rest of the result and most callers read only the statistics; same code either way)."""
+    """Post-process samples: penetration, driving torque and slider guide force on first access (they cost more
+    than the rest of the result and most callers read only the statistics; same code either way)."""
     th = scenario.omega * t
     x = out_y[:, 0:2]
     return SimulationResult(
@@ -824,7 +824,7 @@ def _assemble_result(
         crank_angle=th,
         contact_force=out_f[:, 0:2],
         normal_force=out_f[:, 2],
-        penetration=np.hypot(x[:, 0], x[:, 1]) - scenario.clearance,
+        penetration=Deferred(_penetration, (x, scenario.clearance)),
         in_contact=out_mode,
         journal_offset=x,
         driving_torque=Deferred(_driving_torque, (scenario, th, out_f)),
@@ -835,6 +835,11 @@ def _assemble_result(
         event_kinds=event_kind,
         extras=extras,
     )
+
+
+def _penetration(x: np.ndarray, clearance: float) -> np.ndarray:
+    """delta = |x| - e [m] at the samples."""
+    return np.hypot(x[:, 0], x[:, 1]) - clearance
 
 
 def _driving_torque(scenario: Scenario, th: np.ndarray, out_f: np.ndarray) -> np.ndarray:

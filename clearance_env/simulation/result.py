@@ -1,9 +1,9 @@
 """The result of a clearance-joint simulation, shaped like SciPy's ``OdeResult``.
 
-Derived histories (the driving torque and the slider's guide force) cost more to assemble than the rest of a
-rigid run's result, and most callers (designs, environments, sweeps) read only the statistics. A simulator may
-therefore pass them as a :class:`Deferred` computation: it runs once, on first access, with the same numpy code
-and inputs as an eager evaluation, so the values are identical.
+Derived histories (the driving torque, the slider's guide force, the penetration) cost more to assemble than the
+rest of a rigid run's result, and most callers (designs, environments, sweeps) read only the statistics. A
+simulator may therefore pass them as a :class:`Deferred` computation: it runs once, on first access, with the same
+numpy code and inputs as an eager evaluation, so the values are identical.
 """
 
 from __future__ import annotations
@@ -75,8 +75,8 @@ class SimulationResult:
     """Force at A on the coupler from the crank pin [N], ``(n, 2)``."""
     normal_force: FloatArray
     """F_n [N]."""
-    penetration: FloatArray
-    """delta = |x| - e [m] (negative: inside the clearance)."""
+    penetration: FloatArray = _DeferredField()  # type: ignore[assignment]
+    """delta = |x| - e [m] (negative: inside the clearance; may be given as a :class:`Deferred`)."""
     in_contact: NDArray[np.bool_]
     journal_offset: FloatArray
     """x: journal centre minus pin centre [m], ``(n, 2)``."""

@@ -45,8 +45,8 @@ def test_a_deferred_field_survives_pickling_and_equals_the_eager_result() -> Non
     assert np.array_equal(lazy.slider_force, eager.slider_force)
 
 
-def test_the_rigid_simulator_defers_torque_and_guide_force_only() -> None:
-    """Statistics and sampled states are ready; the two derived histories wait for their first read."""
+def test_the_rigid_simulator_defers_only_the_derived_histories() -> None:
+    """Statistics and sampled states are ready; torque, guide force and penetration wait for their first read."""
     from clearance_env import preset
     from clearance_env.rigid import simulate_rigid
 
