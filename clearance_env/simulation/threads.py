@@ -11,7 +11,8 @@ load 1.5-8 on 2 cores, 1.8x idle). Two rules decide:
 * **Measured** (:class:`ThreadPolicy`, owned by a caller that runs many batches, e.g. a design problem or a
   vector env): the seconds per run of the serial and of the threaded kernel are tracked (exponential average) and
   the faster one is used; the slower one is retried every ``retry_every`` batches so that a change of load is
-  seen. The first batch follows the free-core rule.
+  seen. The first batch follows the free-core rule. The first batch of each option is not counted: it loads the
+  compiled kernel from numba's cache (and starts the thread pool), a one-off second against milliseconds a run.
 
 The choice changes no number: every run is the same compiled integrator on its own data
 (``tests/test_rigid.py``); only the wall time depends on it.
@@ -66,6 +67,7 @@ class ThreadPolicy:
     smoothing: float = 0.3
     """Weight of the newest measurement in the exponential average of seconds per run."""
     _cost: dict[bool, float] = field(default_factory=dict, repr=False)
+    _warm: set[bool] = field(default_factory=set, repr=False)
     _since_retry: int = field(default=0, repr=False)
 
     def __post_init__(self) -> None:
@@ -99,6 +101,9 @@ class ThreadPolicy:
         if n_runs < 1 or not (math.isfinite(seconds) and seconds >= 0.0):
             return
         threaded = threads >= 2
+        if threaded not in self._warm:  # the option's first batch: loading its kernel, not running it
+            self._warm.add(threaded)
+            return
         per_run = seconds / n_runs
         old = self._cost.get(threaded)
         self._cost[threaded] = per_run if old is None else old + self.smoothing * (per_run - old)

@@ -34,8 +34,12 @@ def test_policy_keeps_the_faster_option_and_retries_the_slower(two_cores) -> Non
     two_cores.setattr(th.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
     policy = ThreadPolicy(retry_every=4, smoothing=1.0)
     assert policy.choose(8) == 2  # nothing measured: free cores decide
+    policy.record(2, 8, 30.0)  # the first threaded batch loads its kernel: not counted
+    assert policy.choose(8) == 2
     policy.record(2, 8, 0.8)  # threaded: 0.1 s a run
-    assert policy.choose(8) == 1  # the other option is measured once
+    assert policy.choose(8) == 1  # the other option is measured too
+    policy.record(1, 8, 20.0)  # its warm-up
+    assert policy.choose(8) == 1
     policy.record(1, 8, 0.4)  # serial: 0.05 s a run (a loaded machine)
     picks = []
     for _ in range(8):
@@ -65,7 +69,7 @@ def test_threads_change_no_number() -> None:
     serial = simulate_rigid_batch(scs, revolutions=2.0, threads=1)
     threaded = simulate_rigid_batch(scs, revolutions=2.0, threads=2)
     policy = ThreadPolicy()
-    measured = [simulate_rigid_batch(scs, revolutions=2.0, threads=policy) for _ in range(3)]
+    measured = [simulate_rigid_batch(scs, revolutions=2.0, threads=policy) for _ in range(4)]
     for runs in (threaded, *measured):
         assert [r.statistics for r in runs] == [r.statistics for r in serial]
         assert [r.nsteps for r in runs] == [r.nsteps for r in serial]
