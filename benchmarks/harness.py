@@ -84,13 +84,13 @@ def _measure(case: Case, min_time: float) -> Timing:
 
 
 @contextmanager
-def busy_core(core: int = 0) -> Iterator[None]:
-    """An artificial load: one process spinning on CPU ``core`` while the block runs (then killed)."""
+def busy_core(core: int = 0) -> Iterator[subprocess.Popen[bytes]]:
+    """An artificial load: one process spinning on CPU ``core`` while the block runs (then killed); yields it."""
     code = f"import os\nif hasattr(os, 'sched_setaffinity'): os.sched_setaffinity(0, {{{core}}})\nwhile True: pass"
     proc = subprocess.Popen([sys.executable, "-c", code])
     try:
         time.sleep(0.2)  # let it start spinning
-        yield
+        yield proc
     finally:
         proc.kill()
         proc.wait()
