@@ -141,7 +141,15 @@ from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matr
 from .fem.mesh import LineMesh
 from .nominal import mean_bearing_force
 from .params import Scenario
-from .simulation.grid import run_grid
+from .simulation.chunked import advance_in_chunks
+from .simulation.grid import (
+    EVENTS_PER_REVOLUTION,
+    MIN_EVENTS,
+    MIN_STEPS,
+    STEPS_PER_REVOLUTION,
+    run_budget,
+    run_grid,
+)
 from .simulation.result import SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
 from .simulation.statistics import (
@@ -295,16 +303,30 @@ class FlexibleOptions:
     """rho_inf of generalized-alpha in [0, 1] (1: no numerical damping)."""
     max_step_fraction: float = 1.0 / 2000.0
     """Largest step as a fraction of a revolution period."""
-    max_steps: int = 5_000_000
-    max_events: int = 200_000
+    max_steps: int | None = None
+    """Accepted-step budget of a run (status -1 beyond it). None: it scales with the run,
+    :data:`~clearance_env.simulation.grid.STEPS_PER_REVOLUTION` per simulated revolution (at least 5e6)."""
+    max_events: int | None = None
+    """Capacity of the transition log (status -1 beyond it). None: it scales with the run,
+    :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
         _check(own, "rtol", self.rtol, 1e-10, 1e-1)
         _check(own, "spectral_radius", self.spectral_radius, 0.0, 1.0, low_open=False)
         _check(own, "max_step_fraction", self.max_step_fraction, 0.0, 0.25)
-        if int(self.max_steps) < 1 or int(self.max_events) < 1:
-            raise ValueError(f"{own}.max_steps and max_events must be >= 1")
+        for name in ("max_steps", "max_events"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
+                raise ValueError(f"{own}.{name} = {value!r} must be an integer >= 1 or None")
+
+    def step_budget(self, revolutions: float) -> int:
+        """Accepted-step budget of a run of ``revolutions`` crank revolutions."""
+        return run_budget(self.max_steps, STEPS_PER_REVOLUTION, MIN_STEPS, revolutions)
+
+    def event_capacity(self, revolutions: float) -> int:
+        """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
+        return run_budget(self.max_events, EVENTS_PER_REVOLUTION, MIN_EVENTS, revolutions)
 
 
 @dataclass(frozen=True, eq=False)
@@ -996,25 +1018,17 @@ def _loads_at_switch(model, cp, U, V, phid, v_imp, active, F):
 
 
 @njit(cache=True)
-def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
-    adhesive = ADHESIVE[cp.law]
-    e = cp.clearance
-    hyst = SWITCH_HYSTERESIS * run.joint_scale / e
+def _flexible_start(model, cp, run, t_out):
+    """The state of a run at ``t = 0`` (centred, undeformed) with its buffers: what
+    :func:`_flexible_resume` advances. Every array in it is updated in place by each resumed chunk."""
     has_joint = model.has_joint
-    jd = model.joint_dofs
-    scale = model.dof_scale
-    sch = run.scheme
-    t1, t_start, rtol = run.t1, run.t_start, run.rtol
-    joint_tol = rtol * run.joint_scale
-    n = scale.size
+    n = model.dof_scale.size
     nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
     nmax = max(nc, npl)
     wk = np.zeros((12, nmax, nmax))
     mats = (np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n))
-    errc = abs(sch.beta - 1.0 / 6.0)
     U, V, Acc, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     new = (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
-    Un, Vn, An, an = new
     nf = 3 if (has_joint and cp.friction > 0.0 and cp.pin_radius > 0.0) else 2
     F = np.zeros(nf)
     Fn = np.zeros(nf)
@@ -1027,22 +1041,73 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
     out_r = np.zeros((n_out, 2))
     acc = new_accumulator()
     fbuf = np.zeros(5)
-    v_imp = 0.0
     t = 0.0
-    active = False
     phid = _assemble(t, model, wk, *mats)
     _consistent_acceleration(U, V, mats, model, F, Acc)
     a[:] = Acc
-    j_out = 0
-    h = run.h0
-    nsol = 1
-    nacc = 0
-    nrej = 0
-    status = 0
     push_force_sample(fbuf, t, 0.0)
-    while t < t1:
+    scalars = np.array([t, run.h0, 0.0, phid])  # t, h, v_imp, phid
+    counts = np.zeros(6, dtype=np.int64)  # nsol, nacc, nrej, status, j_out, active
+    counts[0] = 1
+    fields = (U, V, Acc, a, F, Fn, fbuf, acc)
+    out = (out_u, out_v, out_a, out_f, out_mode, out_r)
+    return scalars, counts, fields, new, wk, mats, out
+
+
+@njit(cache=True)
+def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
+    """One run to its end (or failure) in one call."""
+    state = _flexible_start(model, cp, run, t_out)
+    _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, run.max_steps)
+    _flexible_reactions(model, t_out, state)
+    scalars, counts, fields, _new, _wk, _mats, out = state
+    out_u, _out_v, _out_a, out_f, out_mode, out_r = out
+    acc = fields[7]
+    return (
+        counts[3],
+        scalars[0],
+        counts[0],
+        counts[1],
+        counts[2],
+        out_u,
+        out_f,
+        out_mode,
+        out_r,
+        acc,
+        counts[4],
+    )
+
+
+@njit(cache=True)
+def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
+    """Advance the run ``state`` (:func:`_flexible_start`) until ``run.t1``, a failure, or ``pause_at``
+    accepted steps in all (status 0 with ``t < run.t1``: call again to go on). The state carries everything a
+    step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
+    scalars, counts, fields, new, wk, mats, out = state
+    U, V, Acc, a, F, Fn, fbuf, acc = fields
+    out_u, out_v, out_a, out_f, out_mode, out_r = out
+    adhesive = ADHESIVE[cp.law]
+    e = cp.clearance
+    hyst = SWITCH_HYSTERESIS * run.joint_scale / e
+    has_joint = model.has_joint
+    jd = model.joint_dofs
+    scale = model.dof_scale
+    sch = run.scheme
+    t1, t_start, rtol = run.t1, run.t_start, run.rtol
+    joint_tol = rtol * run.joint_scale
+    n = scale.size
+    errc = abs(sch.beta - 1.0 / 6.0)
+    Un, Vn, An, an = new
+    nf = F.size
+    n_out = t_out.size
+    t, h, v_imp, phid = scalars[0], scalars[1], scalars[2], scalars[3]
+    nsol, nacc, nrej, status, j_out = counts[0], counts[1], counts[2], counts[3], counts[4]
+    active = counts[5] != 0
+    while t < t1 and status == 0:
         if nacc >= run.max_steps:
             status = 1
+            break
+        if nacc >= pause_at:
             break
         if h > run.max_step:
             h = run.max_step
@@ -1170,8 +1235,19 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
         else:
             phid = phid_new
             h *= min(2.0, max(0.2, 0.9 * (err if err > 1e-12 else 1e-12) ** (-1.0 / 3.0)))
-    # reactions (driving torque, guide force) at the output samples
-    n_done = j_out
+    scalars[0], scalars[1], scalars[2], scalars[3] = t, h, v_imp, phid
+    counts[0], counts[1], counts[2], counts[3], counts[4] = nsol, nacc, nrej, status, j_out
+    counts[5] = 1 if active else 0
+
+
+@njit(cache=True)
+def _flexible_reactions(model, t_out, state):
+    """Reactions (driving torque, guide force) at the output samples of a finished run ``state``."""
+    _scalars, counts, _fields, _new, wk, mats, out = state
+    out_u, out_v, out_a, out_f, out_mode, out_r = out
+    has_joint = model.has_joint
+    nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
+    n_done = counts[4]
     for k in range(n_done):
         _assemble(t_out[k], model, wk, *mats)
         out_r[k, 0] = _reaction(0, nc, model.crank_map, model.torque_row, out_u[k], out_v[k], out_a[k], wk)
@@ -1181,7 +1257,6 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
             fy = _reaction(6, npl, model.coupler_map, 1, out_u[k], out_v[k], out_a[k], wk)
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
-    return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done
 
 
 def _joint_error_scale(
@@ -1224,6 +1299,7 @@ def simulate_flexible(
     samples_per_revolution: int = 3600,
     options: FlexibleOptions | None = None,
     effective_mass: float | None = None,
+    progress: bool = False,
 ) -> SimulationResult:
     """Simulate the flexible-link mechanism with the clearance joint from the centred, undeformed start.
 
@@ -1237,7 +1313,7 @@ def simulate_flexible(
         Mechanism, counterweight, clearance joint and crank speed.
     links : FlexibleLinks, optional
         Material, section, mesh and damping of the links (default: steel, 2 + 4 elements).
-    revolutions, transient_revolutions, samples_per_revolution, options, effective_mass
+    revolutions, transient_revolutions, samples_per_revolution, options, effective_mass, progress
         As for :func:`clearance_env.rigid.simulate_rigid` (``options`` a :class:`FlexibleOptions`).
 
     Returns
@@ -1246,7 +1322,11 @@ def simulate_flexible(
     """
     options = options or FlexibleOptions()
     grid = run_grid(
-        scenario.omega, revolutions, transient_revolutions, samples_per_revolution, options.max_events
+        scenario.omega,
+        revolutions,
+        transient_revolutions,
+        samples_per_revolution,
+        options.event_capacity(revolutions),
     )
     links = links or FlexibleLinks()
     if not isinstance(links, FlexibleLinks):
@@ -1263,14 +1343,25 @@ def simulate_flexible(
         rtol=float(options.rtol),
         joint_scale=_joint_error_scale(scenario, contact, m_eff, reference_force),
         max_step=options.max_step_fraction * grid.period,
-        max_steps=int(options.max_steps),
+        max_steps=options.step_budget(revolutions),
         scheme=GeneralizedAlpha.from_spectral_radius(float(options.spectral_radius)),
     )
     t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind
     wall = time.perf_counter()
-    status, t_reached, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done = _integrate_flexible(
-        kernel_model(scenario, model), contact.params, run, t_out, log_t, log_kind
+    kmodel = kernel_model(scenario, model)
+    state = _flexible_start(kmodel, contact.params, run, t_out)
+    scalars, counts, fields, _new, _wk, _mats, (out_u, _v, _a, out_f, out_mode, out_r) = state
+
+    def advance(pause_at: int) -> tuple[float, int, int]:
+        _flexible_resume(kmodel, contact.params, run, t_out, log_t, log_kind, state, pause_at)
+        return float(scalars[0]), int(counts[1]), int(counts[3])
+
+    advance_in_chunks(
+        advance, 0.0, run.t1, grid.period, first_chunk_steps=2_000, progress=progress, desc="flexible"
     )
+    _flexible_reactions(kmodel, t_out, state)
+    status, t_reached, nsol, nacc, nrej, n_done = (int(counts[3]), float(scalars[0]), *counts[[0, 1, 2, 4]])
+    acc = fields[7]
     wall = time.perf_counter() - wall
     t = t_out[:n_done]
     if links.clearance:

@@ -76,7 +76,17 @@ from .nominal import (
     slider_joint_forces,
 )
 from .params import Scenario
-from .simulation.grid import MAX_REVOLUTIONS, check_run_arguments, run_grid
+from .simulation.chunked import advance_in_chunks
+from .simulation.grid import (
+    EVENTS_PER_REVOLUTION,
+    MAX_REVOLUTIONS,
+    MIN_EVENTS,
+    MIN_STEPS,
+    STEPS_PER_REVOLUTION,
+    check_run_arguments,
+    run_budget,
+    run_grid,
+)
 from .simulation.result import SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
 from .simulation.statistics import (
@@ -118,10 +128,12 @@ class IntegratorOptions:
     rate component (``w_c`` the linearized contact frequency)."""
     max_step_fraction: float = 1.0 / 1000.0
     """Largest step as a fraction of a revolution period."""
-    max_steps: int = 5_000_000
-    """Accepted-step budget; beyond it the run stops with status -1."""
-    max_events: int = 200_000
-    """Capacity of the transition log; beyond it the run stops with status -1."""
+    max_steps: int | None = None
+    """Accepted-step budget of a run; beyond it the run stops with status -1. None: it scales with the run,
+    :data:`~clearance_env.simulation.grid.STEPS_PER_REVOLUTION` per simulated revolution (at least 5e6)."""
+    max_events: int | None = None
+    """Capacity of the transition log; beyond it the run stops with status -1. None: it scales with the run,
+    :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rtol) and 1e-12 <= self.rtol <= 1e-2):
@@ -130,8 +142,18 @@ class IntegratorOptions:
             raise ValueError(
                 f"IntegratorOptions.max_step_fraction = {self.max_step_fraction!r} must lie in (0, 0.25]"
             )
-        if int(self.max_steps) < 1 or int(self.max_events) < 1:
-            raise ValueError("IntegratorOptions.max_steps and max_events must be >= 1")
+        for name in ("max_steps", "max_events"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
+                raise ValueError(f"IntegratorOptions.{name} = {value!r} must be an integer >= 1 or None")
+
+    def step_budget(self, revolutions: float) -> int:
+        """Accepted-step budget of a run of ``revolutions`` crank revolutions."""
+        return run_budget(self.max_steps, STEPS_PER_REVOLUTION, MIN_STEPS, revolutions)
+
+    def event_capacity(self, revolutions: float) -> int:
+        """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
+        return run_budget(self.max_events, EVENTS_PER_REVOLUTION, MIN_EVENTS, revolutions)
 
 
 class MechanismParams(NamedTuple):
@@ -272,16 +294,12 @@ def _dense(theta, r1, r2, r3, r4, r5, out):
 
 
 @njit(cache=True)
-def _integrate(pm, cp, run, t_out, log_t, log_kind):
-    adhesive = ADHESIVE[cp.law]
-    t0, t1, rtol, atol, max_step, t_start = run.t0, run.t1, run.rtol, run.atol, run.max_step, run.t_start
+def _integrate_start(pm, cp, run, t_out):
+    """The state of a run at ``run.t0`` (``run.y0``) with its output buffers: what :func:`_integrate_resume`
+    advances. ``(scalars (t, h, v_imp), counts (nfev, nacc, nrej, status, j_out, active), y, k1, fbuf, out_y,
+    out_f, out_mode, acc)``; every array is updated in place by each resumed chunk."""
     y = run.y0.copy()
-    ynew = np.zeros(_NY)
-    ytmp = np.zeros(_NY)
-    yd = np.zeros(_NY)
-    k1, k2, k3, k4 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
-    k5, k6, k7 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
-    r1, r2, r3, r4, r5 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
+    k1 = np.zeros(_NY)
     n_out = t_out.size
     out_y = np.zeros((n_out, _NY))
     out_f = np.zeros((n_out, 4))
@@ -291,14 +309,8 @@ def _integrate(pm, cp, run, t_out, log_t, log_kind):
     j_out = 0
     v_imp = 0.0
     active = _psi(y, cp, v_imp) > 0.0
-    t = t0
-    h = run.h0
-    nfev = 0
-    nacc = 0
-    nrej = 0
-    status = 0
+    t = run.t0
     _rhs(t, y, pm, cp, active, v_imp, k1)
-    nfev += 1
     # record samples at t0
     while j_out < n_out and t_out[j_out] <= t:
         out_y[j_out, :] = y
@@ -307,9 +319,56 @@ def _integrate(pm, cp, run, t_out, log_t, log_kind):
         out_mode[j_out] = active
         j_out += 1
     push_force_sample(fbuf, t, _normal_force(t, y, pm, cp, active, v_imp))
-    while t < t1:
+    scalars = np.array([t, run.h0, v_imp])
+    counts = np.array([1, 0, 0, 0, j_out, 1 if active else 0], dtype=np.int64)
+    return scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc
+
+
+@njit(cache=True)
+def _integrate(pm, cp, run, t_out, log_t, log_kind):
+    """One run to its end (or failure) in one call."""
+    state = _integrate_start(pm, cp, run, t_out)
+    _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, run.max_steps)
+    scalars, counts, y, _k1, _fbuf, out_y, out_f, out_mode, acc = state
+    return (
+        counts[3],
+        scalars[0],
+        y,
+        counts[0],
+        counts[1],
+        counts[2],
+        out_y,
+        out_f,
+        out_mode,
+        acc,
+        scalars[2],
+        counts[5] != 0,
+    )
+
+
+@njit(cache=True)
+def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
+    """Advance the run ``state`` (:func:`_integrate_start`) until ``run.t1``, a failure, or ``pause_at``
+    accepted steps in all (status 0 with ``t < run.t1``: call again to go on). The state carries everything a
+    step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
+    scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc = state
+    adhesive = ADHESIVE[cp.law]
+    t1, rtol, atol, max_step, t_start = run.t1, run.rtol, run.atol, run.max_step, run.t_start
+    ynew = np.zeros(_NY)
+    ytmp = np.zeros(_NY)
+    yd = np.zeros(_NY)
+    k2, k3, k4 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
+    k5, k6, k7 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
+    r1, r2, r3, r4, r5 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
+    n_out = t_out.size
+    t, h, v_imp = scalars[0], scalars[1], scalars[2]
+    nfev, nacc, nrej, status, j_out = counts[0], counts[1], counts[2], counts[3], counts[4]
+    active = counts[5] != 0
+    while t < t1 and status == 0:
         if nacc >= run.max_steps:
             status = 1
+            break
+        if nacc >= pause_at:
             break
         if h > max_step:
             h = max_step
@@ -438,7 +497,9 @@ def _integrate(pm, cp, run, t_out, log_t, log_kind):
             t = t + h
             fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
             h *= fac
-    return status, t, y, nfev, nacc, nrej, out_y, out_f, out_mode, acc, v_imp, active
+    scalars[0], scalars[1], scalars[2] = t, h, v_imp
+    counts[0], counts[1], counts[2], counts[3], counts[4] = nfev, nacc, nrej, status, j_out
+    counts[5] = 1 if active else 0
 
 
 def _integrate_many_body(pms, cps, runs, rtols, atols, y0s, t_out, max_events):  # type: ignore[no-untyped-def]
@@ -541,7 +602,7 @@ def _setup(
         atol=atol,
         max_step=options.max_step_fraction * grid_period,
         t_start=t_start,
-        max_steps=int(options.max_steps),
+        max_steps=options.step_budget(t_end / grid_period),
         y0=np.zeros(_NY),
     )
     return mechanism_params(scenario), contact, run, reference_force, m_eff
@@ -578,7 +639,7 @@ def simulate_rigid_batch(
     options = options or IntegratorOptions()
     if not scenarios:
         return []
-    max_events = min(int(max_events), int(options.max_events))
+    max_events = min(int(max_events), options.event_capacity(revolutions))
     grids = [run_grid(sc.omega, revolutions, transient_revolutions, 8, 1) for sc in scenarios]
     setups = [
         _setup(sc, options, g.period, g.t_end, g.t_start, None)
@@ -625,6 +686,7 @@ def simulate_rigid(
     samples_per_revolution: int = 3600,
     options: IntegratorOptions | None = None,
     effective_mass: float | None = None,
+    progress: bool = False,
 ) -> SimulationResult:
     """Simulate the rigid-link mechanism with the clearance joint (eq. 4.1) from the centred start.
 
@@ -642,6 +704,10 @@ def simulate_rigid(
         Integrator settings.
     effective_mass : float, optional
         m_eff [kg] of the default Kelvin-Voigt damping; None gives the cycle mean of M0.
+    progress : bool
+        Show a progress bar (crank revolutions, stderr) when the run takes longer than a few seconds. Long runs
+        are advanced in chunks of a fraction of a second either way, so Ctrl-C stops them at once; the chunks
+        do not change a number (:mod:`clearance_env.simulation.chunked`).
 
     Returns
     -------
@@ -656,12 +722,18 @@ def simulate_rigid(
     """
     options = options or IntegratorOptions()
     grid = run_grid(
-        scenario.omega, revolutions, transient_revolutions, samples_per_revolution, options.max_events
+        scenario.omega,
+        revolutions,
+        transient_revolutions,
+        samples_per_revolution,
+        options.event_capacity(revolutions),
     )
     pm, contact, run, reference_force, m_eff = _setup(
         scenario, options, grid.period, grid.t_end, grid.t_start, effective_mass
     )
-    return _run(scenario, pm, contact, run, reference_force, m_eff, grid.t_out, grid.log_t, grid.log_kind)
+    return _run(
+        scenario, pm, contact, run, reference_force, m_eff, grid.t_out, grid.log_t, grid.log_kind, progress
+    )
 
 
 def simulate_rigid_window(
@@ -673,6 +745,7 @@ def simulate_rigid_window(
     samples_per_revolution: int = 3600,
     options: IntegratorOptions | None = None,
     effective_mass: float | None = None,
+    progress: bool = False,
 ) -> SimulationResult:
     """Simulate eq. (4.1) on ``[start_time, end_time]`` from a given state (e.g. contact before one flypast).
 
@@ -691,7 +764,7 @@ def simulate_rigid_window(
     initial_state : array_like
         ``(x0, x1, xd0, xd1)`` [m, m/s] (journal offset from the pin and its rate) or with the crank-work
         quadrature ``W`` [J] as a fifth entry (default 0).
-    samples_per_revolution, options, effective_mass
+    samples_per_revolution, options, effective_mass, progress
         As for :func:`simulate_rigid` (at least 2 output samples are taken).
 
     Returns
@@ -723,19 +796,29 @@ def simulate_rigid_window(
         )
     t_out = np.linspace(t0, t1, max(2, round(revs * n_per) + 1))
     pm, contact, run, reference_force, m_eff = _setup(scenario, options, period, t1, t0, effective_mass)
-    run = run._replace(t0=t0, y0=y0)
-    n_ev = int(options.max_events)
+    run = run._replace(t0=t0, y0=y0, max_steps=options.step_budget(revs))
+    n_ev = options.event_capacity(revs)
     log_t, log_kind = np.empty(n_ev), np.empty(n_ev, dtype=np.int64)
-    return _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind)
+    return _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress)
 
 
-def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind):  # type: ignore[no-untyped-def]
-    """Integrate one run (output samples ``t_out``) and assemble its result (statistics from run.t_start)."""
+def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress=False):  # type: ignore[no-untyped-def]
+    """Integrate one run (output samples ``t_out``) in chunks (:mod:`clearance_env.simulation.chunked`) and
+    assemble its result (statistics from run.t_start)."""
     omega = scenario.omega
     wall = time.perf_counter()
-    status, t_reached, _, nfev, nacc, nrej, out_y, out_f, out_mode, acc, _, _ = _integrate(
-        pm, contact.params, run, t_out, log_t, log_kind
+    state = _integrate_start(pm, contact.params, run, t_out)
+    scalars, counts, _y, _k1, _fbuf, out_y, out_f, out_mode, acc = state
+
+    def advance(pause_at: int) -> tuple[float, int, int]:
+        _integrate_resume(pm, contact.params, run, t_out, log_t, log_kind, state, pause_at)
+        return float(scalars[0]), int(counts[1]), int(counts[3])
+
+    period = 2.0 * math.pi / omega
+    advance_in_chunks(
+        advance, run.t0, run.t1, period, first_chunk_steps=20_000, progress=progress, desc="rigid"
     )
+    status, t_reached, nfev, nacc, nrej = int(counts[3]), float(scalars[0]), counts[0], counts[1], counts[2]
     wall = time.perf_counter() - wall
     n_done = int(np.searchsorted(t_out, t_reached, side="right")) if status else t_out.size
     stats = ContactStatistics.from_log(

@@ -15,12 +15,49 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MAX_REVOLUTIONS", "RunGrid", "check_run_arguments", "run_grid"]
+__all__ = [
+    "EVENTS_PER_REVOLUTION",
+    "MAX_REVOLUTIONS",
+    "MIN_EVENTS",
+    "MIN_STEPS",
+    "STEPS_PER_REVOLUTION",
+    "RunGrid",
+    "check_run_arguments",
+    "run_budget",
+    "run_grid",
+]
 
 FloatArray = NDArray[np.float64]
 
 MAX_REVOLUTIONS = 10_000.0
 """Upper bound of ``revolutions`` (output buffers grow with it)."""
+
+STEPS_PER_REVOLUTION = 100_000
+"""Default accepted-step budget of a simulation per crank revolution simulated (``max_steps=None`` of the
+integrators' options; at least :data:`MIN_STEPS`). The reference scenario takes about 3200 (rigid) and 3500
+(flexible) steps per revolution; the budget only stops a run that no longer advances."""
+MIN_STEPS = 5_000_000
+EVENTS_PER_REVOLUTION = 200
+"""Default capacity of the transition log per crank revolution (``max_events=None``; at least
+:data:`MIN_EVENTS`). The reference scenario logs about 10 transitions (5 losses, 5 impacts) per revolution; a
+run that fills the log is reported as chattering contact."""
+MIN_EVENTS = 200_000
+
+
+def run_budget(limit: int | None, per_revolution: int, minimum: int, revolutions: float) -> int:
+    """A run's budget: ``limit`` when given, else ``max(minimum, per_revolution * revolutions)``.
+
+    ``revolutions`` that are not a finite positive number give ``minimum`` (the run's own checks refuse them).
+    """
+    if limit is not None:
+        return int(limit)
+    try:
+        revs = float(revolutions)
+    except (TypeError, ValueError):
+        return minimum
+    if not (math.isfinite(revs) and revs > 0.0):
+        return minimum
+    return max(minimum, math.ceil(per_revolution * min(revs, MAX_REVOLUTIONS)))
 
 
 def check_run_arguments(revolutions: float, transient_revolutions: float, samples_per_revolution: int) -> int:
