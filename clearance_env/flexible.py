@@ -1085,7 +1085,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
     step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
     scalars, counts, fields, new, wk, mats, out = state
     U, V, Acc, a, F, Fn, fbuf, acc = fields
-    out_u, out_v, out_a, out_f, out_mode, out_r = out
+    out_u, out_v, out_a, out_f, out_mode, _out_r = out
     adhesive = ADHESIVE[cp.law]
     e = cp.clearance
     hyst = SWITCH_HYSTERESIS * run.joint_scale / e

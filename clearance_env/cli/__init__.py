@@ -1,7 +1,8 @@
 """Command-line interface ``clearance-env``.
 
 Each sub-command lives in its own module exposing ``register(subparsers)``; the module list below is the
-one place where sub-commands are wired in. Bad input exits with status 2 and a one-line message.
+one place where sub-commands are wired in. Bad input exits with status 2 and a one-line message; Ctrl-C
+with status 130 and one line (for a sweep: how many rows its results file keeps).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from ..sweep import is_interrupt
 from . import chart as _chart
 from . import design as _design
 from . import hparams as _hparams
@@ -17,7 +19,7 @@ from . import policy as _policy
 from . import reproduce as _reproduce
 from . import scan as _scan
 from . import simulate as _simulate
-from ._common import CliError, CliParser
+from ._common import INTERRUPTED, CliError, CliParser, interrupt_message
 
 _SUBCOMMANDS = (
     _hparams,
@@ -53,6 +55,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(exc).split()) or type(exc).__name__
         print(f"clearance-env {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C: one line, the shell's status for SIGINT
+        if not is_interrupt(exc):
+            raise
+        print(f"clearance-env {args.command}: {interrupt_message(exc)}", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,6 +17,16 @@ class CliError(Exception):
     """A user error reported as one line with exit status 2."""
 
 
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT, as a shell reports it)."""
+
+
+def interrupt_message(exc: BaseException) -> str:
+    """The one line printed after Ctrl-C: a sweep's own message (rows kept, where), else "interrupted"."""
+    text = " ".join(str(exc).split())
+    return text if text.startswith("interrupted") else "interrupted"
+
+
 class CliParser(argparse.ArgumentParser):
     """ArgumentParser that reports usage errors as a single line (exit status 2)."""
 

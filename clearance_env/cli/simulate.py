@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 from dataclasses import asdict
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import numpy as np
 
 from .._io import atomic_outputs, check_output_path
 from ..simulation.convergence import convergence_check
-from ..simulation.grid import check_run_arguments
+from ..simulation.grid import MAX_OUTPUT_SAMPLES, _sci, check_run_arguments
 from ..simulation.registry import get_simulator, simulator_names
 from ..simulation.result import SimulationResult
 from ._common import (
@@ -47,6 +48,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "relative standard error r of the mean loss count run (0.6 / r)^2 steady revolutions (36 for 10 %%)",
     )
     g.add_argument(
+        "--samples-per-revolution",
+        type=int,
+        metavar="S",
+        help="uniform output samples per revolution for --csv, --plot and the deflection extremes, in "
+        f"[8, 100000] (default {DEFAULT_SAMPLES}, fewer on long runs: at most {_sci(MAX_DEFAULT_SAMPLES)} samples "
+        "in all); the contact statistics are event-located and do not depend on it",
+    )
+    g.add_argument(
         "--no-convergence-check",
         action="store_true",
         help="when contact is lost, do not rerun at rtol/10 to flag a chaotic count (the check costs one more run)",
@@ -57,7 +66,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     o.add_argument("--json", action="store_true", help="print one JSON object")
     o.add_argument("--csv", type=Path, metavar="PATH", help="write the sampled time history as CSV")
     o.add_argument("--plot", type=Path, metavar="PATH", help="write contact-force figures (.png, .pdf, .svg)")
+    o.add_argument(
+        "--quiet", action="store_true", help="no progress bar (shown on stderr for runs longer than 2 s)"
+    )
     p.set_defaults(func=run)
+
+
+DEFAULT_SAMPLES = 3600
+"""Output samples per revolution when --samples-per-revolution is not given (short runs)."""
+MAX_DEFAULT_SAMPLES = 1e6
+"""Total output samples of a run when --samples-per-revolution is not given (long runs: fewer per revolution)."""
+
+
+def samples_per_revolution(revolutions: float, given: int | None) -> int:
+    """The run's output samples per revolution: ``given`` (checked), else :data:`DEFAULT_SAMPLES` lowered so
+    that the run holds at most :data:`MAX_DEFAULT_SAMPLES` samples (at least 8 per revolution)."""
+    if given is None:
+        return max(8, min(DEFAULT_SAMPLES, math.floor(MAX_DEFAULT_SAMPLES / revolutions)))
+    if not 8 <= given <= 100_000:
+        raise CliError(f"--samples-per-revolution = {given} must lie in [8, 100000]")
+    if revolutions * given > MAX_OUTPUT_SAMPLES:
+        raise CliError(
+            f"--revolutions {revolutions:g} x --samples-per-revolution {given} = {revolutions * given:.3g} output "
+            f"samples exceeds {_sci(MAX_OUTPUT_SAMPLES)}: lower --samples-per-revolution"
+        )
+    return given
 
 
 def summary(res: SimulationResult) -> dict[str, object]:
@@ -134,12 +167,14 @@ def run(args: argparse.Namespace) -> int:
 
         require_matplotlib()  # fail now, not after the simulation
     try:
-        check_run_arguments(args.revolutions, 1.0, 3600)
+        check_run_arguments(args.revolutions, 1.0, 8)
     except ValueError as exc:
         raise CliError(f"--revolutions: {exc}") from None
+    n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
+    kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)
     res = sim.simulate(sc, revolutions=args.revolutions, **kwargs)
     data = summary(res)
     check = None

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "EVENTS_PER_REVOLUTION",
+    "MAX_OUTPUT_SAMPLES",
     "MAX_REVOLUTIONS",
     "MIN_EVENTS",
     "MIN_STEPS",
@@ -31,6 +32,9 @@ FloatArray = NDArray[np.float64]
 
 MAX_REVOLUTIONS = 10_000.0
 """Upper bound of ``revolutions`` (output buffers grow with it)."""
+
+MAX_OUTPUT_SAMPLES = 2e7
+"""Upper bound of ``revolutions * samples_per_revolution`` (output buffers)."""
 
 STEPS_PER_REVOLUTION = 100_000
 """Default accepted-step budget of a simulation per crank revolution simulated (``max_steps=None`` of the
@@ -58,6 +62,11 @@ def run_budget(limit: int | None, per_revolution: int, minimum: int, revolutions
     if not (math.isfinite(revs) and revs > 0.0):
         return minimum
     return max(minimum, math.ceil(per_revolution * min(revs, MAX_REVOLUTIONS)))
+
+
+def _sci(value: float) -> str:
+    """``2e7`` as "2e7" (not "2e+07")."""
+    return f"{value:.0e}".replace("e+0", "e").replace("e+", "e")
 
 
 def check_run_arguments(revolutions: float, transient_revolutions: float, samples_per_revolution: int) -> int:
@@ -93,10 +102,10 @@ def check_run_arguments(revolutions: float, transient_revolutions: float, sample
         raise ValueError(
             f"samples_per_revolution = {samples_per_revolution!r} must be an integer in [8, 100000]"
         )
-    if revs * n_per > 2e7:
+    if revs * n_per > MAX_OUTPUT_SAMPLES:
         raise ValueError(
-            f"revolutions * samples_per_revolution = {revs * n_per:.3g} output samples exceeds 2e7; "
-            "lower samples_per_revolution"
+            f"revolutions * samples_per_revolution = {revs * n_per:.3g} output samples exceeds "
+            f"{_sci(MAX_OUTPUT_SAMPLES)}; lower samples_per_revolution"
         )
     return n_per
 

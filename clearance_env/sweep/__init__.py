@@ -27,7 +27,9 @@ row, and flushed, so an interrupted run (Ctrl-C, a task error, a killed driver) 
 finished. A run with the same tasks and ``out`` reads the file first and computes only the missing
 tasks. An interrupted write leaves a torn last line: it is discarded. A row whose ``task_hash`` is not the
 hash of the task at its index (or whose index is out of range) raises ``ValueError`` naming the file: it
-belongs to another sweep. The hash covers the task only, so a task should hold everything its row depends
+belongs to another sweep. While a sweep runs it holds an exclusive lock on ``out`` (``out + ".lock"``,
+removed at the end): a second sweep started on the same file is refused at once (:class:`OutputLockedError`).
+The hash covers the task only, so a task should hold everything its row depends
 on (settings, model options), not only the point of the grid. At the end the file is rewritten in task
 order through a temporary file and a rename: the final file is byte-identical whatever the executor, the
 workers, the chunks and the interruptions.
@@ -43,8 +45,10 @@ Errors and retries. An exception raised by ``fn`` is a result of the task, not a
 it is not retried; the sweep stops with :class:`SweepTaskError` (task index, task hash, the original
 exception's type, message and the worker's traceback), after saving the rows that finished (those of the
 failing chunk before the failing task included). A simulation that fails numerically should say so in its
-row (status, message): that is ``fn``'s job, and then the scan goes on. ``KeyboardInterrupt`` propagates
-as it is. A worker that dies (killed, ``os._exit``, segfault, out of memory, a lost node) is not the
+row (status, message): that is ``fn``'s job, and then the scan goes on. Ctrl-C (``KeyboardInterrupt``)
+stops the sweep with :class:`SweepInterrupted`, a ``KeyboardInterrupt`` whose message counts the rows kept in
+``out``; worker processes ignore the terminal's SIGINT (the driver stops them), and exit when the driver
+dies, ``kill -9`` included. A worker that dies (killed, ``os._exit``, segfault, out of memory, a lost node) is not the
 task's fault: its chunk is rerun, up to ``retries`` times (Ray: the task's ``max_retries``; processes:
 the broken pool is replaced and the unfinished chunks resubmitted, see :class:`ProcessExecutor`), then
 :class:`WorkerLostError` names the tasks.
@@ -100,6 +104,7 @@ __all__ = [
     "add_sweep_arguments",
     "canonical_json",
     "default_chunk_size",
+    "is_interrupt",
     "read_rows",
     "row_differences",
     "run_sweep",

@@ -1,10 +1,11 @@
-"""Errors of a sweep: a task's own exception, and a task whose worker keeps dying."""
+"""Errors of a sweep: a task's own exception, a task whose worker keeps dying, an interrupt, a busy file."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
-__all__ = ["SweepTaskError", "WorkerLostError"]
+__all__ = ["OutputLockedError", "SweepInterrupted", "SweepTaskError", "WorkerLostError", "is_interrupt"]
 
 
 class SweepTaskError(RuntimeError):
@@ -42,3 +43,40 @@ class WorkerLostError(RuntimeError):
         self.items = tuple(items)
         """The lost work: task indices from run_sweep (item positions when an executor raises it)."""
         super().__init__(message)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C (``KeyboardInterrupt``) stopped a sweep; says how many rows were kept and where.
+
+    A ``KeyboardInterrupt``, so code that catches that still does; the message is the one line a command
+    prints (``interrupted; 12 of 40 rows kept in scan.jsonl, rerun to resume``).
+    """
+
+    def __init__(self, finished: int, total: int, path: Path | None) -> None:
+        self.finished = finished
+        """Rows finished (in ``path`` when there is one)."""
+        self.total = total
+        self.path = path
+        """The results file, or None (nothing was saved)."""
+        if path is None:
+            text = f"interrupted; {finished} of {total} rows were done, none saved (no results file)"
+        else:
+            text = f"interrupted; {finished} of {total} rows kept in {path}, rerun the same command to resume"
+        super().__init__(text)
+
+
+class OutputLockedError(ValueError):
+    """The results file is in use by another running sweep (an exclusive lock is held on it)."""
+
+
+def is_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` is a ``KeyboardInterrupt`` or was raised while handling one (numba's dispatcher turns a
+    Ctrl-C during a compiled call into ``SystemError: ... returned a result with an exception set``)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False

@@ -7,11 +7,13 @@ import os
 import sys
 import uuid
 from collections.abc import Callable, Iterable, Sequence
+from contextlib import nullcontext
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-from ._errors import SweepTaskError, WorkerLostError
+from ._errors import SweepInterrupted, SweepTaskError, WorkerLostError, is_interrupt
+from ._lock import output_lock
 from ._rows import load_finished, row_line, task_hash, write_rows_atomically
 from ._worker import Chunk, ChunkResult, WorkerSetup, run_chunk
 from .executors import Executor, LocalExecutor, ProcessExecutor, RayExecutor
@@ -138,7 +140,9 @@ def run_sweep(
         running cluster, ``"ray://host:10001"`` connects through Ray Client.
     chunk_size : tasks per scheduled unit; None: :func:`default_chunk_size`. Never changes the rows.
     out : JSONL results file. Rows are appended (one complete line each, flushed) as chunks finish;
-        rows already in it are not recomputed; at the end it is rewritten in task order, atomically.
+        rows already in it are not recomputed; at the end it is rewritten in task order, atomically. The
+        sweep holds an exclusive lock on it (``FILE.lock`` beside it, removed at the end): a second sweep
+        on the same file, while this one runs, is refused (:class:`OutputLockedError`).
     progress : one tqdm bar on stderr, in rows, updated per finished chunk.
     desc : label of the bar (default: the name of ``fn``).
     retries : reruns of a chunk whose worker died (killed, ``os._exit``, crash, lost node), >= 0.
@@ -162,8 +166,11 @@ def run_sweep(
         finished are in ``out``.
     WorkerLostError
         A chunk's worker died on ``retries + 1`` attempts; names the task indices.
+    SweepInterrupted
+        Ctrl-C (a ``KeyboardInterrupt``): the rows that finished are in ``out``; its message says how many.
     ValueError
-        Bad arguments; a task that is not JSON-serializable; an ``out`` file that belongs to another sweep.
+        Bad arguments; a task that is not JSON-serializable; an ``out`` file that belongs to another sweep
+        or that another running sweep holds (:class:`OutputLockedError`).
 
     Examples
     --------
@@ -194,25 +201,30 @@ def run_sweep(
         raise ValueError(f"out = {str(path)!r} is a directory; it must be a file path (JSONL)")
     backend, kind, owned = _resolve_executor(executor, workers, address, worker_threads)
     rows: list[dict[str, Any] | None] = [None] * len(task_list)
-    if path is not None:
-        for index, row in load_finished(path, hashes).items():
-            rows[index] = row
-    pending = [i for i, row in enumerate(rows) if row is None]
-    try:
-        if pending:
-            size = chunk_size or default_chunk_size(len(pending), backend.workers, kind)
-            chunks = [
-                Chunk(tuple(pending[k : k + size]), tuple(task_list[i] for i in pending[k : k + size]))
-                for k in range(0, len(pending), size)
-            ]
-            work = partial(run_chunk, fn, WorkerSetup(uuid.uuid4().hex, initializer))
-            _run_chunks(backend, work, chunks, rows, hashes, path, retries, progress, desc or _name(fn))
-    finally:
-        if owned:
-            backend.close()  # type: ignore[attr-defined]
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_rows_atomically(path, rows)  # type: ignore[arg-type]
+    with nullcontext() if path is None else output_lock(path):
+        if path is not None:
+            for index, row in load_finished(path, hashes).items():
+                rows[index] = row
+        pending = [i for i, row in enumerate(rows) if row is None]
+        try:
+            if pending:
+                size = chunk_size or default_chunk_size(len(pending), backend.workers, kind)
+                chunks = [
+                    Chunk(tuple(pending[k : k + size]), tuple(task_list[i] for i in pending[k : k + size]))
+                    for k in range(0, len(pending), size)
+                ]
+                work = partial(run_chunk, fn, WorkerSetup(uuid.uuid4().hex, initializer))
+                _run_chunks(backend, work, chunks, rows, hashes, path, retries, progress, desc or _name(fn))
+        except (KeyboardInterrupt, SystemError) as exc:
+            if isinstance(exc, SweepInterrupted) or not is_interrupt(exc):
+                raise
+            raise SweepInterrupted(sum(r is not None for r in rows), len(rows), path) from None
+        finally:
+            if owned:
+                backend.close()  # type: ignore[attr-defined]
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_rows_atomically(path, rows)  # type: ignore[arg-type]
     return rows  # type: ignore[return-value]
 
 

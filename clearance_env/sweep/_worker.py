@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from ._errors import is_interrupt
 from ._rows import normalize_row
 
 __all__ = ["Chunk", "ChunkResult", "TaskFailure", "WorkerSetup", "run_chunk"]
@@ -72,7 +73,8 @@ def run_chunk(fn: Callable[[Any], Any], setup: WorkerSetup, chunk: Chunk) -> Chu
     """Run ``fn`` on every task of ``chunk``, in order, after ``setup`` (once per process and sweep).
 
     An ``Exception`` from ``fn`` ends the chunk: the rows before it are returned with the failure. A
-    ``BaseException`` that is not an ``Exception`` (``KeyboardInterrupt``, ``SystemExit``) propagates.
+    ``BaseException`` that is not an ``Exception`` (``KeyboardInterrupt``, ``SystemExit``) propagates, and so
+    does an exception raised while handling a ``KeyboardInterrupt`` (as a ``KeyboardInterrupt``).
     """
     start = time.perf_counter()
     if setup.key not in _DONE:
@@ -87,5 +89,9 @@ def run_chunk(fn: Callable[[Any], Any], setup: WorkerSetup, chunk: Chunk) -> Chu
         try:
             rows.append(normalize_row(fn(task)))
         except Exception as exc:
+            if is_interrupt(
+                exc
+            ):  # Ctrl-C inside a compiled call, wrapped by numba: an interrupt, not a failure
+                raise KeyboardInterrupt from exc
             return ChunkResult(tuple(rows), _failure(index, "task", exc), time.perf_counter() - start)
     return ChunkResult(tuple(rows), None, time.perf_counter() - start)

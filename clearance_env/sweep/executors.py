@@ -13,9 +13,14 @@ Ray is imported only inside :class:`RayExecutor`, when it is used.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import pickle
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -121,11 +126,41 @@ class LocalExecutor(_Closable):
 # -- process backend --------------------------------------------------------------------------------
 
 _STARTED: Any = None  # in a worker process: the pool's shared "call started" flags (set by its initializer)
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _init_process_worker(started: Any) -> None:
+def _init_process_worker(started: Any, parent_pid: int) -> None:
     global _STARTED
     _STARTED = started
+    # Ctrl-C in a terminal reaches the whole process group: the driver handles it (it stops the pool), a
+    # worker that also raised KeyboardInterrupt would only print a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent_pid)
+
+
+def exit_with_parent(parent_pid: int) -> None:
+    """Make this process exit when the process ``parent_pid`` (its parent) dies, even by ``kill -9``.
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)``, then a check that the parent had not died before the call.
+    Elsewhere: a daemon thread that polls ``os.getppid()`` every second (a dead parent's children are
+    re-parented) and calls ``os._exit(1)``.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0:
+                if os.getppid() != parent_pid:  # the parent died before prctl: nothing would signal us
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):  # no prctl in this libc: fall back to polling
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _flag_and_call(fn: Callable[[Any], Any], position: int, item: Any) -> Any:
@@ -230,7 +265,7 @@ class ProcessExecutor(_Closable):
             max_workers=min(self._workers, len(batch)),
             mp_context=context,
             initializer=_init_process_worker,
-            initargs=(started,),
+            initargs=(started, os.getpid()),
         )
         clean = False
         try:
