@@ -55,26 +55,36 @@ def advance_in_chunks(
     desc : str
         Label of the bar.
     """
-    from tqdm import tqdm
+    chunk = max(1, int(first_chunk_steps))
+    # the first chunk before the bar: it also compiles or loads the kernel, which would spoil the bar's rate
+    t, steps, status = advance(chunk)
+    if status != 0 or t >= t1:
+        return
+    bar = None
+    if progress:  # no tqdm object otherwise: its lock is a semaphore that a killed worker would leak
+        from tqdm import tqdm
 
-    total = (t1 - t0) / period
-    with tqdm(
-        total=round(total, 3),
-        desc=desc,
-        unit="rev",
-        file=sys.stderr,
-        disable=not progress,
-        delay=PROGRESS_DELAY_S,
-        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} rev [{elapsed}<{remaining}]",
-    ) as bar:
-        steps, chunk = 0, max(1, int(first_chunk_steps))
+        bar = tqdm(
+            total=round((t1 - t0) / period, 3),
+            initial=(t - t0) / period,
+            desc=desc,
+            unit="rev",
+            file=sys.stderr,
+            delay=PROGRESS_DELAY_S,
+            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} rev [{elapsed}<{remaining}]",
+        )
+    try:
         while True:
             start = time.perf_counter()
             t, done, status = advance(steps + chunk)
             elapsed = time.perf_counter() - start
-            bar.update(round(min(t, t1) - t0, 12) / period - bar.n)
+            if bar is not None:
+                bar.update((min(t, t1) - t0) / period - bar.n)
             if status != 0 or t >= t1:
                 return
             if done > steps and elapsed > 0.0:  # steps per second of this chunk -> the next chunk's size
                 chunk = max(100, min(100_000_000, int((done - steps) / elapsed * CHUNK_SECONDS)))
             steps = done
+    finally:
+        if bar is not None:
+            bar.close()

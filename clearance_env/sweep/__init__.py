@@ -77,7 +77,7 @@ designs, conditions or seeds around them.
 from __future__ import annotations
 
 from ._cli import add_sweep_arguments, sweep_options
-from ._errors import SweepTaskError, WorkerLostError
+from ._errors import OutputLockedError, SweepInterrupted, SweepTaskError, WorkerLostError, is_interrupt
 from ._rows import RESERVED_KEYS, WALL_TIME_KEY, canonical_json, read_rows, row_differences, task_hash
 from ._runner import CHUNKS_PER_WORKER, MAX_CHUNKS, default_chunk_size, run_sweep
 from .executors import (
@@ -97,8 +97,10 @@ __all__ = [
     "WALL_TIME_KEY",
     "Executor",
     "LocalExecutor",
+    "OutputLockedError",
     "ProcessExecutor",
     "RayExecutor",
+    "SweepInterrupted",
     "SweepTaskError",
     "WorkerLostError",
     "add_sweep_arguments",
