@@ -44,6 +44,7 @@ from clearance_env.design import CounterweightProblem
 from clearance_env.params import SEED_TABLE2_DESIGNS, preset
 from clearance_env.render import require_matplotlib
 from clearance_env.rewards import reward_terms
+from clearance_env.sweep import is_interrupt
 
 from . import amortized
 from .methods import (
@@ -622,17 +623,28 @@ def main(argv: list[str] | None = None) -> int:
             raise ImportError("--tensorboard needs the tensorboard package: pip install tensorboard")
     except (ValueError, ImportError) as exc:
         parser.error(str(exc))
-    report = run(
-        args.budget,
-        args.out,
-        args.seed,
-        executor=args.executor,
-        workers=args.workers,
-        address=args.address,
-        tensorboard=args.tensorboard,
-        progress=not args.quiet,
-        seeds=args.seeds,
-    )
+    try:
+        report = run(
+            args.budget,
+            args.out,
+            args.seed,
+            executor=args.executor,
+            workers=args.workers,
+            address=args.address,
+            tensorboard=args.tensorboard,
+            progress=not args.quiet,
+            seeds=args.seeds,
+        )
+    except ConnectionError as exc:  # e.g. --address auto with no Ray cluster running
+        print(f"{parser.prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C: one line, the shell's status for SIGINT
+        if not is_interrupt(exc):
+            raise
+        print(
+            f"{parser.prog}: interrupted; no report written (the tasks keep no results file)", file=sys.stderr
+        )
+        return 130
     print(report["markdown"])
     return 0
 

@@ -146,9 +146,9 @@ from .simulation.grid import (
     EVENTS_PER_REVOLUTION,
     MIN_EVENTS,
     MIN_STEPS,
-    STEPS_PER_REVOLUTION,
     run_budget,
     run_grid,
+    steps_per_revolution,
 )
 from .simulation.result import SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
@@ -305,7 +305,7 @@ class FlexibleOptions:
     """Largest step as a fraction of a revolution period."""
     max_steps: int | None = None
     """Accepted-step budget of a run (status -1 beyond it). None: it scales with the run,
-    :data:`~clearance_env.simulation.grid.STEPS_PER_REVOLUTION` per simulated revolution (at least 5e6)."""
+    :func:`~clearance_env.simulation.grid.steps_per_revolution` per simulated revolution (at least 5e6)."""
     max_events: int | None = None
     """Capacity of the transition log (status -1 beyond it). None: it scales with the run,
     :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
@@ -320,9 +320,11 @@ class FlexibleOptions:
             if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
                 raise ValueError(f"{own}.{name} = {value!r} must be an integer >= 1 or None")
 
-    def step_budget(self, revolutions: float) -> int:
-        """Accepted-step budget of a run of ``revolutions`` crank revolutions."""
-        return run_budget(self.max_steps, STEPS_PER_REVOLUTION, MIN_STEPS, revolutions)
+    def step_budget(self, revolutions: float, contact_frequency: float = 0.0, omega: float = 1.0) -> int:
+        """Accepted-step budget of a run of ``revolutions`` crank revolutions at crank speed ``omega`` [rad/s]
+        with a contact of linearized frequency ``contact_frequency`` [rad/s] (:func:`steps_per_revolution`)."""
+        per_revolution = steps_per_revolution(contact_frequency, omega)
+        return run_budget(self.max_steps, per_revolution, MIN_STEPS, revolutions)
 
     def event_capacity(self, revolutions: float) -> int:
         """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
@@ -1343,7 +1345,9 @@ def simulate_flexible(
         rtol=float(options.rtol),
         joint_scale=_joint_error_scale(scenario, contact, m_eff, reference_force),
         max_step=options.max_step_fraction * grid.period,
-        max_steps=options.step_budget(revolutions),
+        max_steps=options.step_budget(
+            revolutions, contact_scales(scenario, contact, m_eff, reference_force).frequency, omega
+        ),
         scheme=GeneralizedAlpha.from_spectral_radius(float(options.spectral_radius)),
     )
     t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind

@@ -82,10 +82,10 @@ from .simulation.grid import (
     MAX_REVOLUTIONS,
     MIN_EVENTS,
     MIN_STEPS,
-    STEPS_PER_REVOLUTION,
     check_run_arguments,
     run_budget,
     run_grid,
+    steps_per_revolution,
 )
 from .simulation.result import SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
@@ -130,7 +130,7 @@ class IntegratorOptions:
     """Largest step as a fraction of a revolution period."""
     max_steps: int | None = None
     """Accepted-step budget of a run; beyond it the run stops with status -1. None: it scales with the run,
-    :data:`~clearance_env.simulation.grid.STEPS_PER_REVOLUTION` per simulated revolution (at least 5e6)."""
+    :func:`~clearance_env.simulation.grid.steps_per_revolution` per simulated revolution (at least 5e6)."""
     max_events: int | None = None
     """Capacity of the transition log; beyond it the run stops with status -1. None: it scales with the run,
     :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
@@ -147,9 +147,11 @@ class IntegratorOptions:
             if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
                 raise ValueError(f"IntegratorOptions.{name} = {value!r} must be an integer >= 1 or None")
 
-    def step_budget(self, revolutions: float) -> int:
-        """Accepted-step budget of a run of ``revolutions`` crank revolutions."""
-        return run_budget(self.max_steps, STEPS_PER_REVOLUTION, MIN_STEPS, revolutions)
+    def step_budget(self, revolutions: float, contact_frequency: float = 0.0, omega: float = 1.0) -> int:
+        """Accepted-step budget of a run of ``revolutions`` crank revolutions at crank speed ``omega`` [rad/s]
+        with a contact of linearized frequency ``contact_frequency`` [rad/s] (:func:`steps_per_revolution`)."""
+        per_revolution = steps_per_revolution(contact_frequency, omega)
+        return run_budget(self.max_steps, per_revolution, MIN_STEPS, revolutions)
 
     def event_capacity(self, revolutions: float) -> int:
         """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
@@ -602,7 +604,7 @@ def _setup(
         atol=atol,
         max_step=options.max_step_fraction * grid_period,
         t_start=t_start,
-        max_steps=options.step_budget(t_end / grid_period),
+        max_steps=options.step_budget(t_end / grid_period, w_contact, float(scenario.omega)),
         y0=np.zeros(_NY),
     )
     return mechanism_params(scenario), contact, run, reference_force, m_eff
@@ -796,7 +798,8 @@ def simulate_rigid_window(
         )
     t_out = np.linspace(t0, t1, max(2, round(revs * n_per) + 1))
     pm, contact, run, reference_force, m_eff = _setup(scenario, options, period, t1, t0, effective_mass)
-    run = run._replace(t0=t0, y0=y0, max_steps=options.step_budget(revs))
+    w_contact = contact_scales(scenario, contact, m_eff, reference_force).frequency
+    run = run._replace(t0=t0, y0=y0, max_steps=options.step_budget(revs, w_contact, float(scenario.omega)))
     n_ev = options.event_capacity(revs)
     log_t, log_kind = np.empty(n_ev), np.empty(n_ev, dtype=np.int64)
     return _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress)

@@ -21,11 +21,13 @@ __all__ = [
     "MAX_REVOLUTIONS",
     "MIN_EVENTS",
     "MIN_STEPS",
+    "STEPS_PER_CONTACT_RADIAN",
     "STEPS_PER_REVOLUTION",
     "RunGrid",
     "check_run_arguments",
     "run_budget",
     "run_grid",
+    "steps_per_revolution",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -37,9 +39,13 @@ MAX_OUTPUT_SAMPLES = 2e7
 """Upper bound of ``revolutions * samples_per_revolution`` (output buffers)."""
 
 STEPS_PER_REVOLUTION = 100_000
-"""Default accepted-step budget of a simulation per crank revolution simulated (``max_steps=None`` of the
-integrators' options; at least :data:`MIN_STEPS`). The reference scenario takes about 3200 (rigid) and 3500
-(flexible) steps per revolution; the budget only stops a run that no longer advances."""
+"""Default accepted-step budget per crank revolution simulated (``max_steps=None`` of the integrators'
+options), or :data:`STEPS_PER_CONTACT_RADIAN` per radian of the contact's oscillation in a revolution
+(``w_c T``, :func:`clearance_env.contact.contact_scales`) when that is more, and at least :data:`MIN_STEPS` in
+all. Measured on the reference scenario: about 3300 (rigid) and 4100 (flexible) steps per revolution at 100
+rad/s, 241000 and 327000 at 1 rad/s (the contact's time scale does not slow down with the crank); the budget
+only stops a run that no longer advances."""
+STEPS_PER_CONTACT_RADIAN = 10
 MIN_STEPS = 5_000_000
 EVENTS_PER_REVOLUTION = 200
 """Default capacity of the transition log per crank revolution (``max_events=None``; at least
@@ -48,7 +54,7 @@ run that fills the log is reported as chattering contact."""
 MIN_EVENTS = 200_000
 
 
-def run_budget(limit: int | None, per_revolution: int, minimum: int, revolutions: float) -> int:
+def run_budget(limit: int | None, per_revolution: float, minimum: int, revolutions: float) -> int:
     """A run's budget: ``limit`` when given, else ``max(minimum, per_revolution * revolutions)``.
 
     ``revolutions`` that are not a finite positive number give ``minimum`` (the run's own checks refuse them).
@@ -59,9 +65,15 @@ def run_budget(limit: int | None, per_revolution: int, minimum: int, revolutions
         revs = float(revolutions)
     except (TypeError, ValueError):
         return minimum
-    if not (math.isfinite(revs) and revs > 0.0):
+    if not (math.isfinite(revs) and revs > 0.0 and math.isfinite(per_revolution)):
         return minimum
     return max(minimum, math.ceil(per_revolution * min(revs, MAX_REVOLUTIONS)))
+
+
+def steps_per_revolution(contact_frequency: float, omega: float) -> float:
+    """Default step budget per crank revolution (:data:`STEPS_PER_REVOLUTION`) for a contact of linearized
+    frequency ``contact_frequency`` [rad/s] at crank speed ``omega`` [rad/s]."""
+    return max(STEPS_PER_REVOLUTION, STEPS_PER_CONTACT_RADIAN * 2.0 * math.pi * contact_frequency / omega)
 
 
 def _sci(value: float) -> str:

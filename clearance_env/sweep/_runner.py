@@ -208,6 +208,10 @@ def run_sweep(
         pending = [i for i, row in enumerate(rows) if row is None]
         try:
             if pending:
+                if isinstance(
+                    backend, RayExecutor
+                ):  # connect before the progress bar: a bad address, one line
+                    backend.connect()
                 size = chunk_size or default_chunk_size(len(pending), backend.workers, kind)
                 chunks = [
                     Chunk(tuple(pending[k : k + size]), tuple(task_list[i] for i in pending[k : k + size]))

@@ -363,9 +363,17 @@ class RayExecutor(_Closable):
                 runtime_env = dict(options.get("runtime_env") or {})
                 runtime_env["env_vars"] = {**self._env, **(runtime_env.get("env_vars") or {})}
                 options["runtime_env"] = runtime_env
-            ray.init(**options)
+            try:
+                ray.init(**options)
+            except ConnectionError as exc:  # no cluster at that address: say which, in one line
+                message = " ".join(str(exc).split())
+                raise ConnectionError(f"Ray address {options['address']!r}: {message}") from None
             self._initialized_here = True
         return ray
+
+    def connect(self) -> None:
+        """Initialize Ray (or join the cluster) now; a bad ``address`` raises ``ConnectionError`` naming it."""
+        self._ray()
 
     @property
     def workers(self) -> int:
