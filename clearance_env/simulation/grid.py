@@ -43,9 +43,10 @@ STEPS_PER_REVOLUTION = 100_000
 options), or :data:`STEPS_PER_CONTACT_RADIAN` per radian of the contact's oscillation in a revolution
 (``w_c T``, :func:`clearance_env.contact.contact_scales`) when that is more, and at least :data:`MIN_STEPS` in
 all. Measured on the reference scenario: about 3300 (rigid) and 4100 (flexible) steps per revolution at 100
-rad/s, 241000 and 327000 at 1 rad/s (the contact's time scale does not slow down with the crank); the budget
-only stops a run that no longer advances."""
-STEPS_PER_CONTACT_RADIAN = 10
+rad/s, 241000 and 327000 at 1 rad/s: the contact's time scale does not slow down with the crank, and the rigid
+integrator takes about 2.6 steps per radian of the contact's oscillation (``tests/test_chunked_runs.py``). The
+budget only stops a run that no longer advances."""
+STEPS_PER_CONTACT_RADIAN = 50
 MIN_STEPS = 5_000_000
 EVENTS_PER_REVOLUTION = 200
 """Default capacity of the transition log per crank revolution (``max_events=None``; at least
