@@ -85,7 +85,9 @@ def test_the_step_budget_holds_the_reference_over_the_stated_revolutions(paper) 
     assert IntegratorOptions().step_budget(MAX_REVOLUTIONS, w_c, paper.omega) >= 10 * need
     assert FlexibleOptions().step_budget(MAX_REVOLUTIONS, w_c, paper.omega) >= 10 * need
     assert IntegratorOptions(max_steps=123).step_budget(MAX_REVOLUTIONS, w_c, paper.omega) == 123
-    assert IntegratorOptions().event_capacity(MAX_REVOLUTIONS) >= 10 * res.event_times.size / 6 * MAX_REVOLUTIONS
+    assert (
+        IntegratorOptions().event_capacity(MAX_REVOLUTIONS) >= 10 * res.event_times.size / 6 * MAX_REVOLUTIONS
+    )
 
 
 def test_the_step_budget_follows_the_contact_at_slow_cranks(paper) -> None:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
+from typing import TextIO
 
 __all__ = ["CHUNK_SECONDS", "PROGRESS_DELAY_S", "advance_in_chunks"]
 
@@ -26,6 +27,25 @@ CHUNK_SECONDS = 0.2
 """Target wall time of one chunk [s]: the delay before Ctrl-C takes effect and between bar updates."""
 PROGRESS_DELAY_S = 2.0
 """A progress bar is shown only for runs longer than this [s]."""
+
+
+class _LineTracker:
+    """A text stream that writes through to ``stream`` and knows whether its last line is unfinished."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.open_line = False
+
+    def write(self, text: str) -> int:
+        if text:
+            self.open_line = not text.endswith("\n")
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+    def __getattr__(self, name: str) -> object:  # encoding, isatty, fileno: the stream's
+        return getattr(self.stream, name)
 
 
 def advance_in_chunks(
@@ -60,7 +80,7 @@ def advance_in_chunks(
     t, steps, status = advance(chunk)
     if status != 0 or t >= t1:
         return
-    bar = None
+    bar, out = None, _LineTracker(sys.stderr)
     if progress:  # no tqdm object otherwise: its lock is a semaphore that a killed worker would leak
         from tqdm import tqdm
 
@@ -69,7 +89,7 @@ def advance_in_chunks(
             initial=(t - t0) / period,
             desc=desc,
             unit="rev",
-            file=sys.stderr,
+            file=out,
             delay=PROGRESS_DELAY_S,
             bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} rev [{elapsed}<{remaining}]",
         )
@@ -88,3 +108,5 @@ def advance_in_chunks(
     finally:
         if bar is not None:
             bar.close()
+            if out.open_line:  # interrupted mid-display: tqdm may not end its line, the next message would
+                out.write("\n")
