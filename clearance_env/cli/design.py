@@ -14,6 +14,7 @@ import argparse
 import math
 import sys
 import textwrap
+import time
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +72,39 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
     return {}
 
 
+def _check_cost(study: Any) -> tuple[Any, float]:
+    """Refuse, before any simulation, an envelope whose flexible verification runs would not end (one line)."""
+    from ..robust.cost import check_envelope_cost
+
+    return check_envelope_cost(study.envelope, study.scenario, "flexible", study.verification_revolutions)
+
+
+class _ProgressLog:
+    """The design's callback: a progress line on stderr at most every ``every_s`` seconds, with an estimate of
+    the time left from the simulator calls done and allowed (the search's; the verification comes after)."""
+
+    def __init__(self, log: Any, budget: int | None, every_s: float = 10.0) -> None:
+        self.log, self.budget, self.every_s = log, budget, every_s
+        self.start = self.last = time.perf_counter()
+
+    def __call__(self, r: Any) -> None:
+        now = time.perf_counter()
+        if now - self.last < self.every_s:
+            return
+        self.last = now
+        calls = r.get("nfev")
+        elapsed = now - self.start
+        text = f"design: {elapsed:.0f} s"
+        if calls:
+            text += f", {calls} simulator calls"
+            if self.budget:
+                left = max(0.0, elapsed / calls * (self.budget - calls))
+                text += f" of at most {self.budget} (at most ~{left:.0f} s left in the search)"
+        if r.get("fun") is not None and math.isfinite(float(r["fun"])):
+            text += f"; current J = {float(r['fun']):.4e}"
+        self.log(text)
+
+
 def run(args: argparse.Namespace) -> int:
     from ..robust.config import load_study
 
@@ -92,9 +126,11 @@ def run(args: argparse.Namespace) -> int:
 
     problem = study.problem()
     log = (lambda msg: None) if args.quiet or args.json else (lambda msg: print(msg, file=sys.stderr))
+    point, steps = _check_cost(study)
     log(
         f"design: {method} over omega {study.envelope.omega} rad/s, clearance {study.envelope.clearance} m, "
-        f"stiffness {study.envelope.stiffness}"
+        f"stiffness {study.envelope.stiffness}; the costliest flexible verification run (omega {point.omega:g} "
+        f"rad/s) takes about {steps:.2g} steps"
     )
     res = robust_design(
         problem,
@@ -104,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
         seed=seed,
         requirement=study.requirement,
         options=_method_options(study, method),
+        callback=None if args.quiet or args.json else _ProgressLog(log, budget),
     )
     log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the flexible model")
     verification = res.get("verification")
