@@ -96,6 +96,7 @@ nav:
       - clearance_env.simulation.status: api/simulation.status.md
       - clearance_env.simulation.rootfind: api/simulation.rootfind.md
       - clearance_env.simulation.registry: api/simulation.registry.md
+      - clearance_env.simulation.chunked: api/simulation.chunked.md
       - clearance_env.simulation.convergence: api/simulation.convergence.md
       - clearance_env.rigid: api/rigid.md
       - clearance_env.scan: api/scan.md
@@ -125,6 +126,7 @@ nav:
       - clearance_env.robust.methods: api/robust.methods.md
       - clearance_env.robust.reward: api/robust.reward.md
       - clearance_env.robust.verify: api/robust.verify.md
+      - clearance_env.robust.cost: api/robust.cost.md
       - clearance_env.envs: api/envs.md
       - clearance_env.envs.slider_crank: api/envs.slider_crank.md
       - clearance_env.envs.conditions: api/envs.conditions.md

@@ -9,8 +9,9 @@ therefore takes about
 
 with ``c`` the steps per radian of the contact's oscillation, measured on the reference scenario from 1 to
 100 rad/s (:data:`STEPS_PER_CONTACT_RADIAN`: 2.6 rigid, 3.5 flexible; ``tests/robust/test_cost.py`` checks
-the estimate against runs). The cost grows like ``1 / omega``: the reference takes about 4000 steps per
-revolution at 100 rad/s, 3e5 at 1 rad/s and 1.2e10 at 1e-4 rad/s. :func:`check_envelope_cost` refuses an
+the estimate against runs). The cost grows like ``1 / omega``: the reference's flexible model takes about
+4100 steps per revolution at 100 rad/s and 3.3e5 at 1 rad/s (counted; estimated 3250 and 3.25e5), and would
+take 3.25e9 at 1e-4 rad/s. :func:`check_envelope_cost` refuses an
 envelope one of whose simulations would exceed :data:`MAX_SIMULATION_STEPS`, naming the speed at which it
 would not.
 """
