@@ -37,7 +37,14 @@ def _start(args: list[str]) -> subprocess.Popen[bytes]:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         start_new_session=True,  # its own process group: killpg reaches its workers, as a terminal's Ctrl-C
+        preexec_fn=_default_sigint,
     )
+
+
+def _default_sigint() -> None:
+    """In the child: SIGINT's default action. A shell starts background jobs with SIGINT ignored, which
+    children inherit, and Python installs its Ctrl-C handler only where SIGINT is not ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _read_until(proc: subprocess.Popen[bytes], needle: bytes) -> bytes:
