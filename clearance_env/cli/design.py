@@ -72,6 +72,16 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
     return {}
 
 
+DEFAULT_BUDGET = 600
+"""Simulator calls of a simulator-driven search when neither --budget nor [search] budget is given
+(:func:`clearance_env.robust.methods.robust_design`'s default)."""
+
+
+def _simulator_driven(method: str) -> bool:
+    """Whether ``method`` runs simulations in its search (the chart methods' callback is the optimizer's)."""
+    return not method.startswith(("seed-chart", "compliant-chart", "envelope-chart"))
+
+
 def _check_cost(study: Any) -> tuple[Any, float]:
     """Refuse, before any simulation, an envelope whose flexible verification runs would not end (one line)."""
     from ..robust.cost import check_envelope_cost
@@ -84,7 +94,7 @@ class _ProgressLog:
     the time left from the simulator calls done and allowed (the search's; the verification comes after)."""
 
     def __init__(self, log: Any, budget: int | None, every_s: float = 10.0) -> None:
-        self.log, self.budget, self.every_s = log, budget, every_s
+        self.log, self.budget, self.every_s = log, DEFAULT_BUDGET if budget is None else budget, every_s
         self.start = self.last = time.perf_counter()
 
     def __call__(self, r: Any) -> None:
@@ -92,14 +102,15 @@ class _ProgressLog:
         if now - self.last < self.every_s:
             return
         self.last = now
-        calls = r.get("nfev")
         elapsed = now - self.start
         text = f"design: {elapsed:.0f} s"
+        if r.get("nfev"):
+            text += f", {r['nfev']} envelope evaluations"
+        calls = r.get("simulator_calls")
         if calls:
-            text += f", {calls} simulator calls"
-            if self.budget:
-                left = max(0.0, elapsed / calls * (self.budget - calls))
-                text += f" of at most {self.budget} (at most ~{left:.0f} s left in the search)"
+            text += f", {calls} of at most {self.budget} simulator calls"
+            left = max(0.0, elapsed / calls * (self.budget - calls))
+            text += f" (at most ~{left:.0f} s more in the search, then the verification)"
         if r.get("fun") is not None and math.isfinite(float(r["fun"])):
             text += f"; current J = {float(r['fun']):.4e}"
         self.log(text)
@@ -140,7 +151,9 @@ def run(args: argparse.Namespace) -> int:
         seed=seed,
         requirement=study.requirement,
         options=_method_options(study, method),
-        callback=None if args.quiet or args.json else _ProgressLog(log, budget),
+        callback=None
+        if args.quiet or args.json or not _simulator_driven(method)
+        else _ProgressLog(log, budget),
     )
     log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the flexible model")
     verification = res.get("verification")

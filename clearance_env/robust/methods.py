@@ -123,7 +123,8 @@ class EnvelopeSearch:
     fidelity : a registered simulator name.
     budget : simulator calls allowed (None: no limit); an evaluation starts only while calls < budget.
     evaluate_options : keyword arguments of :func:`clearance_env.robust.envelope.evaluate_envelope`.
-    callback : ``callback(OptimizeResult(x, fun, worst_margin, nfev))`` after every evaluation; True stops.
+    callback : ``callback(OptimizeResult(x, fun, worst_margin, nfev, simulator_calls))`` after every
+        evaluation (``nfev`` evaluations, ``simulator_calls`` so far); True stops.
     """
 
     def __init__(
@@ -220,7 +221,13 @@ class EnvelopeSearch:
             }
         )
         if self.callback is not None and self.callback(
-            OptimizeResult(x=x.copy(), fun=j, worst_margin=ev.worst_margin, nfev=len(self.history))
+            OptimizeResult(
+                x=x.copy(),
+                fun=j,
+                worst_margin=ev.worst_margin,
+                nfev=len(self.history),
+                simulator_calls=int(sum(self.calls.values())),
+            )
         ):
             self.stopped_by_callback = True
             raise _Stop("callback")

@@ -46,3 +46,18 @@ def test_design_refuses_it_in_one_line(tmp_path, capsys: pytest.CaptureFixture[s
     assert len(err) == 1 and err[0].startswith(
         "clearance-env design: error: [operating] omega = [0.0001, 150.0]"
     )
+
+
+def test_the_progress_line_counts_simulator_calls_and_the_time_left() -> None:
+    from scipy.optimize import OptimizeResult
+
+    from clearance_env.cli.design import _ProgressLog
+
+    lines: list[str] = []
+    progress = _ProgressLog(lines.append, 100, every_s=0.0)
+    progress.start -= 10.0  # 10 s into the search
+    progress(OptimizeResult(x=None, fun=1.5e-3, nfev=2, simulator_calls=25))
+    assert len(lines) == 1
+    assert "2 envelope evaluations, 25 of at most 100 simulator calls" in lines[0]
+    assert "at most ~30 s more in the search" in lines[0]  # 10 s / 25 calls x 75 calls left
+    assert lines[0].endswith("current J = 1.5000e-03")
