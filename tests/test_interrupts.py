@@ -197,9 +197,12 @@ def test_sweep_interrupted_counts_the_rows_kept(tmp_path: Path, monkeypatch: pyt
     )
 
 
-def test_ctrl_c_stops_a_long_simulation(tmp_path: Path) -> None:
-    """3000 revolutions (a minute of work): Ctrl-C once the bar shows -> status 130, one line."""
-    proc = _start(["-m", "clearance_env.cli", "simulate", "--revolutions", "3000"])
+@pytest.mark.parametrize(
+    "model, revolutions", [("rigid", "3000"), pytest.param("flexible", "5000", marks=pytest.mark.slow)]
+)
+def test_ctrl_c_stops_a_long_simulation(model: str, revolutions: str) -> None:
+    """A minute (rigid) or 20 minutes (flexible) of work: Ctrl-C once the bar shows -> status 130, one line."""
+    proc = _start(["-m", "clearance_env.cli", "simulate", "--model", model, "--revolutions", revolutions])
     seen = _read_until(proc, b" rev [")
     status, lines = _interrupt(proc, seen)
     assert status == 130
