@@ -15,12 +15,71 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MAX_REVOLUTIONS", "RunGrid", "check_run_arguments", "run_grid"]
+__all__ = [
+    "EVENTS_PER_REVOLUTION",
+    "MAX_OUTPUT_SAMPLES",
+    "MAX_REVOLUTIONS",
+    "MIN_EVENTS",
+    "MIN_STEPS",
+    "STEPS_PER_CONTACT_RADIAN",
+    "STEPS_PER_REVOLUTION",
+    "RunGrid",
+    "check_run_arguments",
+    "run_budget",
+    "run_grid",
+    "steps_per_revolution",
+]
 
 FloatArray = NDArray[np.float64]
 
 MAX_REVOLUTIONS = 10_000.0
 """Upper bound of ``revolutions`` (output buffers grow with it)."""
+
+MAX_OUTPUT_SAMPLES = 2e7
+"""Upper bound of ``revolutions * samples_per_revolution`` (output buffers)."""
+
+STEPS_PER_REVOLUTION = 100_000
+"""Default accepted-step budget per crank revolution simulated (``max_steps=None`` of the integrators'
+options), or :data:`STEPS_PER_CONTACT_RADIAN` per radian of the contact's oscillation in a revolution
+(``w_c T``, :func:`clearance_env.contact.contact_scales`) when that is more, and at least :data:`MIN_STEPS` in
+all. Measured on the reference scenario: about 3300 (rigid) and 4100 (flexible) steps per revolution at 100
+rad/s, 241000 and 327000 at 1 rad/s: the contact's time scale does not slow down with the crank, and the rigid
+integrator takes about 2.6 steps per radian of the contact's oscillation (``tests/test_chunked_runs.py``). The
+budget only stops a run that no longer advances."""
+STEPS_PER_CONTACT_RADIAN = 50
+MIN_STEPS = 5_000_000
+EVENTS_PER_REVOLUTION = 200
+"""Default capacity of the transition log per crank revolution (``max_events=None``; at least
+:data:`MIN_EVENTS`). The reference scenario logs about 10 transitions (5 losses, 5 impacts) per revolution; a
+run that fills the log is reported as chattering contact."""
+MIN_EVENTS = 200_000
+
+
+def run_budget(limit: int | None, per_revolution: float, minimum: int, revolutions: float) -> int:
+    """A run's budget: ``limit`` when given, else ``max(minimum, per_revolution * revolutions)``.
+
+    ``revolutions`` that are not a finite positive number give ``minimum`` (the run's own checks refuse them).
+    """
+    if limit is not None:
+        return int(limit)
+    try:
+        revs = float(revolutions)
+    except (TypeError, ValueError):
+        return minimum
+    if not (math.isfinite(revs) and revs > 0.0 and math.isfinite(per_revolution)):
+        return minimum
+    return max(minimum, math.ceil(per_revolution * min(revs, MAX_REVOLUTIONS)))
+
+
+def steps_per_revolution(contact_frequency: float, omega: float) -> float:
+    """Default step budget per crank revolution (:data:`STEPS_PER_REVOLUTION`) for a contact of linearized
+    frequency ``contact_frequency`` [rad/s] at crank speed ``omega`` [rad/s]."""
+    return max(STEPS_PER_REVOLUTION, STEPS_PER_CONTACT_RADIAN * 2.0 * math.pi * contact_frequency / omega)
+
+
+def _sci(value: float) -> str:
+    """``2e7`` as "2e7" (not "2e+07")."""
+    return f"{value:.0e}".replace("e+0", "e").replace("e+", "e")
 
 
 def check_run_arguments(revolutions: float, transient_revolutions: float, samples_per_revolution: int) -> int:
@@ -56,10 +115,10 @@ def check_run_arguments(revolutions: float, transient_revolutions: float, sample
         raise ValueError(
             f"samples_per_revolution = {samples_per_revolution!r} must be an integer in [8, 100000]"
         )
-    if revs * n_per > 2e7:
+    if revs * n_per > MAX_OUTPUT_SAMPLES:
         raise ValueError(
-            f"revolutions * samples_per_revolution = {revs * n_per:.3g} output samples exceeds 2e7; "
-            "lower samples_per_revolution"
+            f"revolutions * samples_per_revolution = {revs * n_per:.3g} output samples exceeds "
+            f"{_sci(MAX_OUTPUT_SAMPLES)}; lower samples_per_revolution"
         )
     return n_per
 
