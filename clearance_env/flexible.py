@@ -139,6 +139,7 @@ from .contact import (
 from .fem.assembly import link_geometric_moments, link_matrices, natural_frequencies
 from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matrices
 from .fem.mesh import LineMesh
+from .fem.reduction import CraigBampton, craig_bampton
 from .nominal import mean_bearing_force
 from .params import Scenario
 from .simulation.grid import run_grid
@@ -253,6 +254,17 @@ class FlexibleLinks:
     """Geometric stiffness of the axial forces of the nominal motion in both links (module docstring);
     False: the linear kineto-elastodynamics of the seed (at the preset, its largest coupler deflection is
     then too large by about 0.5 % (omega / 100 rad/s)^2)."""
+    modes: int | None = field(
+        default=None,
+        metadata=_cli(
+            "--modes",
+            "Craig-Bampton reduction of each link to N fixed-interface modes (default: the full FE model)",
+            "N",
+        ),
+    )
+    """None: the full FE model. An integer ``m >= 0``: each link reduced in its moving frame to its joint and
+    support DOFs with their static constraint modes plus its ``m`` lowest fixed-interface modes (Craig-Bampton,
+    :mod:`.fem.reduction`; capped at the link's interior DOF count, where the reduction is exact)."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
@@ -277,6 +289,13 @@ class FlexibleLinks:
             if isinstance(v, bool) or int(v) != v or not 1 <= int(v) <= 64:
                 raise ValueError(f"{own}.{name} = {v!r} must be an integer in [1, 64]")
             object.__setattr__(self, name, int(v))
+        if self.modes is not None:
+            v = self.modes
+            if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating) or int(v) != v:
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
+            if not 0 <= int(v) <= 256:
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
+            object.__setattr__(self, "modes", int(v))
         for name in ("rotary_inertia", "clearance", "geometric_stiffening"):
             if not isinstance(getattr(self, name), bool | np.bool_):
                 raise ValueError(f"{own}.{name} = {getattr(self, name)!r} must be True or False")
@@ -343,6 +362,10 @@ class FlexibleModel:
     """Crank DOF of the clamped slope (its reaction is the driving torque)."""
     guide_row: int
     """Coupler DOF of B's guided translation (its reaction is the guide force)."""
+    crank_basis: CraigBampton | None = field(default=None, repr=False)
+    """Craig-Bampton basis of the crank (``FlexibleLinks.modes``; None: full FE model, link DOFs = mesh DOFs)."""
+    coupler_basis: CraigBampton | None = field(default=None, repr=False)
+    """The same for the coupler."""
 
 
 def _link_arrays(mesh: LineMesh, section: BeamElement) -> list[np.ndarray]:
@@ -438,9 +461,22 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     n2, n3 = links.elements_crank, links.elements_coupler
     nc, npl = 4 * (n2 + 1), 4 * (n3 + 1)
     tip = np.array([4 * n2, 4 * n2 + 1])
+    tip_slope = 4 * n2 + 2
     cpl_a, cpl_b = np.array([0, 1]), np.array([4 * n3, 4 * n3 + 1])
     crank_fixed = {0, 1, 2}
     coupler_fixed = {4 * n3 + 1}
+    torque_row, guide_row = 2, 4 * n3 + 1
+    crank_basis = coupler_basis = None
+    if links.modes is not None:  # Craig-Bampton: boundary DOFs (supports, joints, slopes) + fixed-interface modes
+        crank_basis = _link_basis(crank, [0, 1, 2, tip[0], tip[1], tip_slope], links.modes)
+        coupler_basis = _link_basis(coupler, [0, 1, 2, cpl_b[0], cpl_b[1]], links.modes)
+        crank = _reduce_link(crank, crank_basis)
+        coupler = _reduce_link(coupler, coupler_basis)
+        nc, npl = crank_basis.n_coordinates, coupler_basis.n_coordinates
+        tip, tip_slope = np.array([3, 4]), 5
+        cpl_b = np.array([3, 4])
+        coupler_fixed = {4}
+        guide_row = 4
     crank_map = -np.ones(nc, dtype=np.int64)
     k = 0
     for i in range(nc):
@@ -456,14 +492,17 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
             continue
         coupler_map[i] = k
         k += 1
-    # DOF scales for error control (per unit clearance): translations 1, slopes 1/L_e, curvatures 1/L_e^2
+    # DOF scales for error control (per unit clearance): translations 1, slopes 1/L_e, curvatures 1/L_e^2; the
+    # modal coordinates of a reduced link 1 (each mode's largest translation is 1)
     scale = np.zeros(k)
-    for mesh, mp in ((crank_mesh, crank_map), (coupler_mesh, coupler_map)):
+    for mesh, mp, basis in ((crank_mesh, crank_map, crank_basis), (coupler_mesh, coupler_map, coupler_basis)):
         le = float(np.min(mesh.element_lengths))
         per_node = np.array([1.0, 1.0, 1.0 / le, 1.0 / le**2])
+        dof_of = np.arange(mp.size) if basis is None else basis.boundary
         for i, r in enumerate(mp):
             if r >= 0:
-                scale[r] = max(scale[r], per_node[i % 4])
+                s_i = per_node[dof_of[i] % 4] if i < dof_of.size else 1.0
+                scale[r] = max(scale[r], s_i)
     return FlexibleModel(
         links=links,
         crank_mesh=crank_mesh,
@@ -476,14 +515,40 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
         coupler_pairs=np.stack([cpl_a, cpl_b]),
         n_dofs=k,
         joint_dofs=np.array([coupler_map[0], coupler_map[1], crank_map[tip[0]], crank_map[tip[1]]]),
-        slope_dofs=np.array([coupler_map[2], crank_map[4 * n2 + 2]]),
+        slope_dofs=np.array([coupler_map[2], crank_map[tip_slope]]),
         slider_dof=int(coupler_map[cpl_b[0]]),
         dof_scale=scale,
         beta=2.0 * links.damping_ratio / w1,
         first_bending_frequency=w1,
-        torque_row=2,
-        guide_row=4 * n3 + 1,
+        torque_row=torque_row,
+        guide_row=guide_row,
+        crank_basis=crank_basis,
+        coupler_basis=coupler_basis,
     )
+
+
+def _link_basis(arrays: list[np.ndarray], boundary: list[int], modes: int) -> CraigBampton:
+    """Craig-Bampton basis of one link from its link-frame stiffness and mass (counterweight included)."""
+    n = arrays[0].shape[0]
+    translations = np.array([i for i in range(n) if i % 4 in (0, 1)])
+    n_interior = n - len(boundary)
+    return craig_bampton(arrays[1], arrays[0], boundary, min(modes, n_interior), translations)
+
+
+def _reduce_link(arrays: list[np.ndarray], basis: CraigBampton) -> list[np.ndarray]:
+    """The link arrays (M, K, G, M_t, P0, H0, H1 + R, ij, W, axial constants) in the coordinates of ``basis``."""
+    m, kk, g, mt, p0, h0, h1r, ij, wv, consts = arrays
+    n = m.shape[0]
+    out = [basis.reduce_matrix(x) for x in (m, kk, g, mt)]
+    out += [basis.reduce_vector(v) for v in (p0, h0, h1r)]
+    dense = []
+    for q in range(wv.shape[0]):
+        w = np.zeros((n, n))
+        w[ij[:, 0], ij[:, 1]] = wv[q]
+        dense.append(basis.reduce_matrix(w))
+    out.extend(_sparse_stack(dense))
+    out.append(consts)
+    return out
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -690,9 +755,10 @@ class FlexRunSettings(NamedTuple):
 
 
 @njit(cache=True)
-def _assemble(t, model, wk, Mr, Cr, Kr, fr):
+def _geometric_coefficients(t, model):
+    """Nominal motion at ``t`` (:func:`_nominal`) and the coefficients of each link's geometric-stiffness
+    matrices W (empty arrays without stiffening)."""
     th, phi, phid, phidd, aax, aay, abx = _nominal(t, model.kinematics)
-    # geometric stiffness: coefficients of the constant matrices W of each link (empty: stiffening off)
     crank, coupler = model.crank, model.coupler
     pw_crank = np.zeros(crank.geometric_values.shape[0])
     pw_coupler = np.zeros(coupler.geometric_values.shape[0])
@@ -714,6 +780,13 @@ def _assemble(t, model, wk, Mr, Cr, Kr, fr):
             pw_coupler[q] = pp[q]
         if pw_coupler.size > 3:  # counterweight: jump of P at its station, its arm (eq. 19b)
             pw_coupler[3], pw_coupler[4], pw_coupler[5] = pp[3], fcw[0], fcw[1]
+    return th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler
+
+
+@njit(cache=True)
+def _assemble(t, model, wk, Mr, Cr, Kr, fr):
+    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    crank, coupler = model.crank, model.coupler
     Mr[:, :] = 0.0
     Cr[:, :] = 0.0
     Kr[:, :] = 0.0
@@ -773,6 +846,103 @@ def _reaction(wk_off, n, mp, row, U, V, A, wk):
         if rj >= 0:
             r += Mg[row, j] * A[rj] + Cg[row, j] * V[rj] + Kg[row, j] * U[rj]
     return r
+
+
+@njit(cache=True)
+def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, u, v, w):
+    """Row ``row`` of one link's eq. (29) residual, ``[M_g U'' + C_g U' + K_g U - f_g]_row``, without assembling.
+
+    Equal to :func:`_reaction` on the matrices of :func:`_link_global`: the link-frame kinematics ``u = T U``,
+    ``u' = T U' + T' U``, ``u'' = T U'' + 2 T' U' + T'' U`` (at the fixed-frame pairs; fixed DOFs zero) enter the
+    link-frame rows of eq. (26), which are premultiplied by ``T^T`` when ``row`` belongs to a pair. Costs one or two
+    rows instead of the link's matrices. ``u, v, w``: scratch of the link's size."""
+    M, K, G, Mt = la.mass, la.stiffness, la.gyroscopic, la.translational_mass
+    P0, H0, H1R = la.rigid_load, la.first_moment, la.rotary_load
+    Wij, Wv = la.geometric_pattern, la.geometric_values
+    n = M.shape[0]
+    for i in range(n):
+        r = mp[i]
+        if r >= 0:
+            u[i], v[i], w[i] = U[r], V[r], A[r]
+        else:
+            u[i], v[i], w[i] = 0.0, 0.0, 0.0
+    c, s = math.cos(g), math.sin(g)
+    t00, t01, t10, t11 = c, s, -s, c
+    d00, d01, d10, d11 = -s, c, -c, -s
+    p00, p01, p10, p11 = (
+        gdd * d00 - gd * gd * c,
+        gdd * d01 - gd * gd * s,
+        gdd * d10 + gd * gd * s,
+        gdd * d11 - gd * gd * c,
+    )
+    ra, rb = row, -1
+    for q in range(pairs.shape[0]):
+        a, b = pairs[q, 0], pairs[q, 1]
+        ua, ub, va, vb, wa, wb = u[a], u[b], v[a], v[b], w[a], w[b]
+        u[a] = t00 * ua + t01 * ub
+        u[b] = t10 * ua + t11 * ub
+        v[a] = t00 * va + t01 * vb + gd * (d00 * ua + d01 * ub)
+        v[b] = t10 * va + t11 * vb + gd * (d10 * ua + d11 * ub)
+        w[a] = t00 * wa + t01 * wb + 2.0 * gd * (d00 * va + d01 * vb) + p00 * ua + p01 * ub
+        w[b] = t10 * wa + t11 * wb + 2.0 * gd * (d10 * va + d11 * vb) + p10 * ua + p11 * ub
+        if row == a or row == b:
+            ra, rb = a, b
+    res_a, res_b = 0.0, 0.0
+    for k in range(2):
+        i = ra if k == 0 else rb
+        if i < 0:
+            continue
+        r = -(-(P0[i, 0] * aox + P0[i, 1] * aoy) + gd * gd * H0[i] - gdd * H1R[i])
+        for j in range(n):
+            r += (
+                M[i, j] * w[j]
+                + (beta * K[i, j] + 2.0 * gd * G[i, j]) * v[j]
+                + (K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]) * u[j]
+            )
+        for e in range(Wij.shape[0]):
+            if Wij[e, 0] == i:
+                y = 0.0
+                for q in range(Wv.shape[0]):
+                    y += pw[q] * Wv[q, e]
+                r += y * u[Wij[e, 1]]
+        if k == 0:
+            res_a = r
+        else:
+            res_b = r
+    if rb < 0:
+        return res_a
+    if row == ra:
+        return t00 * res_a + t10 * res_b
+    return t01 * res_a + t11 * res_b
+
+
+@njit(cache=True)
+def _reactions_at(t, model, U, V, A, scratch):
+    """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``."""
+    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    crank, coupler = model.crank, model.coupler
+    w0 = model.kinematics[1]
+    u, v, w = scratch[0], scratch[1], scratch[2]
+    nc, npl = crank.mass.shape[0], coupler.mass.shape[0]
+    torque = _link_reaction(
+        crank, pw_crank, model.crank_pairs, th, w0, 0.0, 0.0, 0.0, model.beta, model.crank_map, model.torque_row,
+        U, V, A, u[:nc], v[:nc], w[:nc],
+    )  # fmt: skip
+    guide = _link_reaction(
+        coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+        model.guide_row, U, V, A, u[:npl], v[:npl], w[:npl],
+    )  # fmt: skip
+    fx = fy = 0.0
+    if not model.has_joint:
+        fx = _link_reaction(
+            coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+            0, U, V, A, u[:npl], v[:npl], w[:npl],
+        )  # fmt: skip
+        fy = _link_reaction(
+            coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+            1, U, V, A, u[:npl], v[:npl], w[:npl],
+        )  # fmt: skip
+    return torque, guide, fx, fy
 
 
 @njit(cache=True)
@@ -860,32 +1030,91 @@ def _joint_load(model, F, rhs, col):
 
 
 @njit(cache=True)
-def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout):
+def _solve_dense(S, B):
+    """B <- S^-1 B in place (Gaussian elimination with partial pivoting; S is overwritten); False when singular.
+
+    The systems are small (tens of DOFs) and solved once or twice a step: an in-place elimination avoids the
+    copies, checks and allocations of a LAPACK call, which cost more than the arithmetic at this size."""
+    n = S.shape[0]
+    k = B.shape[1]
+    for c in range(n):
+        p = c
+        big = abs(S[c, c])
+        for r in range(c + 1, n):
+            v = abs(S[r, c])
+            if v > big:
+                big, p = v, r
+        if big == 0.0 or not math.isfinite(big):
+            return False
+        if p != c:
+            for j in range(c, n):
+                S[c, j], S[p, j] = S[p, j], S[c, j]
+            for j in range(k):
+                B[c, j], B[p, j] = B[p, j], B[c, j]
+        inv = 1.0 / S[c, c]
+        for r in range(c + 1, n):
+            f = S[r, c] * inv
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    S[r, j] -= f * S[c, j]
+                for j in range(k):
+                    B[r, j] -= f * B[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / S[c, c]
+        for j in range(k):
+            v = B[c, j]
+            for m in range(c + 1, n):
+                v -= S[c, m] * B[m, j]
+            B[c, j] = v * inv
+    return True
+
+
+def step_workspace(n: int, nf: int) -> tuple[np.ndarray, ...]:
+    """Scratch arrays of :func:`_step` for ``n`` DOFs and ``nf`` joint loads: (S, rhs|solution, d, q*, v*)."""
+    return (np.zeros((n, n)), np.zeros((n, 1 + nf)), np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+_step_workspace = njit(cache=True)(step_workspace)
+
+
+@njit(cache=True)
+def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout, ws):
     """One generalized-alpha step from (U, V, Acc, a) with matrices ``mats`` at t + h; returns success.
 
     The joint loads (force, and the friction moment when there is friction) are condensed: the linear solve
     gives the accelerations for the residual and for unit joint loads, and a small Newton iteration on the
-    contact law closes the system.
+    contact law closes the system. ``ws``: :func:`step_workspace`.
     """
     Mr, Cr, Kr, fr = mats
     Un, Vn, An, an = new
+    S, sol, d, qs, vs = ws
     n = U.size
     nf = F.size
     jd, sd = model.joint_dofs, model.slope_dofs
-    d = (sch.alpha_f * Acc - sch.alpha_m * a) / (1.0 - sch.alpha_m)
-    qs = U + h * V + h * h * (0.5 - sch.beta) * a + h * h * sch.beta * d
-    vs = V + h * (1.0 - sch.gamma) * a + h * sch.gamma * d
     cb = h * h * sch.beta * sch.c1
     cg = h * sch.gamma * sch.c1
-    S = Mr + cg * Cr + cb * Kr
-    rhs = np.zeros((n, 1 + nf))
-    rhs[:, 0] = fr - Cr @ vs - Kr @ qs
-    unit = np.zeros(nf)
-    for k in range(nf):
-        unit[:] = 0.0
-        unit[k] = 1.0
-        _joint_load(model, unit, rhs, 1 + k)
-    sol = np.linalg.solve(S, rhs)
+    for i in range(n):
+        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
+        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
+        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+    for i in range(n):
+        r = fr[i]
+        for j in range(n):
+            S[i, j] = Mr[i, j] + cg * Cr[i, j] + cb * Kr[i, j]
+            r -= Cr[i, j] * vs[j] + Kr[i, j] * qs[j]
+        sol[i, 0] = r
+        for k in range(nf):
+            sol[i, 1 + k] = 0.0
+    # unit joint loads (+ on the coupler A node, - on the crank tip; :func:`_joint_load`)
+    sol[jd[0], 1] += 1.0
+    sol[jd[2], 1] -= 1.0
+    sol[jd[1], 2] += 1.0
+    sol[jd[3], 2] -= 1.0
+    if nf > 2:
+        sol[sd[0], 3] += 1.0
+        sol[sd[1], 3] -= 1.0
+    if not _solve_dense(S, sol):
+        return False
     z = sol[:, 0]
     f = np.zeros(nf)
     if active:
@@ -977,12 +1206,21 @@ def _law_loads(y, cp, v_imp, out):
 @njit(cache=True)
 def _consistent_acceleration(U, V, mats, model, F, out):
     Mr, Cr, Kr, fr = mats
-    rhs = np.zeros((U.size, 1))
-    rhs[:, 0] = fr - Cr @ V - Kr @ U
+    n = U.size
+    rhs = np.zeros((n, 1))
+    S = np.empty((n, n))
+    for i in range(n):
+        r = fr[i]
+        for j in range(n):
+            r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
+            S[i, j] = Mr[i, j]
+        rhs[i, 0] = r
     _joint_load(model, F, rhs, 0)
-    sol = np.linalg.solve(Mr, rhs)
-    for i in range(U.size):
-        out[i] = sol[i, 0]
+    if not _solve_dense(S, rhs):
+        return False
+    for i in range(n):
+        out[i] = rhs[i, 0]
+    return True
 
 
 @njit(cache=True)
@@ -1018,6 +1256,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
     nf = 3 if (has_joint and cp.friction > 0.0 and cp.pin_radius > 0.0) else 2
     F = np.zeros(nf)
     Fn = np.zeros(nf)
+    ws = _step_workspace(n, nf)
     n_out = t_out.size
     out_u = np.zeros((n_out, n))
     out_v = np.zeros((n_out, n))
@@ -1052,7 +1291,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
             status = 2
             break
         phid_new = _assemble(t + h, model, wk, *mats)
-        ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn)
+        ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn, ws)
         nsol += 1
         if not ok:
             h *= 0.25
@@ -1172,13 +1411,12 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
             h *= min(2.0, max(0.2, 0.9 * (err if err > 1e-12 else 1e-12) ** (-1.0 / 3.0)))
     # reactions (driving torque, guide force) at the output samples
     n_done = j_out
+    scratch = np.zeros((3, nmax))
     for k in range(n_done):
-        _assemble(t_out[k], model, wk, *mats)
-        out_r[k, 0] = _reaction(0, nc, model.crank_map, model.torque_row, out_u[k], out_v[k], out_a[k], wk)
-        out_r[k, 1] = _reaction(6, npl, model.coupler_map, model.guide_row, out_u[k], out_v[k], out_a[k], wk)
+        torque, guide, fx, fy = _reactions_at(t_out[k], model, out_u[k], out_v[k], out_a[k], scratch)
+        out_r[k, 0] = torque
+        out_r[k, 1] = guide
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
-            fx = _reaction(6, npl, model.coupler_map, 0, out_u[k], out_v[k], out_a[k], wk)
-            fy = _reaction(6, npl, model.coupler_map, 1, out_u[k], out_v[k], out_a[k], wk)
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
     return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done
@@ -1324,7 +1562,7 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
     sphi = (mech.offset - mech.crank_length * np.sin(th)) / mech.coupler_length
     cphi = np.sqrt(1.0 - sphi**2)
     mesh = model.coupler_mesh
-    local = np.zeros((t.size, mesh.n_dofs))
+    local = np.zeros((t.size, model.coupler_map.size))
     for i, r in enumerate(model.coupler_map):
         if r >= 0:
             local[:, i] = u[:, r]
@@ -1332,6 +1570,8 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
         gx, gy = local[:, a].copy(), local[:, b].copy()
         local[:, a] = cphi * gx + sphi * gy
         local[:, b] = -sphi * gx + cphi * gy
+    if model.coupler_basis is not None:
+        local = model.coupler_basis.expand(local)
     mid = mesh.interpolate(local, [0.5 * mech.coupler_length])[:, 0, 1]
     end = mesh.n_dofs - 4
     return mid - 0.5 * (local[:, 1] + local[:, end + 1])
