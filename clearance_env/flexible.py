@@ -121,6 +121,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -164,8 +165,10 @@ __all__ = [
     "FlexibleLinks",
     "FlexibleModel",
     "FlexibleOptions",
+    "FlexibleState",
     "build_flexible_model",
     "simulate_flexible",
+    "simulate_flexible_sweep",
 ]
 
 
@@ -291,7 +294,11 @@ class FlexibleLinks:
             object.__setattr__(self, name, int(v))
         if self.modes is not None:
             v = self.modes
-            if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating) or int(v) != v:
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float | np.integer | np.floating)
+                or int(v) != v
+            ):
                 raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
             if not 0 <= int(v) <= 256:
                 raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
@@ -467,7 +474,9 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     coupler_fixed = {4 * n3 + 1}
     torque_row, guide_row = 2, 4 * n3 + 1
     crank_basis = coupler_basis = None
-    if links.modes is not None:  # Craig-Bampton: boundary DOFs (supports, joints, slopes) + fixed-interface modes
+    if (
+        links.modes is not None
+    ):  # Craig-Bampton: boundary DOFs (supports, joints, slopes) + fixed-interface modes
         crank_basis = _link_basis(crank, [0, 1, 2, tip[0], tip[1], tip_slope], links.modes)
         coupler_basis = _link_basis(coupler, [0, 1, 2, cpl_b[0], cpl_b[1]], links.modes)
         crank = _reduce_link(crank, crank_basis)
@@ -528,11 +537,15 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
 
 
 def _link_basis(arrays: list[np.ndarray], boundary: list[int], modes: int) -> CraigBampton:
-    """Craig-Bampton basis of one link from its link-frame stiffness and mass (counterweight included)."""
+    """Craig-Bampton basis of one link from its link-frame stiffness and mass (counterweight included), augmented
+    with the static response to the d'Alembert loads of the rigid motion (:func:`.fem.reduction.craig_bampton`)."""
     n = arrays[0].shape[0]
     translations = np.array([i for i in range(n) if i % 4 in (0, 1)])
     n_interior = n - len(boundary)
-    return craig_bampton(arrays[1], arrays[0], boundary, min(modes, n_interior), translations)
+    loads = np.column_stack(
+        [arrays[4], arrays[5], arrays[6]]
+    )  # d'Alembert loads of the rigid motion: P0, H0, H1+R
+    return craig_bampton(arrays[1], arrays[0], boundary, min(modes, n_interior), translations, loads)
 
 
 def _reduce_link(arrays: list[np.ndarray], basis: CraigBampton) -> list[np.ndarray]:
@@ -740,6 +753,17 @@ class GeneralizedAlpha(NamedTuple):
         return cls(am, af, gam, 0.25 * (gam + 0.5) ** 2, (1.0 - af) / (1.0 - am))
 
 
+class KernelState(NamedTuple):
+    """Where the compiled kernel starts (and ends): time, reduced DOFs, their rates, contact mode."""
+
+    t: float
+    displacements: np.ndarray
+    velocities: np.ndarray
+    in_contact: bool
+    impact_velocity: float
+    """Normal approach velocity at the last impact [m/s] (laws with an impact-velocity dependence)."""
+
+
 class FlexRunSettings(NamedTuple):
     """Time span, error control and budgets of one compiled flexible run."""
 
@@ -919,7 +943,7 @@ def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, 
 @njit(cache=True)
 def _reactions_at(t, model, U, V, A, scratch):
     """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``."""
-    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    th, phi, phid, phidd, aax, aay, _abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
     crank, coupler = model.crank, model.coupler
     w0 = model.kinematics[1]
     u, v, w = scratch[0], scratch[1], scratch[2]
@@ -1234,7 +1258,13 @@ def _loads_at_switch(model, cp, U, V, phid, v_imp, active, F):
 
 
 @njit(cache=True)
-def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
+def _integrate_flexible(model, cp, run, t_out, log_t, log_kind, state, acc):
+    """Integrate from ``state`` (:class:`KernelState`: t, U, V, contact flag, impact velocity) to ``run.t1``.
+
+    ``t_out`` (times >= state.t) are the output samples; ``acc`` (:func:`new_accumulator`) and the event log
+    ``log_t, log_kind`` are updated in place, so a run can be resumed from the returned state with the same
+    accumulator and log (and ``run.t1`` further on). Returns ``(status, t, nsol, nacc, nrej, out_u, out_f,
+    out_mode, out_r, acc, n_done, end_state)``."""
     adhesive = ADHESIVE[cp.law]
     e = cp.clearance
     hyst = SWITCH_HYSTERESIS * run.joint_scale / e
@@ -1250,7 +1280,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
     wk = np.zeros((12, nmax, nmax))
     mats = (np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n))
     errc = abs(sch.beta - 1.0 / 6.0)
-    U, V, Acc, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    U, V, Acc, a = state.displacements.copy(), state.velocities.copy(), np.zeros(n), np.zeros(n)
     new = (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
     Un, Vn, An, an = new
     nf = 3 if (has_joint and cp.friction > 0.0 and cp.pin_radius > 0.0) else 2
@@ -1264,12 +1294,16 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
     out_f = np.zeros((n_out, 4))
     out_mode = np.zeros(n_out, dtype=np.bool_)
     out_r = np.zeros((n_out, 2))
-    acc = new_accumulator()
     fbuf = np.zeros(5)
-    v_imp = 0.0
-    t = 0.0
-    active = False
+    v_imp = state.impact_velocity
+    t = state.t
+    active = state.in_contact and has_joint
     phid = _assemble(t, model, wk, *mats)
+    f_start = 0.0
+    if active:  # resumed in contact: the law's loads at the state
+        _loads_at_switch(model, cp, U, V, phid, v_imp, active, F)
+        js = _joint(U, V, jd)
+        f_start = contact_force(js[0], js[1], js[2], js[3], cp, v_imp, active, 0.0)[2]
     _consistent_acceleration(U, V, mats, model, F, Acc)
     a[:] = Acc
     j_out = 0
@@ -1278,7 +1312,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
     nacc = 0
     nrej = 0
     status = 0
-    push_force_sample(fbuf, t, 0.0)
+    push_force_sample(fbuf, t, f_start)
     while t < t1:
         if nacc >= run.max_steps:
             status = 1
@@ -1419,7 +1453,8 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
-    return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done
+    end_state = KernelState(t, U.copy(), V.copy(), active, v_imp)
+    return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done, end_state
 
 
 def _joint_error_scale(
@@ -1462,6 +1497,7 @@ def simulate_flexible(
     samples_per_revolution: int = 3600,
     options: FlexibleOptions | None = None,
     effective_mass: float | None = None,
+    initial_state: FlexibleState | None = None,
 ) -> SimulationResult:
     """Simulate the flexible-link mechanism with the clearance joint from the centred, undeformed start.
 
@@ -1477,6 +1513,10 @@ def simulate_flexible(
         Material, section, mesh and damping of the links (default: steel, 2 + 4 elements).
     revolutions, transient_revolutions, samples_per_revolution, options, effective_mass
         As for :func:`clearance_env.rigid.simulate_rigid` (``options`` a :class:`FlexibleOptions`).
+    initial_state : FlexibleState, optional
+        Start from this state (a warm start: ``extras["final_state"]`` of another run of the same model, at this or
+        another crank speed, :meth:`FlexibleState.at_speed`) instead of the centred, undeformed one. The run starts
+        at the state's crank angle; ``revolutions`` and ``transient_revolutions`` count from there.
 
     Returns
     -------
@@ -1504,19 +1544,45 @@ def simulate_flexible(
         max_steps=int(options.max_steps),
         scheme=GeneralizedAlpha.from_spectral_radius(float(options.spectral_radius)),
     )
-    t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind
+    t0 = 0.0
+    if initial_state is None:
+        start = KernelState(0.0, np.zeros(model.n_dofs), np.zeros(model.n_dofs), False, 0.0)
+    else:
+        if not isinstance(initial_state, FlexibleState):
+            raise ValueError(f"initial_state = {initial_state!r} must be a FlexibleState")
+        if initial_state.displacements.shape != (model.n_dofs,):
+            raise ValueError(
+                f"initial_state has {initial_state.displacements.size} DOFs; this model has {model.n_dofs} "
+                "(a state of another mesh, reduction or joint)"
+            )
+        st = initial_state.at_speed(omega)
+        t0 = float(np.mod(st.crank_angle, 2.0 * math.pi)) / omega
+        start = KernelState(
+            t0, st.displacements.copy(), st.velocities.copy(), bool(st.in_contact), float(st.impact_velocity)
+        )
+        run = run._replace(t1=run.t1 + t0, t_start=run.t_start + t0)
+    t_out, log_t, log_kind = grid.t_out + t0, grid.log_t, grid.log_kind
     wall = time.perf_counter()
-    status, t_reached, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done = _integrate_flexible(
-        kernel_model(scenario, model), contact.params, run, t_out, log_t, log_kind
+    status, t_reached, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done, end = (
+        _integrate_flexible(
+            kernel_model(scenario, model),
+            contact.params,
+            run,
+            t_out,
+            log_t,
+            log_kind,
+            start,
+            new_accumulator(),
+        )
     )
     wall = time.perf_counter() - wall
     t = t_out[:n_done]
     if links.clearance:
         stats = ContactStatistics.from_log(
-            acc, log_t, log_kind, omega, grid.t_start, min(t_reached, grid.t_end), reference_force
+            acc, log_t, log_kind, omega, run.t_start, min(t_reached, run.t1), reference_force
         )
     else:  # ideal pin: statistics of the sampled pin force (always in contact)
-        stats = statistics_from_trace(t, out_f[:n_done, 2], omega, grid.t_start, -np.inf, reference_force)
+        stats = statistics_from_trace(t, out_f[:n_done, 2], omega, run.t_start, -np.inf, reference_force)
     n_log = int(acc[N_LOG])
     u = out_u[:n_done]
     jd = model.joint_dofs
@@ -1539,7 +1605,7 @@ def simulate_flexible(
         driving_torque=out_r[:n_done, 0].copy(),
         slider_force=out_r[:n_done, 1].copy(),
         statistics=stats,
-        steady_start=grid.t_start,
+        steady_start=run.t_start,
         event_times=log_t[:n_log].copy(),
         event_kinds=log_kind[:n_log].copy(),
         extras={
@@ -1551,8 +1617,56 @@ def simulate_flexible(
             "tangential_force": out_f[:n_done, 3].copy(),
             "dofs": u,
             "model": model,
+            "final_state": FlexibleState(
+                crank_angle=omega * float(end.t),
+                omega=omega,
+                displacements=end.displacements,
+                velocities=end.velocities,
+                in_contact=bool(end.in_contact),
+                impact_velocity=float(end.impact_velocity),
+            ),
         },
     )
+
+
+@dataclass(frozen=True, eq=False)
+class FlexibleState:
+    """State of a flexible run at one instant, to start another run from (:func:`simulate_flexible`).
+
+    The steady running of a design is periodic in the crank angle, so the state at the end of a run at speed
+    ``omega`` is a good start for a neighbouring speed: displacements as they are, rates scaled by the speed ratio
+    (:meth:`at_speed`). The contact mode and the last impact velocity are carried over."""
+
+    crank_angle: float
+    """Crank angle theta [rad] at the instant."""
+    omega: float
+    """Crank speed [rad/s] of the run the state belongs to."""
+    displacements: np.ndarray = field(repr=False)
+    """Reduced DOFs Q (the model's numbering, :class:`FlexibleModel`)."""
+    velocities: np.ndarray = field(repr=False)
+    """Their time derivatives."""
+    in_contact: bool = False
+    impact_velocity: float = 0.0
+    """Normal approach velocity at the last impact [m/s]."""
+
+    def __post_init__(self) -> None:
+        q = np.asarray(self.displacements, dtype=float).ravel()
+        v = np.asarray(self.velocities, dtype=float).ravel()
+        if q.shape != v.shape or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise ValueError("FlexibleState.displacements and velocities must be finite and of the same size")
+        _check("FlexibleState", "omega", self.omega, 0.0)
+        _check("FlexibleState", "crank_angle", self.crank_angle, -math.inf)
+        object.__setattr__(self, "displacements", q)
+        object.__setattr__(self, "velocities", v)
+
+    def at_speed(self, omega: float) -> FlexibleState:
+        """The state for crank speed ``omega``: the same shape of the periodic solution in the crank angle,
+        so rates (and the impact velocity) scaled by ``omega / self.omega``."""
+        r = _check("FlexibleState", "omega", omega, 0.0) / self.omega
+        return FlexibleState(
+            self.crank_angle, float(omega), self.displacements, r * self.velocities, self.in_contact,
+            r * self.impact_velocity,
+        )  # fmt: skip
 
 
 def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -1575,3 +1689,84 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
     mid = mesh.interpolate(local, [0.5 * mech.coupler_length])[:, 0, 1]
     end = mesh.n_dofs - 4
     return mid - 0.5 * (local[:, 1] + local[:, end + 1])
+
+
+def simulate_flexible_sweep(
+    scenario: Scenario,
+    omegas: Sequence[float] | np.ndarray,
+    *,
+    links: FlexibleLinks | None = None,
+    revolutions: float = 4.0,
+    transient_revolutions: float = 1.0,
+    warm_transient_revolutions: float = 0.5,
+    samples_per_revolution: int = 3600,
+    options: FlexibleOptions | None = None,
+) -> list[SimulationResult]:
+    """Flexible runs of one design at a sequence of crank speeds, each warm-started from its predecessor.
+
+    The first point (and any point after a failed one) starts from rest with ``transient_revolutions`` before its
+    steady window; every other point starts from the previous point's final state at the new speed
+    (:meth:`FlexibleState.at_speed`) with ``warm_transient_revolutions`` only. Every point has the same steady
+    window, ``revolutions - transient_revolutions`` revolutions. Order the speeds so that neighbours are close
+    (e.g. ascending). The warm start only shortens the transient; the steady statistics are those of a cold start
+    with enough transient revolutions (tested).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The design and operating point; its ``omega`` is replaced by each of ``omegas``.
+    omegas : sequence of float
+        Crank speeds [rad/s], in the order they are run.
+    links, samples_per_revolution, options
+        As for :func:`simulate_flexible`.
+    revolutions, transient_revolutions : float
+        Total and transient revolutions of a cold start (as for :func:`simulate_flexible`).
+    warm_transient_revolutions : float
+        Transient revolutions of a warm-started point, in [0, transient_revolutions].
+
+    Returns
+    -------
+    list of SimulationResult
+        One per speed, in order; ``extras["warm_start"]`` says whether the point was warm-started.
+    """
+    speeds = [float(w) for w in np.atleast_1d(np.asarray(omegas, dtype=float))]
+    if not speeds:
+        raise ValueError("omegas must hold at least one crank speed")
+    steady = float(revolutions) - float(transient_revolutions)
+    if not steady > 0.0:
+        raise ValueError(
+            f"revolutions = {revolutions!r} must exceed transient_revolutions = {transient_revolutions!r}"
+        )
+    warm = _check("simulate_flexible_sweep", "warm_transient_revolutions", warm_transient_revolutions, 0.0)
+    if warm > float(transient_revolutions):
+        raise ValueError(
+            f"warm_transient_revolutions = {warm_transient_revolutions!r} must lie in "
+            f"[0, transient_revolutions = {transient_revolutions!r}]"
+        )
+    out: list[SimulationResult] = []
+    state: FlexibleState | None = None
+    for w in speeds:
+        sc = scenario.with_omega(w)
+        if state is None:
+            res = simulate_flexible(
+                sc,
+                links=links,
+                revolutions=revolutions,
+                transient_revolutions=transient_revolutions,
+                samples_per_revolution=samples_per_revolution,
+                options=options,
+            )
+        else:
+            res = simulate_flexible(
+                sc,
+                links=links,
+                revolutions=warm + steady,
+                transient_revolutions=warm,
+                samples_per_revolution=samples_per_revolution,
+                options=options,
+                initial_state=state,
+            )
+        res.extras["warm_start"] = state is not None
+        state = res.extras["final_state"] if res.status == 0 else None
+        out.append(res)
+    return out

@@ -10,8 +10,11 @@ supports and the fixed-frame translations of eq. 29) and *interior* DOFs ``u_i``
 
 keeps the boundary DOFs as coordinates with their static constraint modes ``Psi`` (the interior's static
 response to a unit boundary displacement) and adds the ``m`` lowest fixed-interface modes ``Phi_m``
-(``K_ii phi = w^2 M_ii phi`` with every boundary DOF held). Every moving-frame matrix ``X`` of eq. (26) (mass,
-stiffness, gyroscopic, translational mass, the geometric-stiffness matrices) becomes ``Phi^T X Phi`` and every
+(``K_ii phi = w^2 M_ii phi`` with every boundary DOF held). Optionally (``static_loads``) the interior's static
+response to given distributed load patterns is appended (modal truncation augmentation): the links are loaded
+mostly by the d'Alembert loads of their rigid motion, spread over the span, whose quasi-static response a few
+fixed-interface modes miss by the truncated modes' static contributions. Every moving-frame matrix ``X`` of
+eq. (26) (mass, stiffness, gyroscopic, translational mass, the geometric-stiffness matrices) becomes ``Phi^T X Phi`` and every
 load vector ``f`` becomes ``Phi^T f``. Because ``Phi`` is constant and the boundary DOFs are coordinates of
 ``q``, the rotation of eq. (29) applies to ``q`` exactly as to ``u``.
 
@@ -27,6 +30,7 @@ some point of the link by ``e``), which gives the modal coordinates the error-co
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +53,8 @@ class CraigBampton:
     """(n_b,) the link DOFs kept as coordinates, in the order of ``q``."""
     frequencies: FloatArray
     """(m,) fixed-interface natural frequencies [rad/s] of the kept modes."""
+    n_static: int = 0
+    """Load-dependent static vectors appended after the modes (``static_loads``)."""
 
     @property
     def n_coordinates(self) -> int:
@@ -72,7 +78,9 @@ class CraigBampton:
         """Position in ``q`` of the boundary DOF ``dof``."""
         hit = np.flatnonzero(self.boundary == dof)
         if hit.size != 1:
-            raise ValueError(f"dof = {dof} is not a boundary DOF of this basis (boundary {self.boundary.tolist()})")
+            raise ValueError(
+                f"dof = {dof} is not a boundary DOF of this basis (boundary {self.boundary.tolist()})"
+            )
         return int(hit[0])
 
 
@@ -82,6 +90,7 @@ def craig_bampton(
     boundary: ArrayLike,
     n_modes: int,
     translation_dofs: ArrayLike | None = None,
+    static_loads: ArrayLike | None = None,
 ) -> CraigBampton:
     """Craig-Bampton basis of a link with stiffness ``K`` and mass ``M`` (module docstring).
 
@@ -95,6 +104,11 @@ def craig_bampton(
         Fixed-interface modes kept, in ``[0, n - n_b]``.
     translation_dofs : array_like of int, optional
         DOFs that are translations, used to scale each mode to a largest translation of 1 (default: all).
+    static_loads : array_like, (n, k), optional
+        Distributed load patterns (e.g. the d'Alembert loads of the rigid motion): the interior's static response
+        to each, boundary held, M-orthogonalized against the kept modes and each other, is added to the basis
+        (modal truncation augmentation), so that the quasi-static response to these loads is exact for any
+        ``n_modes``. Patterns already spanned are dropped.
 
     Returns
     -------
@@ -111,7 +125,9 @@ def craig_bampton(
     interior = np.setdiff1d(np.arange(n), b)
     n_i = interior.size
     if isinstance(n_modes, bool) or int(n_modes) != n_modes or not 0 <= int(n_modes) <= n_i:
-        raise ValueError(f"n_modes = {n_modes!r} must be an integer in [0, {n_i}] (interior DOFs of this link)")
+        raise ValueError(
+            f"n_modes = {n_modes!r} must be an integer in [0, {n_i}] (interior DOFs of this link)"
+        )
     n_modes = int(n_modes)
     kii = k[np.ix_(interior, interior)]
     kib = k[np.ix_(interior, b)]
@@ -124,10 +140,31 @@ def craig_bampton(
     basis = np.zeros((n, b.size + n_modes))
     basis[b, np.arange(b.size)] = 1.0
     basis[np.ix_(interior, np.arange(b.size))] = psi
-    full = np.zeros((n, n_modes))
-    full[interior] = vec
+    extra = []
+    if static_loads is not None:
+        f = np.asarray(static_loads, dtype=float).reshape(n, -1)[interior]
+        kept = [vec[:, j] for j in range(n_modes)]  # M_ii-orthonormal (eigh)
+        for col in np.linalg.solve(kii, f).T:
+            x = col.copy()
+            norm0 = math.sqrt(max(float(x @ mii @ x), 0.0))
+            if norm0 == 0.0:
+                continue
+            for _pass in range(2):  # Gram-Schmidt, repeated once for round-off
+                for y in kept:
+                    x -= (y @ mii @ x) * y
+            norm = math.sqrt(max(float(x @ mii @ x), 0.0))
+            if norm > 1e-8 * norm0:
+                x /= norm
+                kept.append(x)
+                extra.append(x)
+    n_extra = len(extra)
+    basis = np.concatenate([basis, np.zeros((n, n_extra))], axis=1)
+    full = np.zeros((n, n_modes + n_extra))
+    full[interior, :n_modes] = vec
+    for j, x in enumerate(extra):
+        full[interior, n_modes + j] = x
     tr = np.arange(n) if translation_dofs is None else np.asarray(translation_dofs, dtype=np.int64)
-    for j in range(n_modes):  # largest translation 1, with a deterministic sign
+    for j in range(full.shape[1]):  # largest translation 1, with a deterministic sign
         col = full[:, j]
         amp = col[tr]
         big = int(np.argmax(np.abs(amp)))
@@ -136,4 +173,4 @@ def craig_bampton(
             amp = col
         full[:, j] = col / amp[big]
     basis[:, b.size :] = full
-    return CraigBampton(basis=basis, boundary=b, frequencies=np.sqrt(np.maximum(w2, 0.0)))
+    return CraigBampton(basis=basis, boundary=b, frequencies=np.sqrt(np.maximum(w2, 0.0)), n_static=n_extra)

@@ -1,0 +1,210 @@
+"""Accuracy and cost of the fast routes of the flexible simulator against the full FE model.
+
+    python -m benchmarks.flexible_routes            # writes results/flexible_routes.{json,md}
+
+Routes (each a `simulate_flexible` call, 4 revolutions, 1 transient, 3600 samples per revolution):
+
+* ``full``: the full FE model (2 + 4 quintic elements) at the default ``rtol`` = 3e-5: the reference.
+* ``full, rtol 3e-6``: the same model ten times tighter (how converged the reference itself is).
+* ``modal m``: each link Craig-Bampton reduced to ``m`` fixed-interface modes (``FlexibleLinks(modes=m)``).
+* ``modal m, rtol r``: the reduction with a relaxed local error tolerance (fewer steps).
+* ``full, rtol r``: the relaxed tolerance alone.
+
+Points: the seed's original design and the margin-1.4 design at 100 rad/s, 50 um; the robust design at
+95 rad/s, 300 um, k = 1e8 N/m (a narrow resonance dip, small minimum force) and at 100 rad/s, 300 um. A route
+passes at a point when its minimum and maximum contact force are within 0.5 % of the reference's (or
+``ABS_TOL`` N for small forces) and its loss and impact counts are the reference's.
+
+Second part: warm starts over a speed sweep (:func:`clearance_env.flexible.simulate_flexible_sweep`) against
+cold starts with 1 and 3 transient revolutions. CPU seconds (``time.process_time``, robust to a loaded
+machine) are reported for each call; the benchmark rows (``python -m benchmarks flexible``) give wall medians.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from clearance_env.flexible import FlexibleLinks, FlexibleOptions, simulate_flexible, simulate_flexible_sweep
+from clearance_env.params import preset
+
+REL_TOL = 0.005
+ABS_TOL = 0.05
+"""Absolute force tolerance [N] at small forces (a 3.6 N dip: 1.4 %)."""
+
+ORIGINAL = preset("paper")
+MARGIN_14 = ORIGINAL.with_design(0.1605, -0.1177, -0.0542)
+ROBUST = ORIGINAL.with_design(0.14666, -0.12613, -0.03911)
+POINTS = {
+    "original, 100 rad/s, 50 um": ORIGINAL,
+    "margin-1.4, 100 rad/s, 50 um": MARGIN_14,
+    "robust, 95 rad/s, 300 um, 1e8 N/m": ROBUST.with_omega(95.0)
+    .with_clearance(300e-6)
+    .with_contact(stiffness=1e8),
+    "robust, 100 rad/s, 300 um, 1e8 N/m": ROBUST.with_clearance(300e-6).with_contact(stiffness=1e8),
+}
+ROUTES: dict[str, tuple[FlexibleLinks, FlexibleOptions]] = {
+    "full": (FlexibleLinks(), FlexibleOptions()),
+    "full, rtol 3e-6": (FlexibleLinks(), FlexibleOptions(rtol=3e-6)),
+    "full, rtol 1e-4": (FlexibleLinks(), FlexibleOptions(rtol=1e-4)),
+    **{f"modal {m}": (FlexibleLinks(modes=m), FlexibleOptions()) for m in (0, 1, 2, 3, 4, 6)},
+    "modal 2, rtol 1e-4": (FlexibleLinks(modes=2), FlexibleOptions(rtol=1e-4)),
+    "modal 3, rtol 1e-4": (FlexibleLinks(modes=3), FlexibleOptions(rtol=1e-4)),
+    "modal 3, rtol 3e-4": (FlexibleLinks(modes=3), FlexibleOptions(rtol=3e-4)),
+}
+
+
+def _row(res) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    s = res.statistics
+    return {
+        "status": int(res.status),
+        "min_force": float(s.min_contact_force),
+        "max_force": float(s.max_contact_force),
+        "losses_per_revolution": [int(x) for x in s.losses_per_revolution],
+        "impacts_per_rev": float(s.impacts_per_rev),
+        "steps": int(res.nsteps),
+        "rejected": int(res.nrejected),
+        "dofs": int(res.extras["model"].n_dofs),
+        "min_midspan_deflection_um": float(np.min(res.extras["midspan_deflection"]) * 1e6),
+    }
+
+
+def _timed(fn):  # type: ignore[no-untyped-def]
+    t0 = time.process_time()
+    out = fn()
+    return out, time.process_time() - t0
+
+
+def _force_ok(got: float, ref: float) -> bool:
+    return abs(got - ref) <= max(REL_TOL * abs(ref), ABS_TOL)
+
+
+def routes() -> dict[str, dict[str, dict[str, object]]]:
+    table: dict[str, dict[str, dict[str, object]]] = {}
+    simulate_flexible(ORIGINAL, links=FlexibleLinks(modes=2))  # compile outside the timings
+    for pname, sc in POINTS.items():
+        table[pname] = {}
+        for rname, (links, opts) in ROUTES.items():
+            res, cpu = _timed(
+                lambda sc=sc, links=links, opts=opts: simulate_flexible(sc, links=links, options=opts)
+            )
+            row = _row(res)
+            row["cpu_s"] = cpu
+            table[pname][rname] = row
+            print(
+                f"  {pname:36s} {rname:22s} {cpu:7.3f} s  Fmin {row['min_force']:.4f}",
+                file=sys.stderr,
+                flush=True,
+            )
+        ref = table[pname]["full"]
+        for row in table[pname].values():
+            row["min_force_rel_err"] = row["min_force"] / ref["min_force"] - 1.0  # type: ignore[operator]
+            row["max_force_rel_err"] = row["max_force"] / ref["max_force"] - 1.0  # type: ignore[operator]
+            row["pass"] = bool(
+                row["status"] == 0
+                and _force_ok(row["min_force"], ref["min_force"])  # type: ignore[arg-type]
+                and _force_ok(row["max_force"], ref["max_force"])  # type: ignore[arg-type]
+                and row["losses_per_revolution"] == ref["losses_per_revolution"]
+                and row["impacts_per_rev"] == ref["impacts_per_rev"]
+            )
+    return table
+
+
+SWEEP_DESIGN = ROBUST.with_clearance(300e-6).with_contact(stiffness=1e8)
+SWEEP_OMEGAS = [float(w) for w in np.arange(90.0, 100.5, 1.0)]
+SWEEP_LINKS = FlexibleLinks(modes=3)
+
+
+def warm_starts() -> dict[str, object]:
+    """Warm-started sweep against cold starts with 1 and 3 transient revolutions (3 steady revolutions each)."""
+    sweep, cpu_warm = _timed(lambda: simulate_flexible_sweep(SWEEP_DESIGN, SWEEP_OMEGAS, links=SWEEP_LINKS))
+    rows = []
+    cpu_cold = {1.0: 0.0, 3.0: 0.0}
+    for w, warm in zip(SWEEP_OMEGAS, sweep, strict=True):
+        row: dict[str, object] = {"omega": w, "warm": _row(warm)}
+        for tr in cpu_cold:
+            res, cpu = _timed(
+                lambda tr=tr, w=w: simulate_flexible(
+                    SWEEP_DESIGN.with_omega(w),
+                    links=SWEEP_LINKS,
+                    revolutions=3.0 + tr,
+                    transient_revolutions=tr,
+                )
+            )
+            cpu_cold[tr] += cpu
+            row[f"cold_{tr:g}"] = _row(res)
+        rows.append(row)
+        print(f"  sweep {w:6.1f} rad/s", file=sys.stderr, flush=True)
+    return {
+        "design": "robust, 300 um, 1e8 N/m",
+        "links": "modal 3",
+        "omegas": SWEEP_OMEGAS,
+        "warm_transient_revolutions": 0.5,
+        "cpu_s": {"warm": cpu_warm, "cold_1": cpu_cold[1.0], "cold_3": cpu_cold[3.0]},
+        "rows": rows,
+    }
+
+
+def _markdown(table: dict, sweep: dict) -> str:  # type: ignore[type-arg]
+    lines = [
+        "# Flexible simulator: fast routes against the full FE model",
+        "",
+        "Generated by `python -m benchmarks.flexible_routes`. Reference: the full FE model at the default",
+        f"rtol. Pass: min and max contact force within {REL_TOL:.1%} (or {ABS_TOL} N) and the same loss and",
+        "impact counts. CPU seconds of one call (process time).",
+        "",
+    ]
+    for pname, rows in table.items():
+        lines += [
+            f"## {pname}",
+            "",
+            "| route | DOFs | steps | CPU s | F_min [N] | err | F_max [N] | err | losses/rev | impacts/rev | pass |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for rname, r in rows.items():
+            lines.append(
+                f"| {rname} | {r['dofs']} | {r['steps']} | {r['cpu_s']:.3f} | {r['min_force']:.4f} | "
+                f"{r['min_force_rel_err']:+.3%} | {r['max_force']:.3f} | {r['max_force_rel_err']:+.3%} | "
+                f"{r['losses_per_revolution']} | {r['impacts_per_rev']:.2f} | {'yes' if r['pass'] else 'NO'} |"
+            )
+        lines.append("")
+    c = sweep["cpu_s"]
+    lines += [
+        f"## Warm starts: {sweep['design']}, {sweep['links']}, {len(sweep['omegas'])} speeds",
+        "",
+        f"CPU s: warm sweep {c['warm']:.2f}, cold (1 transient rev) {c['cold_1']:.2f}, "
+        f"cold (3 transient revs) {c['cold_3']:.2f}.",
+        "",
+        "| omega | F_min warm | cold 1 | cold 3 | F_max warm | cold 1 | cold 3 | losses/rev warm, cold 3 |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sweep["rows"]:
+        w, c1, c3 = r["warm"], r["cold_1"], r["cold_3"]
+        lines.append(
+            f"| {r['omega']:.0f} | {w['min_force']:.4f} | {c1['min_force']:.4f} | {c3['min_force']:.4f} | "
+            f"{w['max_force']:.3f} | {c1['max_force']:.3f} | {c3['max_force']:.3f} | "
+            f"{w['losses_per_revolution']}, {c3['losses_per_revolution']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    table = routes()
+    sweep = warm_starts()
+    out = Path(__file__).resolve().parents[1] / "results"
+    out.mkdir(exist_ok=True)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    doc = {"load_average": load, "cpus": os.cpu_count(), "routes": table, "warm_starts": sweep}
+    (out / "flexible_routes.json").write_text(json.dumps(doc, indent=1) + "\n")
+    (out / "flexible_routes.md").write_text(_markdown(table, sweep))
+    print(_markdown(table, sweep))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
