@@ -15,8 +15,8 @@ response to given distributed load patterns is appended (modal truncation augmen
 mostly by the d'Alembert loads of their rigid motion, spread over the span, whose quasi-static response a few
 fixed-interface modes miss by the truncated modes' static contributions. Every moving-frame matrix ``X`` of
 eq. (26) (mass, stiffness, gyroscopic, translational mass, the geometric-stiffness matrices) becomes
-``Phi^T X Phi`` and every load vector ``f`` becomes ``Phi^T f``. Because ``Phi`` is constant and the boundary DOFs are coordinates of
-``q``, the rotation of eq. (29) applies to ``q`` exactly as to ``u``.
+``Phi^T X Phi`` and every load vector ``f`` becomes ``Phi^T f``. Because ``Phi`` is constant and the boundary
+DOFs are coordinates of ``q``, the rotation of eq. (29) applies to ``q`` exactly as to ``u``.
 
 Properties (tested): static deflections under boundary loads are exact for any ``m`` (the constraint modes
 span the static response); with ``m`` equal to the interior size the basis is square and invertible, so the
