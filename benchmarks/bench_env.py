@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearance_env.flexible import FlexibleLinks
+
 from .harness import Case
 
 
-def _stepper(fidelity: str, refine: bool = False):  # type: ignore[no-untyped-def]
+def _stepper(fidelity: str, refine: bool = False, **options: object):  # type: ignore[no-untyped-def]
     import gymnasium as gym
 
     import clearance_env  # noqa: F401
 
+    kw = {"simulation_options": options} if options else {}
     env = gym.make(
-        "SliderCrankClearanceRefine-v0" if refine else "SliderCrankClearance-v0", fidelity=fidelity
+        "SliderCrankClearanceRefine-v0" if refine else "SliderCrankClearance-v0", fidelity=fidelity, **kw
     )
     rng = np.random.default_rng(0)
     env.reset(seed=0)
@@ -54,6 +57,13 @@ def cases() -> list[Case]:
             "env step, fidelity=flexible (floor 3 steps/s)",
             _stepper("flexible"),
             floor=1 / 3,
+            repeat=10,
+            unit="s",
+        ),
+        Case(
+            "env step, fidelity=flexible, links modal 3",
+            _stepper("flexible", links=FlexibleLinks(modes=3)),
+            floor=None,
             repeat=10,
             unit="s",
         ),
