@@ -102,6 +102,7 @@ nav:
       - clearance_env.fem.element: api/fem.element.md
       - clearance_env.fem.mesh: api/fem.mesh.md
       - clearance_env.fem.assembly: api/fem.assembly.md
+      - clearance_env.fem.reduction: api/fem.reduction.md
       - clearance_env.flexible: api/flexible.md
       - clearance_env.haines.hparams: api/haines.hparams.md
       - clearance_env.haines.compliant_criteria: api/haines.compliant_criteria.md

@@ -16,7 +16,7 @@ passes at a point when its minimum and maximum contact force are within 0.5 % of
 ``ABS_TOL`` N for small forces) and its loss and impact counts are the reference's.
 
 Second part: warm starts over a speed sweep (:func:`clearance_env.flexible.simulate_flexible_sweep`) against
-cold starts with 1 and 3 transient revolutions. CPU seconds (``time.process_time``, robust to a loaded
+cold starts with 1 and 10 transient revolutions. CPU seconds (``time.process_time``, robust to a loaded
 machine) are reported for each call; the benchmark rows (``python -m benchmarks flexible``) give wall medians.
 """
 
@@ -115,25 +115,28 @@ def routes() -> dict[str, dict[str, dict[str, object]]]:
     return table
 
 
-SWEEP_DESIGN = ROBUST.with_clearance(300e-6).with_contact(stiffness=1e8)
-SWEEP_OMEGAS = [float(w) for w in np.arange(90.0, 100.5, 1.0)]
+SWEEPS = {
+    "original, 50 um": (ORIGINAL, [float(w) for w in np.arange(95.0, 100.5, 1.0)]),
+    "robust, 300 um, 1e8 N/m": (
+        ROBUST.with_clearance(300e-6).with_contact(stiffness=1e8),
+        [float(w) for w in np.arange(90.0, 100.5, 1.0)],
+    ),
+}
 SWEEP_LINKS = FlexibleLinks(modes=3)
+COLD_TRANSIENTS = (1.0, 10.0)
 
 
-def warm_starts() -> dict[str, object]:
-    """Warm-started sweep against cold starts with 1 and 3 transient revolutions (3 steady revolutions each)."""
-    sweep, cpu_warm = _timed(lambda: simulate_flexible_sweep(SWEEP_DESIGN, SWEEP_OMEGAS, links=SWEEP_LINKS))
+def warm_starts(design, omegas: list[float]) -> dict[str, object]:  # type: ignore[no-untyped-def]
+    """Warm-started sweep against cold starts with 1 and 10 transient revolutions (3 steady revolutions each)."""
+    sweep, cpu_warm = _timed(lambda: simulate_flexible_sweep(design, omegas, links=SWEEP_LINKS))
     rows = []
-    cpu_cold = {1.0: 0.0, 3.0: 0.0}
-    for w, warm in zip(SWEEP_OMEGAS, sweep, strict=True):
+    cpu_cold = dict.fromkeys(COLD_TRANSIENTS, 0.0)
+    for w, warm in zip(omegas, sweep, strict=True):
         row: dict[str, object] = {"omega": w, "warm": _row(warm)}
         for tr in cpu_cold:
             res, cpu = _timed(
                 lambda tr=tr, w=w: simulate_flexible(
-                    SWEEP_DESIGN.with_omega(w),
-                    links=SWEEP_LINKS,
-                    revolutions=3.0 + tr,
-                    transient_revolutions=tr,
+                    design.with_omega(w), links=SWEEP_LINKS, revolutions=3.0 + tr, transient_revolutions=tr
                 )
             )
             cpu_cold[tr] += cpu
@@ -141,16 +144,15 @@ def warm_starts() -> dict[str, object]:
         rows.append(row)
         print(f"  sweep {w:6.1f} rad/s", file=sys.stderr, flush=True)
     return {
-        "design": "robust, 300 um, 1e8 N/m",
         "links": "modal 3",
-        "omegas": SWEEP_OMEGAS,
+        "omegas": omegas,
         "warm_transient_revolutions": 0.5,
-        "cpu_s": {"warm": cpu_warm, "cold_1": cpu_cold[1.0], "cold_3": cpu_cold[3.0]},
+        "cpu_s": {"warm": cpu_warm, **{f"cold_{tr:g}": c for tr, c in cpu_cold.items()}},
         "rows": rows,
     }
 
 
-def _markdown(table: dict, sweep: dict) -> str:  # type: ignore[type-arg]
+def _markdown(table: dict, sweeps: dict) -> str:  # type: ignore[type-arg]
     lines = [
         "# Flexible simulator: fast routes against the full FE model",
         "",
@@ -173,36 +175,39 @@ def _markdown(table: dict, sweep: dict) -> str:  # type: ignore[type-arg]
                 f"{r['losses_per_revolution']} | {r['impacts_per_rev']:.2f} | {'yes' if r['pass'] else 'NO'} |"
             )
         lines.append("")
-    c = sweep["cpu_s"]
-    lines += [
-        f"## Warm starts: {sweep['design']}, {sweep['links']}, {len(sweep['omegas'])} speeds",
-        "",
-        f"CPU s: warm sweep {c['warm']:.2f}, cold (1 transient rev) {c['cold_1']:.2f}, "
-        f"cold (3 transient revs) {c['cold_3']:.2f}.",
-        "",
-        "| omega | F_min warm | cold 1 | cold 3 | F_max warm | cold 1 | cold 3 | losses/rev warm, cold 3 |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for r in sweep["rows"]:
-        w, c1, c3 = r["warm"], r["cold_1"], r["cold_3"]
-        lines.append(
-            f"| {r['omega']:.0f} | {w['min_force']:.4f} | {c1['min_force']:.4f} | {c3['min_force']:.4f} | "
-            f"{w['max_force']:.3f} | {c1['max_force']:.3f} | {c3['max_force']:.3f} | "
-            f"{w['losses_per_revolution']}, {c3['losses_per_revolution']} |"
-        )
+    for sname, sweep in sweeps.items():
+        c = sweep["cpu_s"]
+        lines += [
+            f"## Warm starts: {sname}, {sweep['links']}, {len(sweep['omegas'])} speeds",
+            "",
+            f"Warm: each point from its predecessor's final state, {sweep['warm_transient_revolutions']} transient",
+            "revolution; cold: from rest with 1 or 10 transient revolutions; 3 steady revolutions each. CPU s: warm",
+            f"sweep {c['warm']:.2f}, cold 1 {c['cold_1']:.2f}, cold 10 {c['cold_10']:.2f}.",
+            "",
+            "| omega | F_min warm | cold 1 | cold 10 | F_max warm | cold 1 | cold 10 | losses/rev warm, cold 10 |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in sweep["rows"]:
+            w, c1, c3 = r["warm"], r["cold_1"], r["cold_10"]
+            lines.append(
+                f"| {r['omega']:.0f} | {w['min_force']:.4f} | {c1['min_force']:.4f} | {c3['min_force']:.4f} | "
+                f"{w['max_force']:.3f} | {c1['max_force']:.3f} | {c3['max_force']:.3f} | "
+                f"{w['losses_per_revolution']}, {c3['losses_per_revolution']} |"
+            )
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 
 def main() -> int:
     table = routes()
-    sweep = warm_starts()
+    sweeps = {name: warm_starts(design, omegas) for name, (design, omegas) in SWEEPS.items()}
     out = Path(__file__).resolve().parents[1] / "results"
     out.mkdir(exist_ok=True)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    doc = {"load_average": load, "cpus": os.cpu_count(), "routes": table, "warm_starts": sweep}
+    doc = {"load_average": load, "cpus": os.cpu_count(), "routes": table, "warm_starts": sweeps}
     (out / "flexible_routes.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (out / "flexible_routes.md").write_text(_markdown(table, sweep))
-    print(_markdown(table, sweep))
+    (out / "flexible_routes.md").write_text(_markdown(table, sweeps))
+    print(_markdown(table, sweeps))
     return 0
 
 

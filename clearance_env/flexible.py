@@ -46,6 +46,11 @@ is seed eq. (26) in the form derived in :mod:`clearance_env.fem.element`::
 * Geometric stiffening (``FlexibleLinks.geometric_stiffening``, on by default; next section): the
   link-frame stiffness of eq. (26) becomes ``K + gamma'' G - gamma'^2 M_t + K_G(t)``.
 * Neglected: gravity; the axial forces' own elastic and clearance-induced variations (below).
+* Modal reduction (``FlexibleLinks.modes``, off by default): each link's DOFs ``u = Phi q`` in its moving frame,
+  ``Phi`` the Craig-Bampton basis of :mod:`.fem.reduction` (boundary DOFs: the supports, joints and slopes above;
+  their static constraint modes; ``m`` fixed-interface modes; the static modes of the link's d'Alembert load
+  patterns ``P0, H0, H1 + R``); every matrix of eq. (26) becomes ``Phi^T X Phi``, every load ``Phi^T f``, and
+  eq. (29) applies to ``q`` unchanged (docs/models/flexible.md#modal-reduction).
 
 Geometric stiffening
 --------------------

@@ -5,6 +5,8 @@
   geometric (axial-force) stiffness, point masses, loads, and the transformation to global coordinates.
 * :mod:`.mesh`: straight line meshes of one link, DOF numbering, boundary conditions.
 * :mod:`.assembly`: generic assembly, constrained DOFs, statics and natural frequencies (seed eq. 30).
+* :mod:`.reduction`: Craig-Bampton reduction of a link (boundary DOFs, static constraint modes, fixed-interface
+  modes, static modes of distributed loads).
 """
 
 from .assembly import (
@@ -44,11 +46,13 @@ from .element import (
     transformation_derivative,
 )
 from .mesh import BOUNDARY_CONDITIONS, DofConstraints, LineMesh, Station
+from .reduction import CraigBampton, craig_bampton
 
 __all__ = [
     "BOUNDARY_CONDITIONS",
     "Assembler",
     "BeamElement",
+    "CraigBampton",
     "DofConstraints",
     "ElementMatrices",
     "LineMesh",
@@ -60,6 +64,7 @@ __all__ = [
     "Station",
     "assemble_matrix",
     "assemble_vector",
+    "craig_bampton",
     "element_matrices",
     "element_matrices_from_arrays",
     "expand",
