@@ -629,8 +629,9 @@ _axial_force_coefficients = njit(cache=True)(axial_force_coefficients)
 
 
 @njit(cache=True)
-def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y):
-    """Eq. (29) for one link: fixed-frame translations at the ``pairs`` nodes, link frame elsewhere.
+def _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg):
+    """Eq. (29) for one link into ``Mg, Cg, Kg, fg``: fixed-frame translations at the ``pairs`` nodes, link frame
+    elsewhere.
 
     ``pw`` (>= k): coefficients of the geometric stiffness ``sum_q pw[q] W[q]`` (link frame), the matrices ``W[q]``
     given on their common sparsity pattern (``la.geometric_pattern`` ``(nnz, 2)``, ``la.geometric_values``
@@ -642,15 +643,15 @@ def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y
     for i in range(n):
         for j in range(n):
             cl = beta * K[i, j] + 2.0 * gd * G[i, j]
-            X[i, j] = cl
-            Y[i, j] = K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]
+            Cg[i, j] = cl
+            Kg[i, j] = K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]
             Mg[i, j] = M[i, j]
         fg[i] = -(P0[i, 0] * aox + P0[i, 1] * aoy) + gd * gd * H0[i] - gdd * H1R[i]
     for e in range(Wij.shape[0]):  # geometric stiffness
         y = 0.0
         for q in range(Wv.shape[0]):
             y += pw[q] * Wv[q, e]
-        Y[Wij[e, 0], Wij[e, 1]] += y
+        Kg[Wij[e, 0], Wij[e, 1]] += y
     c, s = math.cos(g), math.sin(g)
     # T = [[c, s], [-s, c]], T' = gd D1, T'' = gdd D1 + gd^2 D2 with D1 = [[-s, c], [-c, -s]], D2 = -T
     t00, t01, t10, t11 = c, s, -s, c
@@ -665,34 +666,38 @@ def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y
         a, b = pairs[q, 0], pairs[q, 1]
         for i in range(n):
             ma, mb = Mg[i, a], Mg[i, b]
-            ca, cb = X[i, a], X[i, b]
-            ka, kb = Y[i, a], Y[i, b]
+            ca, cb = Cg[i, a], Cg[i, b]
+            ka, kb = Kg[i, a], Kg[i, b]
             # columns: A T (+ derivative terms that use the untransformed M and C_l)
             Mg[i, a] = ma * t00 + mb * t10
             Mg[i, b] = ma * t01 + mb * t11
-            X[i, a] = ca * t00 + cb * t10 + 2.0 * gd * (ma * d00 + mb * d10)
-            X[i, b] = ca * t01 + cb * t11 + 2.0 * gd * (ma * d01 + mb * d11)
-            Y[i, a] = ka * t00 + kb * t10 + gd * (ca * d00 + cb * d10) + ma * p00 + mb * p10
-            Y[i, b] = ka * t01 + kb * t11 + gd * (ca * d01 + cb * d11) + ma * p01 + mb * p11
+            Cg[i, a] = ca * t00 + cb * t10 + 2.0 * gd * (ma * d00 + mb * d10)
+            Cg[i, b] = ca * t01 + cb * t11 + 2.0 * gd * (ma * d01 + mb * d11)
+            Kg[i, a] = ka * t00 + kb * t10 + gd * (ca * d00 + cb * d10) + ma * p00 + mb * p10
+            Kg[i, b] = ka * t01 + kb * t11 + gd * (ca * d01 + cb * d11) + ma * p01 + mb * p11
     for q in range(pairs.shape[0]):
         a, b = pairs[q, 0], pairs[q, 1]
         for j in range(n):
             ma, mb = Mg[a, j], Mg[b, j]
             Mg[a, j] = t00 * ma + t10 * mb
             Mg[b, j] = t01 * ma + t11 * mb
-            ca, cb = X[a, j], X[b, j]
-            X[a, j] = t00 * ca + t10 * cb
-            X[b, j] = t01 * ca + t11 * cb
-            ka, kb = Y[a, j], Y[b, j]
-            Y[a, j] = t00 * ka + t10 * kb
-            Y[b, j] = t01 * ka + t11 * kb
+            ca, cb = Cg[a, j], Cg[b, j]
+            Cg[a, j] = t00 * ca + t10 * cb
+            Cg[b, j] = t01 * ca + t11 * cb
+            ka, kb = Kg[a, j], Kg[b, j]
+            Kg[a, j] = t00 * ka + t10 * kb
+            Kg[b, j] = t01 * ka + t11 * kb
         fa, fb = fg[a], fg[b]
         fg[a] = t00 * fa + t10 * fb
         fg[b] = t01 * fa + t11 * fb
-    for i in range(n):
-        for j in range(n):
-            Cg[i, j] = X[i, j]
-            Kg[i, j] = Y[i, j]
+
+
+@njit(cache=True)
+def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y):
+    """:func:`_link_global_inplace`, with copies of ``C_g, K_g`` in the scratch ``X, Y`` (the former interface)."""
+    _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg)
+    X[:, :] = Cg
+    Y[:, :] = Kg
 
 
 class LinkArrays(NamedTuple):
@@ -830,23 +835,9 @@ def _assemble(t, model, wk, Mr, Cr, Kr, fr):
             g, gd, gdd, aox, aoy = phi, phid, phidd, aax, aay
             off = 6
         n = la.mass.shape[0]
-        Mg, Cg, Kg, fg, X, Y = wk[off], wk[off + 1], wk[off + 2], wk[off + 3], wk[off + 4], wk[off + 5]
-        _link_global(
-            la,
-            pw,
-            pairs,
-            g,
-            gd,
-            gdd,
-            aox,
-            aoy,
-            model.beta,
-            Mg[:n, :n],
-            Cg[:n, :n],
-            Kg[:n, :n],
-            fg[:n, 0],
-            X[:n, :n],
-            Y[:n, :n],
+        Mg, Cg, Kg, fg = wk[off], wk[off + 1], wk[off + 2], wk[off + 3]
+        _link_global_inplace(
+            la, pw, pairs, g, gd, gdd, aox, aoy, model.beta, Mg[:n, :n], Cg[:n, :n], Kg[:n, :n], fg[:n, 0]
         )
         for i in range(n):
             ri = mp[i]
