@@ -772,6 +772,9 @@ class KernelState(NamedTuple):
     in_contact: bool
     impact_velocity: float
     """Normal approach velocity at the last impact [m/s] (laws with an impact-velocity dependence)."""
+    step: float = 0.0
+    """Step size to try first [s]; <= 0: ``FlexRunSettings.h0``. An end state carries the controller's next step,
+    so that a run resumed from it (e.g. in chunks) continues with the step size it had."""
 
 
 class FlexRunSettings(NamedTuple):
@@ -1303,7 +1306,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind, state, acc):
     _consistent_acceleration(U, V, mats, model, F, Acc)
     a[:] = Acc
     j_out = 0
-    h = run.h0
+    h = run.h0 if state.step <= 0.0 else state.step
     nsol = 1
     nacc = 0
     nrej = 0
@@ -1449,7 +1452,7 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind, state, acc):
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
-    end_state = KernelState(t, U.copy(), V.copy(), active, v_imp)
+    end_state = KernelState(t, U.copy(), V.copy(), active, v_imp, h)
     return status, t, nsol, nacc, nrej, out_u, out_f, out_mode, out_r, acc, n_done, end_state
 
 
@@ -1542,7 +1545,7 @@ def simulate_flexible(
     )
     t0 = 0.0
     if initial_state is None:
-        start = KernelState(0.0, np.zeros(model.n_dofs), np.zeros(model.n_dofs), False, 0.0)
+        start = KernelState(0.0, np.zeros(model.n_dofs), np.zeros(model.n_dofs), False, 0.0, 0.0)
     else:
         if not isinstance(initial_state, FlexibleState):
             raise ValueError(f"initial_state = {initial_state!r} must be a FlexibleState")
@@ -1554,7 +1557,12 @@ def simulate_flexible(
         st = initial_state.at_speed(omega)
         t0 = float(np.mod(st.crank_angle, 2.0 * math.pi)) / omega
         start = KernelState(
-            t0, st.displacements.copy(), st.velocities.copy(), bool(st.in_contact), float(st.impact_velocity)
+            t0,
+            st.displacements.copy(),
+            st.velocities.copy(),
+            bool(st.in_contact),
+            float(st.impact_velocity),
+            0.0,
         )
         run = run._replace(t1=run.t1 + t0, t_start=run.t_start + t0)
     t_out, log_t, log_kind = grid.t_out + t0, grid.log_t, grid.log_kind

@@ -154,3 +154,62 @@ def test_bad_reduction_and_state_arguments(paper: Scenario, full_run) -> None:  
         simulate_flexible_sweep(paper, [100.0], warm_transient_revolutions=2.0)
     with pytest.raises(ValueError, match="omegas"):
         simulate_flexible_sweep(paper, [])
+
+
+def test_kernel_resumes_in_chunks(paper: Scenario) -> None:
+    """The compiled kernel run in two chunks (the end state, the accumulator and the event log carried over) gives
+    the statistics of one call: the interface a chunked, interruptible run relies on."""
+    from clearance_env.contact import cycle_mean_inertia, resolve_contact
+    from clearance_env.flexible import (
+        FlexRunSettings,
+        GeneralizedAlpha,
+        KernelState,
+        _integrate_flexible,
+        _joint_error_scale,
+    )
+    from clearance_env.nominal import mean_bearing_force
+    from clearance_env.simulation.grid import run_grid
+    from clearance_env.simulation.statistics import ContactStatistics, new_accumulator
+
+    model = build_flexible_model(paper, FlexibleLinks(modes=2))
+    km = kernel_model(paper, model)
+    m_eff = cycle_mean_inertia(paper)
+    contact = resolve_contact(paper.joint.contact, paper.clearance, m_eff, paper.joint.pin_radius)
+    f_ref = mean_bearing_force(paper)
+    grid = run_grid(paper.omega, 3.0, 1.0, 360, 1000)
+    run = FlexRunSettings(
+        t1=grid.t_end,
+        t_start=grid.t_start,
+        h0=1e-6 * grid.period,
+        rtol=3e-5,
+        joint_scale=_joint_error_scale(paper, contact, m_eff, f_ref),
+        max_step=grid.period / 2000.0,
+        max_steps=5_000_000,
+        scheme=GeneralizedAlpha.from_spectral_radius(0.8),
+    )
+    n = model.n_dofs
+    rest = KernelState(0.0, np.zeros(n), np.zeros(n), False, 0.0, 0.0)
+
+    def stats(acc, log_t, log_kind):  # type: ignore[no-untyped-def]
+        return ContactStatistics.from_log(acc, log_t, log_kind, paper.omega, grid.t_start, grid.t_end, f_ref)
+
+    log_t, log_kind = grid.log_t.copy(), grid.log_kind.copy()
+    one = _integrate_flexible(km, contact.params, run, grid.t_out, log_t, log_kind, rest, new_accumulator())
+    s_one = stats(one[9], log_t, log_kind)
+    log_t, log_kind = grid.log_t.copy(), grid.log_kind.copy()
+    acc = new_accumulator()
+    t_mid = 2.0 * grid.period
+    first = grid.t_out[grid.t_out <= t_mid]
+    a = _integrate_flexible(km, contact.params, run._replace(t1=t_mid), first, log_t, log_kind, rest, acc)
+    assert a[0] == 0 and a[1] == pytest.approx(t_mid)
+    end = a[11]
+    assert end.step > 0.0 and end.in_contact
+    b = _integrate_flexible(
+        km, contact.params, run, grid.t_out[grid.t_out > t_mid], log_t, log_kind, end, acc
+    )
+    assert b[0] == 0
+    s_two = stats(acc, log_t, log_kind)
+    assert _rel(s_two.min_contact_force, s_one.min_contact_force) < 1e-3
+    assert _rel(s_two.max_contact_force, s_one.max_contact_force) < 1e-3
+    assert s_two.losses_per_revolution == s_one.losses_per_revolution
+    assert one[10] == a[10] + b[10]  # every output sample once
