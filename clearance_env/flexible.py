@@ -46,6 +46,11 @@ is seed eq. (26) in the form derived in :mod:`clearance_env.fem.element`::
 * Geometric stiffening (``FlexibleLinks.geometric_stiffening``, on by default; next section): the
   link-frame stiffness of eq. (26) becomes ``K + gamma'' G - gamma'^2 M_t + K_G(t)``.
 * Neglected: gravity; the axial forces' own elastic and clearance-induced variations (below).
+* Modal reduction (``FlexibleLinks.modes``, off by default): each link's DOFs ``u = Phi q`` in its moving frame,
+  ``Phi`` the Craig-Bampton basis of :mod:`.fem.reduction` (boundary DOFs: the supports, joints and slopes above;
+  their static constraint modes; ``m`` fixed-interface modes; the static modes of the link's d'Alembert load
+  patterns ``P0, H0, H1 + R``); every matrix of eq. (26) becomes ``Phi^T X Phi``, every load ``Phi^T f``, and
+  eq. (29) applies to ``q`` unchanged (docs/models/flexible.md#modal-reduction).
 
 Geometric stiffening
 --------------------
@@ -121,6 +126,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -139,6 +145,7 @@ from .contact import (
 from .fem.assembly import link_geometric_moments, link_matrices, natural_frequencies
 from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matrices
 from .fem.mesh import LineMesh
+from .fem.reduction import CraigBampton, craig_bampton
 from .nominal import mean_bearing_force
 from .params import Scenario
 from .simulation.chunked import advance_in_chunks
@@ -171,8 +178,10 @@ __all__ = [
     "FlexibleLinks",
     "FlexibleModel",
     "FlexibleOptions",
+    "FlexibleState",
     "build_flexible_model",
     "simulate_flexible",
+    "simulate_flexible_sweep",
 ]
 
 
@@ -261,6 +270,17 @@ class FlexibleLinks:
     """Geometric stiffness of the axial forces of the nominal motion in both links (module docstring);
     False: the linear kineto-elastodynamics of the seed (at the preset, its largest coupler deflection is
     then too large by about 0.5 % (omega / 100 rad/s)^2)."""
+    modes: int | None = field(
+        default=None,
+        metadata=_cli(
+            "--modes",
+            "Craig-Bampton reduction of each link to N fixed-interface modes (default: the full FE model)",
+            "N",
+        ),
+    )
+    """None: the full FE model. An integer ``m >= 0``: each link reduced in its moving frame to its joint and
+    support DOFs with their static constraint modes plus its ``m`` lowest fixed-interface modes (Craig-Bampton,
+    :mod:`.fem.reduction`; capped at the link's interior DOF count, where the reduction is exact)."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
@@ -285,6 +305,17 @@ class FlexibleLinks:
             if isinstance(v, bool) or int(v) != v or not 1 <= int(v) <= 64:
                 raise ValueError(f"{own}.{name} = {v!r} must be an integer in [1, 64]")
             object.__setattr__(self, name, int(v))
+        if self.modes is not None:
+            v = self.modes
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float | np.integer | np.floating)
+                or int(v) != v
+            ):
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
+            if not 0 <= int(v) <= 256:
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
+            object.__setattr__(self, "modes", int(v))
         for name in ("rotary_inertia", "clearance", "geometric_stiffening"):
             if not isinstance(getattr(self, name), bool | np.bool_):
                 raise ValueError(f"{own}.{name} = {getattr(self, name)!r} must be True or False")
@@ -367,6 +398,10 @@ class FlexibleModel:
     """Crank DOF of the clamped slope (its reaction is the driving torque)."""
     guide_row: int
     """Coupler DOF of B's guided translation (its reaction is the guide force)."""
+    crank_basis: CraigBampton | None = field(default=None, repr=False)
+    """Craig-Bampton basis of the crank (``FlexibleLinks.modes``; None: full FE model, link DOFs = mesh DOFs)."""
+    coupler_basis: CraigBampton | None = field(default=None, repr=False)
+    """The same for the coupler."""
 
 
 def _link_arrays(mesh: LineMesh, section: BeamElement) -> list[np.ndarray]:
@@ -462,9 +497,24 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     n2, n3 = links.elements_crank, links.elements_coupler
     nc, npl = 4 * (n2 + 1), 4 * (n3 + 1)
     tip = np.array([4 * n2, 4 * n2 + 1])
+    tip_slope = 4 * n2 + 2
     cpl_a, cpl_b = np.array([0, 1]), np.array([4 * n3, 4 * n3 + 1])
     crank_fixed = {0, 1, 2}
     coupler_fixed = {4 * n3 + 1}
+    torque_row, guide_row = 2, 4 * n3 + 1
+    crank_basis = coupler_basis = None
+    if (
+        links.modes is not None
+    ):  # Craig-Bampton: boundary DOFs (supports, joints, slopes) + fixed-interface modes
+        crank_basis = _link_basis(crank, [0, 1, 2, tip[0], tip[1], tip_slope], links.modes)
+        coupler_basis = _link_basis(coupler, [0, 1, 2, cpl_b[0], cpl_b[1]], links.modes)
+        crank = _reduce_link(crank, crank_basis)
+        coupler = _reduce_link(coupler, coupler_basis)
+        nc, npl = crank_basis.n_coordinates, coupler_basis.n_coordinates
+        tip, tip_slope = np.array([3, 4]), 5
+        cpl_b = np.array([3, 4])
+        coupler_fixed = {4}
+        guide_row = 4
     crank_map = -np.ones(nc, dtype=np.int64)
     k = 0
     for i in range(nc):
@@ -480,14 +530,17 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
             continue
         coupler_map[i] = k
         k += 1
-    # DOF scales for error control (per unit clearance): translations 1, slopes 1/L_e, curvatures 1/L_e^2
+    # DOF scales for error control (per unit clearance): translations 1, slopes 1/L_e, curvatures 1/L_e^2; the
+    # modal coordinates of a reduced link 1 (each mode's largest translation is 1)
     scale = np.zeros(k)
-    for mesh, mp in ((crank_mesh, crank_map), (coupler_mesh, coupler_map)):
+    for mesh, mp, basis in ((crank_mesh, crank_map, crank_basis), (coupler_mesh, coupler_map, coupler_basis)):
         le = float(np.min(mesh.element_lengths))
         per_node = np.array([1.0, 1.0, 1.0 / le, 1.0 / le**2])
+        dof_of = np.arange(mp.size) if basis is None else basis.boundary
         for i, r in enumerate(mp):
             if r >= 0:
-                scale[r] = max(scale[r], per_node[i % 4])
+                s_i = per_node[dof_of[i] % 4] if i < dof_of.size else 1.0
+                scale[r] = max(scale[r], s_i)
     return FlexibleModel(
         links=links,
         crank_mesh=crank_mesh,
@@ -500,14 +553,44 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
         coupler_pairs=np.stack([cpl_a, cpl_b]),
         n_dofs=k,
         joint_dofs=np.array([coupler_map[0], coupler_map[1], crank_map[tip[0]], crank_map[tip[1]]]),
-        slope_dofs=np.array([coupler_map[2], crank_map[4 * n2 + 2]]),
+        slope_dofs=np.array([coupler_map[2], crank_map[tip_slope]]),
         slider_dof=int(coupler_map[cpl_b[0]]),
         dof_scale=scale,
         beta=2.0 * links.damping_ratio / w1,
         first_bending_frequency=w1,
-        torque_row=2,
-        guide_row=4 * n3 + 1,
+        torque_row=torque_row,
+        guide_row=guide_row,
+        crank_basis=crank_basis,
+        coupler_basis=coupler_basis,
     )
+
+
+def _link_basis(arrays: list[np.ndarray], boundary: list[int], modes: int) -> CraigBampton:
+    """Craig-Bampton basis of one link from its link-frame stiffness and mass (counterweight included), augmented
+    with the static response to the d'Alembert loads of the rigid motion (:func:`.fem.reduction.craig_bampton`)."""
+    n = arrays[0].shape[0]
+    translations = np.array([i for i in range(n) if i % 4 in (0, 1)])
+    n_interior = n - len(boundary)
+    loads = np.column_stack(
+        [arrays[4], arrays[5], arrays[6]]
+    )  # d'Alembert loads of the rigid motion: P0, H0, H1+R
+    return craig_bampton(arrays[1], arrays[0], boundary, min(modes, n_interior), translations, loads)
+
+
+def _reduce_link(arrays: list[np.ndarray], basis: CraigBampton) -> list[np.ndarray]:
+    """The link arrays (M, K, G, M_t, P0, H0, H1 + R, ij, W, axial constants) in the coordinates of ``basis``."""
+    m, kk, g, mt, p0, h0, h1r, ij, wv, consts = arrays
+    n = m.shape[0]
+    out = [basis.reduce_matrix(x) for x in (m, kk, g, mt)]
+    out += [basis.reduce_vector(v) for v in (p0, h0, h1r)]
+    dense = []
+    for q in range(wv.shape[0]):
+        w = np.zeros((n, n))
+        w[ij[:, 0], ij[:, 1]] = wv[q]
+        dense.append(basis.reduce_matrix(w))
+    out.extend(_sparse_stack(dense))
+    out.append(consts)
+    return out
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -570,8 +653,9 @@ _axial_force_coefficients = njit(cache=True)(axial_force_coefficients)
 
 
 @njit(cache=True)
-def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y):
-    """Eq. (29) for one link: fixed-frame translations at the ``pairs`` nodes, link frame elsewhere.
+def _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg):
+    """Eq. (29) for one link into ``Mg, Cg, Kg, fg``: fixed-frame translations at the ``pairs`` nodes, link frame
+    elsewhere.
 
     ``pw`` (>= k): coefficients of the geometric stiffness ``sum_q pw[q] W[q]`` (link frame), the matrices ``W[q]``
     given on their common sparsity pattern (``la.geometric_pattern`` ``(nnz, 2)``, ``la.geometric_values``
@@ -583,15 +667,15 @@ def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y
     for i in range(n):
         for j in range(n):
             cl = beta * K[i, j] + 2.0 * gd * G[i, j]
-            X[i, j] = cl
-            Y[i, j] = K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]
+            Cg[i, j] = cl
+            Kg[i, j] = K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]
             Mg[i, j] = M[i, j]
         fg[i] = -(P0[i, 0] * aox + P0[i, 1] * aoy) + gd * gd * H0[i] - gdd * H1R[i]
     for e in range(Wij.shape[0]):  # geometric stiffness
         y = 0.0
         for q in range(Wv.shape[0]):
             y += pw[q] * Wv[q, e]
-        Y[Wij[e, 0], Wij[e, 1]] += y
+        Kg[Wij[e, 0], Wij[e, 1]] += y
     c, s = math.cos(g), math.sin(g)
     # T = [[c, s], [-s, c]], T' = gd D1, T'' = gdd D1 + gd^2 D2 with D1 = [[-s, c], [-c, -s]], D2 = -T
     t00, t01, t10, t11 = c, s, -s, c
@@ -606,34 +690,38 @@ def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y
         a, b = pairs[q, 0], pairs[q, 1]
         for i in range(n):
             ma, mb = Mg[i, a], Mg[i, b]
-            ca, cb = X[i, a], X[i, b]
-            ka, kb = Y[i, a], Y[i, b]
+            ca, cb = Cg[i, a], Cg[i, b]
+            ka, kb = Kg[i, a], Kg[i, b]
             # columns: A T (+ derivative terms that use the untransformed M and C_l)
             Mg[i, a] = ma * t00 + mb * t10
             Mg[i, b] = ma * t01 + mb * t11
-            X[i, a] = ca * t00 + cb * t10 + 2.0 * gd * (ma * d00 + mb * d10)
-            X[i, b] = ca * t01 + cb * t11 + 2.0 * gd * (ma * d01 + mb * d11)
-            Y[i, a] = ka * t00 + kb * t10 + gd * (ca * d00 + cb * d10) + ma * p00 + mb * p10
-            Y[i, b] = ka * t01 + kb * t11 + gd * (ca * d01 + cb * d11) + ma * p01 + mb * p11
+            Cg[i, a] = ca * t00 + cb * t10 + 2.0 * gd * (ma * d00 + mb * d10)
+            Cg[i, b] = ca * t01 + cb * t11 + 2.0 * gd * (ma * d01 + mb * d11)
+            Kg[i, a] = ka * t00 + kb * t10 + gd * (ca * d00 + cb * d10) + ma * p00 + mb * p10
+            Kg[i, b] = ka * t01 + kb * t11 + gd * (ca * d01 + cb * d11) + ma * p01 + mb * p11
     for q in range(pairs.shape[0]):
         a, b = pairs[q, 0], pairs[q, 1]
         for j in range(n):
             ma, mb = Mg[a, j], Mg[b, j]
             Mg[a, j] = t00 * ma + t10 * mb
             Mg[b, j] = t01 * ma + t11 * mb
-            ca, cb = X[a, j], X[b, j]
-            X[a, j] = t00 * ca + t10 * cb
-            X[b, j] = t01 * ca + t11 * cb
-            ka, kb = Y[a, j], Y[b, j]
-            Y[a, j] = t00 * ka + t10 * kb
-            Y[b, j] = t01 * ka + t11 * kb
+            ca, cb = Cg[a, j], Cg[b, j]
+            Cg[a, j] = t00 * ca + t10 * cb
+            Cg[b, j] = t01 * ca + t11 * cb
+            ka, kb = Kg[a, j], Kg[b, j]
+            Kg[a, j] = t00 * ka + t10 * kb
+            Kg[b, j] = t01 * ka + t11 * kb
         fa, fb = fg[a], fg[b]
         fg[a] = t00 * fa + t10 * fb
         fg[b] = t01 * fa + t11 * fb
-    for i in range(n):
-        for j in range(n):
-            Cg[i, j] = X[i, j]
-            Kg[i, j] = Y[i, j]
+
+
+@njit(cache=True)
+def _link_global(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg, X, Y):
+    """:func:`_link_global_inplace`, with copies of ``C_g, K_g`` in the scratch ``X, Y`` (the former interface)."""
+    _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg)
+    X[:, :] = Cg
+    Y[:, :] = Kg
 
 
 class LinkArrays(NamedTuple):
@@ -699,6 +787,20 @@ class GeneralizedAlpha(NamedTuple):
         return cls(am, af, gam, 0.25 * (gam + 0.5) ** 2, (1.0 - af) / (1.0 - am))
 
 
+class KernelState(NamedTuple):
+    """Where the compiled kernel starts (and ends): time, reduced DOFs, their rates, contact mode."""
+
+    t: float
+    displacements: np.ndarray
+    velocities: np.ndarray
+    in_contact: bool
+    impact_velocity: float
+    """Normal approach velocity at the last impact [m/s] (laws with an impact-velocity dependence)."""
+    step: float = 0.0
+    """Step size to try first [s]; <= 0: ``FlexRunSettings.h0``. An end state carries the controller's next step,
+    so that a run resumed from it (e.g. in chunks) continues with the step size it had."""
+
+
 class FlexRunSettings(NamedTuple):
     """Time span, error control and budgets of one compiled flexible run."""
 
@@ -714,9 +816,10 @@ class FlexRunSettings(NamedTuple):
 
 
 @njit(cache=True)
-def _assemble(t, model, wk, Mr, Cr, Kr, fr):
+def _geometric_coefficients(t, model):
+    """Nominal motion at ``t`` (:func:`_nominal`) and the coefficients of each link's geometric-stiffness
+    matrices W (empty arrays without stiffening)."""
     th, phi, phid, phidd, aax, aay, abx = _nominal(t, model.kinematics)
-    # geometric stiffness: coefficients of the constant matrices W of each link (empty: stiffening off)
     crank, coupler = model.crank, model.coupler
     pw_crank = np.zeros(crank.geometric_values.shape[0])
     pw_coupler = np.zeros(coupler.geometric_values.shape[0])
@@ -738,6 +841,13 @@ def _assemble(t, model, wk, Mr, Cr, Kr, fr):
             pw_coupler[q] = pp[q]
         if pw_coupler.size > 3:  # counterweight: jump of P at its station, its arm (eq. 19b)
             pw_coupler[3], pw_coupler[4], pw_coupler[5] = pp[3], fcw[0], fcw[1]
+    return th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler
+
+
+@njit(cache=True)
+def _assemble(t, model, wk, Mr, Cr, Kr, fr):
+    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    crank, coupler = model.crank, model.coupler
     Mr[:, :] = 0.0
     Cr[:, :] = 0.0
     Kr[:, :] = 0.0
@@ -752,23 +862,9 @@ def _assemble(t, model, wk, Mr, Cr, Kr, fr):
             g, gd, gdd, aox, aoy = phi, phid, phidd, aax, aay
             off = 6
         n = la.mass.shape[0]
-        Mg, Cg, Kg, fg, X, Y = wk[off], wk[off + 1], wk[off + 2], wk[off + 3], wk[off + 4], wk[off + 5]
-        _link_global(
-            la,
-            pw,
-            pairs,
-            g,
-            gd,
-            gdd,
-            aox,
-            aoy,
-            model.beta,
-            Mg[:n, :n],
-            Cg[:n, :n],
-            Kg[:n, :n],
-            fg[:n, 0],
-            X[:n, :n],
-            Y[:n, :n],
+        Mg, Cg, Kg, fg = wk[off], wk[off + 1], wk[off + 2], wk[off + 3]
+        _link_global_inplace(
+            la, pw, pairs, g, gd, gdd, aox, aoy, model.beta, Mg[:n, :n], Cg[:n, :n], Kg[:n, :n], fg[:n, 0]
         )
         for i in range(n):
             ri = mp[i]
@@ -797,6 +893,103 @@ def _reaction(wk_off, n, mp, row, U, V, A, wk):
         if rj >= 0:
             r += Mg[row, j] * A[rj] + Cg[row, j] * V[rj] + Kg[row, j] * U[rj]
     return r
+
+
+@njit(cache=True)
+def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, u, v, w):
+    """Row ``row`` of one link's eq. (29) residual, ``[M_g U'' + C_g U' + K_g U - f_g]_row``, without assembling.
+
+    Equal to :func:`_reaction` on the matrices of :func:`_link_global`: the link-frame kinematics ``u = T U``,
+    ``u' = T U' + T' U``, ``u'' = T U'' + 2 T' U' + T'' U`` (at the fixed-frame pairs; fixed DOFs zero) enter the
+    link-frame rows of eq. (26), which are premultiplied by ``T^T`` when ``row`` belongs to a pair. Costs one or two
+    rows instead of the link's matrices. ``u, v, w``: scratch of the link's size."""
+    M, K, G, Mt = la.mass, la.stiffness, la.gyroscopic, la.translational_mass
+    P0, H0, H1R = la.rigid_load, la.first_moment, la.rotary_load
+    Wij, Wv = la.geometric_pattern, la.geometric_values
+    n = M.shape[0]
+    for i in range(n):
+        r = mp[i]
+        if r >= 0:
+            u[i], v[i], w[i] = U[r], V[r], A[r]
+        else:
+            u[i], v[i], w[i] = 0.0, 0.0, 0.0
+    c, s = math.cos(g), math.sin(g)
+    t00, t01, t10, t11 = c, s, -s, c
+    d00, d01, d10, d11 = -s, c, -c, -s
+    p00, p01, p10, p11 = (
+        gdd * d00 - gd * gd * c,
+        gdd * d01 - gd * gd * s,
+        gdd * d10 + gd * gd * s,
+        gdd * d11 - gd * gd * c,
+    )
+    ra, rb = row, -1
+    for q in range(pairs.shape[0]):
+        a, b = pairs[q, 0], pairs[q, 1]
+        ua, ub, va, vb, wa, wb = u[a], u[b], v[a], v[b], w[a], w[b]
+        u[a] = t00 * ua + t01 * ub
+        u[b] = t10 * ua + t11 * ub
+        v[a] = t00 * va + t01 * vb + gd * (d00 * ua + d01 * ub)
+        v[b] = t10 * va + t11 * vb + gd * (d10 * ua + d11 * ub)
+        w[a] = t00 * wa + t01 * wb + 2.0 * gd * (d00 * va + d01 * vb) + p00 * ua + p01 * ub
+        w[b] = t10 * wa + t11 * wb + 2.0 * gd * (d10 * va + d11 * vb) + p10 * ua + p11 * ub
+        if row == a or row == b:
+            ra, rb = a, b
+    res_a, res_b = 0.0, 0.0
+    for k in range(2):
+        i = ra if k == 0 else rb
+        if i < 0:
+            continue
+        r = -(-(P0[i, 0] * aox + P0[i, 1] * aoy) + gd * gd * H0[i] - gdd * H1R[i])
+        for j in range(n):
+            r += (
+                M[i, j] * w[j]
+                + (beta * K[i, j] + 2.0 * gd * G[i, j]) * v[j]
+                + (K[i, j] + gdd * G[i, j] - gd * gd * Mt[i, j]) * u[j]
+            )
+        for e in range(Wij.shape[0]):
+            if Wij[e, 0] == i:
+                y = 0.0
+                for q in range(Wv.shape[0]):
+                    y += pw[q] * Wv[q, e]
+                r += y * u[Wij[e, 1]]
+        if k == 0:
+            res_a = r
+        else:
+            res_b = r
+    if rb < 0:
+        return res_a
+    if row == ra:
+        return t00 * res_a + t10 * res_b
+    return t01 * res_a + t11 * res_b
+
+
+@njit(cache=True)
+def _reactions_at(t, model, U, V, A, scratch):
+    """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``."""
+    th, phi, phid, phidd, aax, aay, _abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    crank, coupler = model.crank, model.coupler
+    w0 = model.kinematics[1]
+    u, v, w = scratch[0], scratch[1], scratch[2]
+    nc, npl = crank.mass.shape[0], coupler.mass.shape[0]
+    torque = _link_reaction(
+        crank, pw_crank, model.crank_pairs, th, w0, 0.0, 0.0, 0.0, model.beta, model.crank_map, model.torque_row,
+        U, V, A, u[:nc], v[:nc], w[:nc],
+    )  # fmt: skip
+    guide = _link_reaction(
+        coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+        model.guide_row, U, V, A, u[:npl], v[:npl], w[:npl],
+    )  # fmt: skip
+    fx = fy = 0.0
+    if not model.has_joint:
+        fx = _link_reaction(
+            coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+            0, U, V, A, u[:npl], v[:npl], w[:npl],
+        )  # fmt: skip
+        fy = _link_reaction(
+            coupler, pw_coupler, model.coupler_pairs, phi, phid, phidd, aax, aay, model.beta, model.coupler_map,
+            1, U, V, A, u[:npl], v[:npl], w[:npl],
+        )  # fmt: skip
+    return torque, guide, fx, fy
 
 
 @njit(cache=True)
@@ -884,32 +1077,91 @@ def _joint_load(model, F, rhs, col):
 
 
 @njit(cache=True)
-def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout):
+def _solve_dense(S, B):
+    """B <- S^-1 B in place (Gaussian elimination with partial pivoting; S is overwritten); False when singular.
+
+    The systems are small (tens of DOFs) and solved once or twice a step: an in-place elimination avoids the
+    copies, checks and allocations of a LAPACK call, which cost more than the arithmetic at this size."""
+    n = S.shape[0]
+    k = B.shape[1]
+    for c in range(n):
+        p = c
+        big = abs(S[c, c])
+        for r in range(c + 1, n):
+            v = abs(S[r, c])
+            if v > big:
+                big, p = v, r
+        if big == 0.0 or not math.isfinite(big):
+            return False
+        if p != c:
+            for j in range(c, n):
+                S[c, j], S[p, j] = S[p, j], S[c, j]
+            for j in range(k):
+                B[c, j], B[p, j] = B[p, j], B[c, j]
+        inv = 1.0 / S[c, c]
+        for r in range(c + 1, n):
+            f = S[r, c] * inv
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    S[r, j] -= f * S[c, j]
+                for j in range(k):
+                    B[r, j] -= f * B[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / S[c, c]
+        for j in range(k):
+            v = B[c, j]
+            for m in range(c + 1, n):
+                v -= S[c, m] * B[m, j]
+            B[c, j] = v * inv
+    return True
+
+
+def step_workspace(n: int, nf: int) -> tuple[np.ndarray, ...]:
+    """Scratch arrays of :func:`_step` for ``n`` DOFs and ``nf`` joint loads: (S, rhs|solution, d, q*, v*)."""
+    return (np.zeros((n, n)), np.zeros((n, 1 + nf)), np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+_step_workspace = njit(cache=True)(step_workspace)
+
+
+@njit(cache=True)
+def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout, ws):
     """One generalized-alpha step from (U, V, Acc, a) with matrices ``mats`` at t + h; returns success.
 
     The joint loads (force, and the friction moment when there is friction) are condensed: the linear solve
     gives the accelerations for the residual and for unit joint loads, and a small Newton iteration on the
-    contact law closes the system.
+    contact law closes the system. ``ws``: :func:`step_workspace`.
     """
     Mr, Cr, Kr, fr = mats
     Un, Vn, An, an = new
+    S, sol, d, qs, vs = ws
     n = U.size
     nf = F.size
     jd, sd = model.joint_dofs, model.slope_dofs
-    d = (sch.alpha_f * Acc - sch.alpha_m * a) / (1.0 - sch.alpha_m)
-    qs = U + h * V + h * h * (0.5 - sch.beta) * a + h * h * sch.beta * d
-    vs = V + h * (1.0 - sch.gamma) * a + h * sch.gamma * d
     cb = h * h * sch.beta * sch.c1
     cg = h * sch.gamma * sch.c1
-    S = Mr + cg * Cr + cb * Kr
-    rhs = np.zeros((n, 1 + nf))
-    rhs[:, 0] = fr - Cr @ vs - Kr @ qs
-    unit = np.zeros(nf)
-    for k in range(nf):
-        unit[:] = 0.0
-        unit[k] = 1.0
-        _joint_load(model, unit, rhs, 1 + k)
-    sol = np.linalg.solve(S, rhs)
+    for i in range(n):
+        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
+        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
+        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+    for i in range(n):
+        r = fr[i]
+        for j in range(n):
+            S[i, j] = Mr[i, j] + cg * Cr[i, j] + cb * Kr[i, j]
+            r -= Cr[i, j] * vs[j] + Kr[i, j] * qs[j]
+        sol[i, 0] = r
+        for k in range(nf):
+            sol[i, 1 + k] = 0.0
+    # unit joint loads (+ on the coupler A node, - on the crank tip; :func:`_joint_load`)
+    sol[jd[0], 1] += 1.0
+    sol[jd[2], 1] -= 1.0
+    sol[jd[1], 2] += 1.0
+    sol[jd[3], 2] -= 1.0
+    if nf > 2:
+        sol[sd[0], 3] += 1.0
+        sol[sd[1], 3] -= 1.0
+    if not _solve_dense(S, sol):
+        return False
     z = sol[:, 0]
     f = np.zeros(nf)
     if active:
@@ -1001,12 +1253,21 @@ def _law_loads(y, cp, v_imp, out):
 @njit(cache=True)
 def _consistent_acceleration(U, V, mats, model, F, out):
     Mr, Cr, Kr, fr = mats
-    rhs = np.zeros((U.size, 1))
-    rhs[:, 0] = fr - Cr @ V - Kr @ U
+    n = U.size
+    rhs = np.zeros((n, 1))
+    S = np.empty((n, n))
+    for i in range(n):
+        r = fr[i]
+        for j in range(n):
+            r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
+            S[i, j] = Mr[i, j]
+        rhs[i, 0] = r
     _joint_load(model, F, rhs, 0)
-    sol = np.linalg.solve(Mr, rhs)
-    for i in range(U.size):
-        out[i] = sol[i, 0]
+    if not _solve_dense(S, rhs):
+        return False
+    for i in range(n):
+        out[i] = rhs[i, 0]
+    return True
 
 
 @njit(cache=True)
@@ -1020,20 +1281,22 @@ def _loads_at_switch(model, cp, U, V, phid, v_imp, active, F):
 
 
 @njit(cache=True)
-def _flexible_start(model, cp, run, t_out):
-    """The state of a run at ``t = 0`` (centred, undeformed) with its buffers: what
-    :func:`_flexible_resume` advances. Every array in it is updated in place by each resumed chunk."""
+def _flexible_start(model, cp, run, t_out, state, acc):
+    """The kernel state of a run starting from ``state`` (:class:`KernelState`), with its buffers: what
+    :func:`_flexible_resume` advances. ``acc`` (:func:`new_accumulator`) is the statistics accumulator. Every
+    array in the returned tuple is updated in place by each resumed chunk."""
     has_joint = model.has_joint
     n = model.dof_scale.size
     nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
     nmax = max(nc, npl)
     wk = np.zeros((12, nmax, nmax))
     mats = (np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n))
-    U, V, Acc, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    U, V, Acc, a = state.displacements.copy(), state.velocities.copy(), np.zeros(n), np.zeros(n)
     new = (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
     nf = 3 if (has_joint and cp.friction > 0.0 and cp.pin_radius > 0.0) else 2
     F = np.zeros(nf)
     Fn = np.zeros(nf)
+    ws = _step_workspace(n, nf)
     n_out = t_out.size
     out_u = np.zeros((n_out, n))
     out_v = np.zeros((n_out, n))
@@ -1041,43 +1304,27 @@ def _flexible_start(model, cp, run, t_out):
     out_f = np.zeros((n_out, 4))
     out_mode = np.zeros(n_out, dtype=np.bool_)
     out_r = np.zeros((n_out, 2))
-    acc = new_accumulator()
     fbuf = np.zeros(5)
-    t = 0.0
+    v_imp = state.impact_velocity
+    t = state.t
+    active = state.in_contact and has_joint
     phid = _assemble(t, model, wk, *mats)
+    f_start = 0.0
+    if active:  # resumed in contact: the law's loads at the state
+        _loads_at_switch(model, cp, U, V, phid, v_imp, active, F)
+        js = _joint(U, V, model.joint_dofs)
+        f_start = contact_force(js[0], js[1], js[2], js[3], cp, v_imp, active, 0.0)[2]
     _consistent_acceleration(U, V, mats, model, F, Acc)
     a[:] = Acc
-    push_force_sample(fbuf, t, 0.0)
-    scalars = np.array([t, run.h0, 0.0, phid])  # t, h, v_imp, phid
+    push_force_sample(fbuf, t, f_start)
+    h = run.h0 if state.step <= 0.0 else state.step
+    scalars = np.array([t, h, v_imp, phid])  # t, h, v_imp, phid
     counts = np.zeros(6, dtype=np.int64)  # nsol, nacc, nrej, status, j_out, active
     counts[0] = 1
+    counts[5] = 1 if active else 0
     fields = (U, V, Acc, a, F, Fn, fbuf, acc)
     out = (out_u, out_v, out_a, out_f, out_mode, out_r)
-    return scalars, counts, fields, new, wk, mats, out
-
-
-@njit(cache=True)
-def _integrate_flexible(model, cp, run, t_out, log_t, log_kind):
-    """One run to its end (or failure) in one call."""
-    state = _flexible_start(model, cp, run, t_out)
-    _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, run.max_steps)
-    _flexible_reactions(model, t_out, state)
-    scalars, counts, fields, _new, _wk, _mats, out = state
-    out_u, _out_v, _out_a, out_f, out_mode, out_r = out
-    acc = fields[7]
-    return (
-        counts[3],
-        scalars[0],
-        counts[0],
-        counts[1],
-        counts[2],
-        out_u,
-        out_f,
-        out_mode,
-        out_r,
-        acc,
-        counts[4],
-    )
+    return scalars, counts, fields, new, wk, mats, out, ws
 
 
 @njit(cache=True)
@@ -1085,7 +1332,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
     """Advance the run ``state`` (:func:`_flexible_start`) until ``run.t1``, a failure, or ``pause_at``
     accepted steps in all (status 0 with ``t < run.t1``: call again to go on). The state carries everything a
     step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
-    scalars, counts, fields, new, wk, mats, out = state
+    scalars, counts, fields, new, wk, mats, out, ws = state
     U, V, Acc, a, F, Fn, fbuf, acc = fields
     out_u, out_v, out_a, out_f, out_mode, _out_r = out
     adhesive = ADHESIVE[cp.law]
@@ -1119,7 +1366,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
             status = 2
             break
         phid_new = _assemble(t + h, model, wk, *mats)
-        ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn)
+        ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn, ws)
         nsol += 1
         if not ok:
             h *= 0.25
@@ -1245,20 +1492,52 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
 @njit(cache=True)
 def _flexible_reactions(model, t_out, state):
     """Reactions (driving torque, guide force) at the output samples of a finished run ``state``."""
-    _scalars, counts, _fields, _new, wk, mats, out = state
+    _scalars, counts, _fields, _new, _wk, _mats, out, _ws = state
     out_u, out_v, out_a, out_f, out_mode, out_r = out
     has_joint = model.has_joint
     nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
+    nmax = max(nc, npl)
     n_done = counts[4]
+    scratch = np.zeros((3, nmax))
     for k in range(n_done):
-        _assemble(t_out[k], model, wk, *mats)
-        out_r[k, 0] = _reaction(0, nc, model.crank_map, model.torque_row, out_u[k], out_v[k], out_a[k], wk)
-        out_r[k, 1] = _reaction(6, npl, model.coupler_map, model.guide_row, out_u[k], out_v[k], out_a[k], wk)
+        torque, guide, fx, fy = _reactions_at(t_out[k], model, out_u[k], out_v[k], out_a[k], scratch)
+        out_r[k, 0] = torque
+        out_r[k, 1] = guide
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
-            fx = _reaction(6, npl, model.coupler_map, 0, out_u[k], out_v[k], out_a[k], wk)
-            fy = _reaction(6, npl, model.coupler_map, 1, out_u[k], out_v[k], out_a[k], wk)
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
+
+
+@njit(cache=True)
+def _integrate_flexible(model, cp, run, t_out, log_t, log_kind, state, acc):
+    """Integrate from ``state`` (:class:`KernelState`: t, U, V, contact flag, impact velocity) to ``run.t1``
+    in one call (:func:`_flexible_start`, :func:`_flexible_resume`, :func:`_flexible_reactions`).
+
+    ``t_out`` (times >= state.t) are the output samples; ``acc`` (:func:`new_accumulator`) and the event log
+    ``log_t, log_kind`` are updated in place, so a run can be resumed from the returned state with the same
+    accumulator and log (and ``run.t1`` further on). Returns ``(status, t, nsol, nacc, nrej, out_u, out_f,
+    out_mode, out_r, acc, n_done, end_state)``."""
+    ks = _flexible_start(model, cp, run, t_out, state, acc)
+    _flexible_resume(model, cp, run, t_out, log_t, log_kind, ks, run.max_steps)
+    _flexible_reactions(model, t_out, ks)
+    scalars, counts, fields, _new, _wk, _mats, out, _ws = ks
+    out_u, _out_v, _out_a, out_f, out_mode, out_r = out
+    U, V = fields[0], fields[1]
+    end_state = KernelState(scalars[0], U.copy(), V.copy(), counts[5] != 0, scalars[2], scalars[1])
+    return (
+        counts[3],
+        scalars[0],
+        counts[0],
+        counts[1],
+        counts[2],
+        out_u,
+        out_f,
+        out_mode,
+        out_r,
+        fields[7],
+        counts[4],
+        end_state,
+    )
 
 
 def _joint_error_scale(
@@ -1301,6 +1580,7 @@ def simulate_flexible(
     samples_per_revolution: int = 3600,
     options: FlexibleOptions | None = None,
     effective_mass: float | None = None,
+    initial_state: FlexibleState | None = None,
     progress: bool = False,
 ) -> SimulationResult:
     """Simulate the flexible-link mechanism with the clearance joint from the centred, undeformed start.
@@ -1317,6 +1597,10 @@ def simulate_flexible(
         Material, section, mesh and damping of the links (default: steel, 2 + 4 elements).
     revolutions, transient_revolutions, samples_per_revolution, options, effective_mass, progress
         As for :func:`clearance_env.rigid.simulate_rigid` (``options`` a :class:`FlexibleOptions`).
+    initial_state : FlexibleState, optional
+        Start from this state (a warm start: ``extras["final_state"]`` of another run of the same model, at this or
+        another crank speed, :meth:`FlexibleState.at_speed`) instead of the centred, undeformed one. The run starts
+        at the state's crank angle; ``revolutions`` and ``transient_revolutions`` count from there.
 
     Returns
     -------
@@ -1350,30 +1634,60 @@ def simulate_flexible(
         ),
         scheme=GeneralizedAlpha.from_spectral_radius(float(options.spectral_radius)),
     )
-    t_out, log_t, log_kind = grid.t_out, grid.log_t, grid.log_kind
+    t0 = 0.0
+    if initial_state is None:
+        start = KernelState(0.0, np.zeros(model.n_dofs), np.zeros(model.n_dofs), False, 0.0, 0.0)
+    else:
+        if not isinstance(initial_state, FlexibleState):
+            raise ValueError(f"initial_state = {initial_state!r} must be a FlexibleState")
+        if initial_state.displacements.shape != (model.n_dofs,):
+            raise ValueError(
+                f"initial_state has {initial_state.displacements.size} DOFs; this model has {model.n_dofs} "
+                "(a state of another mesh, reduction or joint)"
+            )
+        st = initial_state.at_speed(omega)
+        t0 = float(np.mod(st.crank_angle, 2.0 * math.pi)) / omega
+        start = KernelState(
+            t0,
+            st.displacements.copy(),
+            st.velocities.copy(),
+            bool(st.in_contact),
+            float(st.impact_velocity),
+            0.0,
+        )
+        run = run._replace(t1=run.t1 + t0, t_start=run.t_start + t0)
+    t_out, log_t, log_kind = grid.t_out + t0, grid.log_t, grid.log_kind
     wall = time.perf_counter()
     kmodel = kernel_model(scenario, model)
-    state = _flexible_start(kmodel, contact.params, run, t_out)
-    scalars, counts, fields, _new, _wk, _mats, (out_u, _v, _a, out_f, out_mode, out_r) = state
+    state = _flexible_start(kmodel, contact.params, run, t_out, start, new_accumulator())
+    scalars, counts, fields, _new, _wk, _mats, (out_u, _v, _a, out_f, out_mode, out_r), _ws = state
 
     def advance(pause_at: int) -> tuple[float, int, int]:
         _flexible_resume(kmodel, contact.params, run, t_out, log_t, log_kind, state, pause_at)
         return float(scalars[0]), int(counts[1]), int(counts[3])
 
     advance_in_chunks(
-        advance, 0.0, run.t1, grid.period, first_chunk_steps=2_000, progress=progress, desc="flexible"
+        advance, t0, run.t1, grid.period, first_chunk_steps=2_000, progress=progress, desc="flexible"
     )
     _flexible_reactions(kmodel, t_out, state)
     status, t_reached, nsol, nacc, nrej, n_done = (int(counts[3]), float(scalars[0]), *counts[[0, 1, 2, 4]])
     acc = fields[7]
+    end = KernelState(
+        float(scalars[0]),
+        fields[0].copy(),
+        fields[1].copy(),
+        bool(counts[5]),
+        float(scalars[2]),
+        float(scalars[1]),
+    )
     wall = time.perf_counter() - wall
     t = t_out[:n_done]
     if links.clearance:
         stats = ContactStatistics.from_log(
-            acc, log_t, log_kind, omega, grid.t_start, min(t_reached, grid.t_end), reference_force
+            acc, log_t, log_kind, omega, run.t_start, min(t_reached, run.t1), reference_force
         )
     else:  # ideal pin: statistics of the sampled pin force (always in contact)
-        stats = statistics_from_trace(t, out_f[:n_done, 2], omega, grid.t_start, -np.inf, reference_force)
+        stats = statistics_from_trace(t, out_f[:n_done, 2], omega, run.t_start, -np.inf, reference_force)
     n_log = int(acc[N_LOG])
     u = out_u[:n_done]
     jd = model.joint_dofs
@@ -1396,7 +1710,7 @@ def simulate_flexible(
         driving_torque=out_r[:n_done, 0].copy(),
         slider_force=out_r[:n_done, 1].copy(),
         statistics=stats,
-        steady_start=grid.t_start,
+        steady_start=run.t_start,
         event_times=log_t[:n_log].copy(),
         event_kinds=log_kind[:n_log].copy(),
         extras={
@@ -1408,8 +1722,56 @@ def simulate_flexible(
             "tangential_force": out_f[:n_done, 3].copy(),
             "dofs": u,
             "model": model,
+            "final_state": FlexibleState(
+                crank_angle=omega * float(end.t),
+                omega=omega,
+                displacements=end.displacements,
+                velocities=end.velocities,
+                in_contact=bool(end.in_contact),
+                impact_velocity=float(end.impact_velocity),
+            ),
         },
     )
+
+
+@dataclass(frozen=True, eq=False)
+class FlexibleState:
+    """State of a flexible run at one instant, to start another run from (:func:`simulate_flexible`).
+
+    The steady running of a design is periodic in the crank angle, so the state at the end of a run at speed
+    ``omega`` is a good start for a neighbouring speed: displacements as they are, rates scaled by the speed ratio
+    (:meth:`at_speed`). The contact mode and the last impact velocity are carried over."""
+
+    crank_angle: float
+    """Crank angle theta [rad] at the instant."""
+    omega: float
+    """Crank speed [rad/s] of the run the state belongs to."""
+    displacements: np.ndarray = field(repr=False)
+    """Reduced DOFs Q (the model's numbering, :class:`FlexibleModel`)."""
+    velocities: np.ndarray = field(repr=False)
+    """Their time derivatives."""
+    in_contact: bool = False
+    impact_velocity: float = 0.0
+    """Normal approach velocity at the last impact [m/s]."""
+
+    def __post_init__(self) -> None:
+        q = np.asarray(self.displacements, dtype=float).ravel()
+        v = np.asarray(self.velocities, dtype=float).ravel()
+        if q.shape != v.shape or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise ValueError("FlexibleState.displacements and velocities must be finite and of the same size")
+        _check("FlexibleState", "omega", self.omega, 0.0)
+        _check("FlexibleState", "crank_angle", self.crank_angle, -math.inf)
+        object.__setattr__(self, "displacements", q)
+        object.__setattr__(self, "velocities", v)
+
+    def at_speed(self, omega: float) -> FlexibleState:
+        """The state for crank speed ``omega``: the same shape of the periodic solution in the crank angle,
+        so rates (and the impact velocity) scaled by ``omega / self.omega``."""
+        r = _check("FlexibleState", "omega", omega, 0.0) / self.omega
+        return FlexibleState(
+            self.crank_angle, float(omega), self.displacements, r * self.velocities, self.in_contact,
+            r * self.impact_velocity,
+        )  # fmt: skip
 
 
 def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -1419,7 +1781,7 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
     sphi = (mech.offset - mech.crank_length * np.sin(th)) / mech.coupler_length
     cphi = np.sqrt(1.0 - sphi**2)
     mesh = model.coupler_mesh
-    local = np.zeros((t.size, mesh.n_dofs))
+    local = np.zeros((t.size, model.coupler_map.size))
     for i, r in enumerate(model.coupler_map):
         if r >= 0:
             local[:, i] = u[:, r]
@@ -1427,6 +1789,89 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
         gx, gy = local[:, a].copy(), local[:, b].copy()
         local[:, a] = cphi * gx + sphi * gy
         local[:, b] = -sphi * gx + cphi * gy
+    if model.coupler_basis is not None:
+        local = model.coupler_basis.expand(local)
     mid = mesh.interpolate(local, [0.5 * mech.coupler_length])[:, 0, 1]
     end = mesh.n_dofs - 4
     return mid - 0.5 * (local[:, 1] + local[:, end + 1])
+
+
+def simulate_flexible_sweep(
+    scenario: Scenario,
+    omegas: Sequence[float] | np.ndarray,
+    *,
+    links: FlexibleLinks | None = None,
+    revolutions: float = 4.0,
+    transient_revolutions: float = 1.0,
+    warm_transient_revolutions: float = 0.5,
+    samples_per_revolution: int = 3600,
+    options: FlexibleOptions | None = None,
+) -> list[SimulationResult]:
+    """Flexible runs of one design at a sequence of crank speeds, each warm-started from its predecessor.
+
+    The first point (and any point after a failed one) starts from rest with ``transient_revolutions`` before its
+    steady window; every other point starts from the previous point's final state at the new speed
+    (:meth:`FlexibleState.at_speed`) with ``warm_transient_revolutions`` only. Every point has the same steady
+    window, ``revolutions - transient_revolutions`` revolutions. Order the speeds so that neighbours are close
+    (e.g. ascending). The warm start only shortens the transient; the steady statistics are those of a cold start
+    with enough transient revolutions (tested).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The design and operating point; its ``omega`` is replaced by each of ``omegas``.
+    omegas : sequence of float
+        Crank speeds [rad/s], in the order they are run.
+    links, samples_per_revolution, options
+        As for :func:`simulate_flexible`.
+    revolutions, transient_revolutions : float
+        Total and transient revolutions of a cold start (as for :func:`simulate_flexible`).
+    warm_transient_revolutions : float
+        Transient revolutions of a warm-started point, in [0, transient_revolutions].
+
+    Returns
+    -------
+    list of SimulationResult
+        One per speed, in order; ``extras["warm_start"]`` says whether the point was warm-started.
+    """
+    speeds = [float(w) for w in np.atleast_1d(np.asarray(omegas, dtype=float))]
+    if not speeds:
+        raise ValueError("omegas must hold at least one crank speed")
+    steady = float(revolutions) - float(transient_revolutions)
+    if not steady > 0.0:
+        raise ValueError(
+            f"revolutions = {revolutions!r} must exceed transient_revolutions = {transient_revolutions!r}"
+        )
+    warm = _check("simulate_flexible_sweep", "warm_transient_revolutions", warm_transient_revolutions, 0.0)
+    if warm > float(transient_revolutions):
+        raise ValueError(
+            f"warm_transient_revolutions = {warm_transient_revolutions!r} must lie in "
+            f"[0, transient_revolutions = {transient_revolutions!r}]"
+        )
+    out: list[SimulationResult] = []
+    state: FlexibleState | None = None
+    for w in speeds:
+        sc = scenario.with_omega(w)
+        if state is None:
+            res = simulate_flexible(
+                sc,
+                links=links,
+                revolutions=revolutions,
+                transient_revolutions=transient_revolutions,
+                samples_per_revolution=samples_per_revolution,
+                options=options,
+            )
+        else:
+            res = simulate_flexible(
+                sc,
+                links=links,
+                revolutions=warm + steady,
+                transient_revolutions=warm,
+                samples_per_revolution=samples_per_revolution,
+                options=options,
+                initial_state=state,
+            )
+        res.extras["warm_start"] = state is not None
+        state = res.extras["final_state"] if res.status == 0 else None
+        out.append(res)
+    return out
