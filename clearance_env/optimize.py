@@ -2,37 +2,70 @@ r"""Gradient projection with constraint error correction (Haug and Arora 1979; s
 
 Problem (seed eqs. 2-3): minimize ``psi0(b)`` subject to ``psi_i(b) <= 0``. Constraints are given in
 SciPy's convention (``{"type": "ineq", "fun": c, "jac": dc}`` meaning ``c(b) >= 0``; here
-``psi = -c``) and box ``bounds`` become linear constraints, so the same problem feeds
-:func:`scipy.optimize.minimize` (SLSQP) unchanged.
+``psi = -c``), so the same problem feeds :func:`scipy.optimize.minimize` (SLSQP) unchanged. Box ``bounds``
+are constraints with gradients ``-e_i`` / ``+e_i`` in the active set, and every trial design is clipped
+into the box, so the cost is never evaluated outside it.
 
-One iteration (seed Steps 2-5, eqs. 10-15), with ``W`` the positive-definite weighting matrix, the
-epsilon-active set ``A = {i : psi_i >= -eps_active}`` and ``l`` the matrix of its constraint gradients::
+One iteration (seed Steps 2-5, eqs. 10-15), with ``W`` the positive-definite (diagonal) weighting matrix,
+the epsilon-active set ``A = {i : psi_i >= -eps_active}`` and ``l`` the matrix of its constraint
+gradients (one column per constraint)::
 
-    B = l^T W^-1 l
-    B mu1 = -l^T W^-1 grad psi0,          B mu2 = psi_A                                  (13)
+    mu1 = argmin_{mu >= 0} || W^-1/2 (grad psi0 + l mu) ||                                (13)
     db1 = W^-1 (grad psi0 + l mu1)        (the gradient projected on the active constraints)
-    db2 = -W^-1 l mu2                      (constraint error correction)
-    eta = r |psi0| / (grad psi0 . db1)     (r: cost reduction ratio per iteration)         (12)
-    db  = -eta db1 + db2                                                                  (11)
+    C   = {i in A : mu1_i > 0} + {violated i}
+    B mu2 = psi_C,  B = l_C^T W^-1 l_C,   db2 = -W^-1 l_C mu2    (constraint error correction) (13)
+    db  = t (-eta db1 + db2)                                                                (11)
 
-With no active constraint it is a steepest-descent step of the same length rule ("an unconstrained
-optimization step", seed Step 3). Active constraints whose multiplier estimate ``mu1`` is negative and
-that are satisfied are released (they no longer bind). The step is capped at ``max_step`` in the W-norm.
-The cost-reduction rule needs ``|psi0| > 0``; at a zero cost the step length falls back to
-``r * max_step``.
+The multipliers ``mu1`` solve the seed's ``B mu1 = -l^T W^-1 grad psi0`` (eq. 13) on the constraints that
+bind, with the sign condition ``mu1 >= 0``: a non-negative least-squares problem (Lawson-Hanson, an
+active-set method that drops the constraint with the most negative multiplier and re-solves until every
+multiplier is non-negative; :func:`scipy.optimize.nnls`). So ``-db1`` is the steepest feasible descent
+direction of the linearized active constraints (``l_A^T db1 >= 0``), also at a degenerate corner where more
+constraints than variables meet or their gradients are dependent. ``db2`` moves the binding and violated
+constraints onto ``psi = 0`` (to first order). With no active constraint the iteration is a steepest-descent
+step (the seed's "unconstrained optimization step", Step 3).
 
-Safeguard (not in the seed's summary; Haug and Arora adjust ``r`` by hand): rule (12) asks for a cost
-reduction ``r |psi0|`` even at the optimum, where the projected gradient vanishes, so the steps would not
-shrink and the iterates would zig-zag across a curved constraint. A trial step is accepted when it does
-not worsen the violation beyond ``ctol`` and does not raise the cost of a feasible design, or when it
-halves the violation; otherwise the step is halved and retried, and ``r`` keeps the reduction that worked
-(it recovers by 1.5 after a full step).
+Step length ``eta`` (option ``step_rule``):
 
-Termination (seed Step 5): every constraint satisfied to ``ctol`` with ``||db1||_W = sqrt(db1^T W db1)``
-(eq. 15) and ``||db2||_W`` below ``gtol``; or no acceptable step longer than ``xtol`` at a feasible design.
+* ``"armijo"`` (default, for any smooth cost): the first trial is the Barzilai-Borwein step of the last
+  iteration (``s^T W s / s^T y``, the first iteration ``max_step / ||db1||_W``), then backtracking
+  (``t`` halved) until the actual decrease satisfies Armijo's condition
+  ``psi0(b + db) <= psi0(b) - c1 t eta ||db1||_W^2`` (``c1`` = option ``armijo``; a term
+  ``max(0, grad psi0 . t db2)`` is allowed for the correction of violated constraints, and a decrease
+  below the cost's rounding, ``8 eps_mach (1 + |psi0|)``, counts as none required).
+* ``"seed"``: eq. (12), ``eta = r |psi0| / (grad psi0 . db1)``, the step that reduces the cost by the
+  fraction ``r`` (option ``reduction``) per iteration to first order. This presumes a cost whose minimum is
+  near zero, as the seed's ``Y0 = m (a^2 + b^2) >= 0`` (eq. 4): for a minimum far from zero (or below it)
+  the rule keeps asking for a reduction ``r |psi0|`` that does not exist at the optimum, and at
+  ``psi0 -> 0`` it asks for none. Haug and Arora adjust ``r`` by hand; here a trial that fails the same
+  acceptance test is halved, ``r`` keeps the reduction that worked and recovers by 1.5 after a full step.
+  At ``psi0 = 0`` the step is ``r max_step``.
 
-The result is a :class:`scipy.optimize.OptimizeResult` with ``x, fun, nit, nfev, njev, success,
-status, message``, the constraint values ``constr`` and ``history`` (one dict per iteration).
+Both rules cap ``||db||_W`` at ``max_step`` and stop the step where a linearized inactive constraint
+(a bound, a linear constraint exactly) would be crossed (ratio test), so that a corner is reached
+exactly. After a trial step the violated constraints are corrected again (up to ``max_corrections``
+chord steps with the iteration's gradients, for curved constraints). Infeasible iterates accept a trial
+that reduces the largest violation by ``t / 2`` of it, whatever the cost.
+
+Convergence (first-order KKT conditions, to ``gtol``/``ctol``) at the current design:
+
+* feasibility: ``max(psi, 0) <= ctol``;
+* stationarity: ``||db1||_W = sqrt(db1^T W db1) <= gtol`` (eq. 15, the projected-gradient norm);
+* multiplier signs: ``mu1 >= 0`` (by construction);
+* complementarity: ``mu1_i max(-psi_i, 0) <= gtol`` (no multiplier on a constraint that is not active).
+
+The result is a :class:`scipy.optimize.OptimizeResult` with ``x, fun, nit, nfev, njev, success, status,
+message``, the constraint values ``constr`` (``c(x)``, SciPy's sign, user constraints' components first,
+then the finite lower and the finite upper bounds), ``maxcv``, ``multipliers`` (``mu1`` of the final
+design in the same order, ``>= 0``; zero off the active set; SciPy's sign: the Lagrangian is
+``psi0 - sum mu_i c_i``), ``active`` (indices of the constraints with ``psi_i >= -ctol``),
+``projected_gradient_norm`` (``||db1||_W``), ``complementarity``, ``kkt_residual`` (the largest of
+``||db1||_W``, the complementarity and the violation) and ``history`` (one dict per iteration).
+
+Status: 0 the KKT conditions hold (``success``); 1 the iteration limit; 2 no acceptable step longer than
+``xtol`` at a feasible design that is not a KKT point (not a success: the line search found no decrease,
+e.g. a non-smooth cost or inconsistent gradients); 3 stopped by the callback; 4 a constraint is violated by
+more than ``ctol`` and no step reduces the violation.
 """
 
 from __future__ import annotations
@@ -43,11 +76,15 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import Bounds, OptimizeResult
+from scipy.optimize import Bounds, OptimizeResult, nnls
 
-__all__ = ["GRADIENT_PROJECTION_OPTIONS", "gradient_projection"]
+__all__ = ["GRADIENT_PROJECTION_OPTIONS", "STEP_RULES", "gradient_projection"]
+
+STEP_RULES = ("armijo", "seed")
+"""Step-length rules (module docstring)."""
 
 GRADIENT_PROJECTION_OPTIONS: dict[str, Any] = {
+    "step_rule": "armijo",
     "reduction": 0.2,
     "weights": None,
     "eps_active": 1e-2,
@@ -56,17 +93,30 @@ GRADIENT_PROJECTION_OPTIONS: dict[str, Any] = {
     "ctol": 1e-6,
     "maxiter": 200,
     "xtol": 1e-10,
+    "armijo": 1e-4,
+    "max_corrections": 3,
+    "max_cuts": 4,
 }
-"""Defaults: ``reduction`` r of eq. (12); ``weights`` W (vector: its diagonal; default ones);
-``eps_active`` epsilon of the active set; ``max_step`` cap of ``||db||_W``; ``gtol`` on ``||db1||_W``;
-``ctol`` on constraint violation; ``maxiter``; ``xtol``: the safeguard below stops when the trial step
-is shorter than ``xtol (1 + ||x||_W)``."""
+"""Defaults: ``step_rule`` (:data:`STEP_RULES`); ``reduction`` r of eq. (12) (``"seed"`` rule);
+``weights`` W (vector: its diagonal; default ones); ``eps_active`` epsilon of the active set;
+``max_step`` cap of ``||db||_W``; ``gtol`` on the projected-gradient norm ``||db1||_W`` and the
+complementarity; ``ctol`` on constraint violation; ``maxiter``; ``xtol``: the line search gives up when the
+trial step is shorter than ``xtol (1 + ||x||_W)``; ``armijo`` c1 of Armijo's condition; ``max_corrections``
+chord corrections of violated constraints after a trial step. ``minimize(tol=...)`` sets ``gtol`` and
+``ctol`` unless they are given."""
+
+_EPS = np.finfo(float).eps
 
 
 def _constraint_list(
     constraints: Sequence[dict[str, Any]] | dict[str, Any] | None, bounds: Any, n: int
-) -> list[tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]]]:
-    """(psi, dpsi) pairs with psi(b) <= 0 (vector valued), from SciPy-style constraints and bounds."""
+) -> tuple[
+    list[tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]]],
+    np.ndarray,
+    np.ndarray,
+]:
+    """(psi, dpsi) pairs with psi(b) <= 0 (vector valued), from SciPy-style constraints and bounds; and the
+    box (lower, upper), infinite where unbounded."""
     if isinstance(constraints, dict):
         constraints = [constraints]
     out = []
@@ -82,10 +132,11 @@ def _constraint_list(
             raise ValueError("gradient projection needs a callable 'jac' for every constraint")
         out.append(
             (
-                lambda x, f=fun, a=cargs: -np.atleast_1d(np.asarray(f(x, *a), dtype=float)),
-                lambda x, j=jac, a=cargs: -np.atleast_2d(np.asarray(j(x, *a), dtype=float)),
+                lambda x, f=fun, a=cargs: -np.atleast_1d(np.asarray(f(x, *a), dtype=float)).reshape(-1),
+                lambda x, j=jac, a=cargs: -np.atleast_2d(np.asarray(j(x, *a), dtype=float)).reshape(-1, n),
             )
         )
+    lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
     if isinstance(bounds, Bounds):
         lb = np.broadcast_to(np.asarray(bounds.lb, dtype=float), (n,)).copy()
         ub = np.broadcast_to(np.asarray(bounds.ub, dtype=float), (n,)).copy()
@@ -93,7 +144,13 @@ def _constraint_list(
     if bounds is not None:
         lb = np.array([-np.inf if b[0] is None else b[0] for b in bounds], dtype=float)
         ub = np.array([np.inf if b[1] is None else b[1] for b in bounds], dtype=float)
-        if lb.shape != (n,) or ub.shape != (n,) or np.any(lb > ub):
+        if (
+            lb.shape != (n,)
+            or ub.shape != (n,)
+            or np.any(lb > ub)
+            or np.isnan(lb).any()
+            or np.isnan(ub).any()
+        ):
             raise ValueError(f"bounds must be {n} pairs (low, high) with low <= high")
         eye = np.eye(n)
         lo_idx, hi_idx = np.isfinite(lb), np.isfinite(ub)
@@ -101,7 +158,27 @@ def _constraint_list(
             out.append((lambda x, i=lo_idx: lb[i] - x[i], lambda x, i=lo_idx: -eye[i]))
         if hi_idx.any():
             out.append((lambda x, i=hi_idx: x[i] - ub[i], lambda x, i=hi_idx: eye[i]))
-    return out
+    return out, lb, ub
+
+
+def _projected_gradient(g: np.ndarray, la: np.ndarray, w_inv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(mu1, db1)``: ``mu1 = argmin_{mu >= 0} ||W^-1/2 (g + la mu)||`` and ``db1 = W^-1 (g + la mu1)``."""
+    if not la.shape[1]:
+        return np.zeros(0), w_inv * g
+    s = np.sqrt(w_inv)
+    scale = float(np.max(np.abs(s[:, None] * la))) or 1.0
+    mu = nnls(s[:, None] * la / scale, -s * g, maxiter=50 * (la.shape[1] + 1))[0] / scale
+    return mu, w_inv * (g + la @ mu)
+
+
+def _correction(psi_c: np.ndarray, lc: np.ndarray, w_inv: np.ndarray) -> np.ndarray:
+    """The least W-norm step ``db2`` with ``psi_C + l_C^T db2 = 0`` (eq. 13; least squares if inconsistent)."""
+    if not psi_c.size:
+        return np.zeros(w_inv.size)
+    s = np.sqrt(w_inv)
+    # db2 = -W^-1/2 pinv(l_C^T W^-1/2) psi_C: the minimum-norm solution in the W-metric
+    z = np.linalg.lstsq(lc * s[None, :], -psi_c, rcond=1e-12)[0]
+    return s * z
 
 
 def gradient_projection(
@@ -128,13 +205,13 @@ def gradient_projection(
     fun : callable
         ``fun(x, *args) -> float``, the cost ``psi0``.
     x0 : array_like
-        Initial design.
+        Initial design (clipped into the bounds).
     args : tuple
         Extra arguments of ``fun`` and ``jac``.
     jac : callable
         ``jac(x, *args) -> array``, the cost gradient (required: the method is first order).
     bounds : sequence of (low, high) pairs or `scipy.optimize.Bounds`, optional
-        Box bounds, handled as linear inequality constraints.
+        Box bounds: constraints of the active set, and every trial design is clipped into the box.
     constraints : dict or sequence of dict, optional
         SciPy-style inequalities ``{"type": "ineq", "fun": c, "jac": dc}`` meaning ``c(x) >= 0``.
     callback : callable, optional
@@ -143,12 +220,17 @@ def gradient_projection(
     hess, hessp : ignored
         Accepted for SciPy's calling convention; the method uses no second derivatives (must be None).
     **options
-        :data:`GRADIENT_PROJECTION_OPTIONS` (``tol``, passed by ``minimize(tol=...)``, sets ``gtol``).
+        :data:`GRADIENT_PROJECTION_OPTIONS` (``tol``, passed by ``minimize(tol=...)``, sets ``gtol`` and
+        ``ctol`` unless they are given).
 
     Returns
     -------
     OptimizeResult
-        ``x, fun, nit, nfev, njev, success, status, message, constr, maxcv, history``.
+        ``x, fun, nit, nfev, njev, success, status, message, constr, maxcv, multipliers, active,
+        projected_gradient_norm, complementarity, kkt_residual, history``. Status 0: the KKT conditions hold
+        to ``gtol``/``ctol`` (the only success); 1: iteration limit; 2: no acceptable step at a feasible
+        design that is not a KKT point; 3: stopped by the callback; 4: infeasible and no step reduces the
+        violation.
     """
     if jac is None or not callable(jac):
         raise ValueError("gradient projection needs the cost gradient: pass jac=callable")
@@ -160,10 +242,26 @@ def gradient_projection(
         tol = options.pop("tol")
         if tol is not None:
             options.setdefault("gtol", tol)
+            options.setdefault("ctol", tol)
     unknown = set(options) - set(opts)
     if unknown:
         raise ValueError(f"unknown options {sorted(unknown)}; allowed: {sorted(opts)}")
     opts.update(options)
+    if opts["step_rule"] not in STEP_RULES:
+        raise ValueError(f"step_rule = {opts['step_rule']!r} must be one of {STEP_RULES}")
+    seed_rule = opts["step_rule"] == "seed"
+    for key in ("eps_active", "max_step", "gtol", "ctol", "xtol", "armijo"):
+        v = opts[key]
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"{key} = {v!r} must be a finite number >= 0")
+    if not 0.0 < opts["max_step"]:
+        raise ValueError(f"max_step = {opts['max_step']!r} must be > 0")
+    if not 0.0 <= opts["armijo"] < 0.5:
+        raise ValueError(f"armijo = {opts['armijo']!r} must lie in [0, 0.5)")
+    for key in ("maxiter", "max_corrections"):
+        v = opts[key]
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+            raise ValueError(f"{key} = {v!r} must be an integer >= 0")
     if args:
         fun_, jac_ = fun, jac
         fun = lambda x: fun_(x, *args)  # noqa: E731
@@ -179,10 +277,11 @@ def gradient_projection(
     r = float(opts["reduction"])
     if not 0.0 < r <= 1.0:
         raise ValueError(f"reduction = {r!r} must lie in (0, 1]")
-    cons = _constraint_list(constraints, bounds, n)
+    cons, lb, ub = _constraint_list(constraints, bounds, n)
+    gtol, ctol, max_step = float(opts["gtol"]), float(opts["ctol"]), float(opts["max_step"])
     nfev = njev = 0
     history: list[dict[str, Any]] = []
-    status, message = 1, "Maximum number of iterations reached."
+    status, message = 1, "Maximum number of iterations reached (KKT conditions not met)."
 
     def evaluate(xx: np.ndarray) -> tuple[float, np.ndarray]:
         nonlocal nfev
@@ -193,86 +292,211 @@ def gradient_projection(
             raise FloatingPointError(f"non-finite objective or constraint at x = {xx.tolist()}")
         return f0, psi
 
-    f0, psi = evaluate(x)
-    r_eff = r
-    nit = 0
-    for nit in range(1, int(opts["maxiter"]) + 1):
-        njev += 1
-        g0 = np.asarray(jac(x), dtype=float).reshape(n)
-        lmat = np.concatenate([c[1](x) for c in cons], axis=0) if cons else np.zeros((0, n))
+    def wnorm(v: np.ndarray) -> float:
+        return float(np.sqrt(v @ (w * v)))
+
+    def vmax(p: np.ndarray) -> float:
+        return float(max(p.max(initial=0.0), 0.0))
+
+    def kkt(g: np.ndarray, lmat: np.ndarray, psi: np.ndarray) -> dict[str, Any]:
+        """Multipliers, directions and KKT measures at the current design."""
         active = np.nonzero(psi >= -opts["eps_active"])[0]
-        while True:  # release satisfied active constraints whose multiplier estimate is negative
-            la = lmat[active].T  # (n, k)
-            if not la.shape[1]:
-                db1, db2 = w_inv * g0, np.zeros(n)
-                break
-            bmat = la.T @ (w_inv[:, None] * la)
-            mu1 = np.linalg.lstsq(bmat, -la.T @ (w_inv * g0), rcond=None)[0]
-            releasable = (mu1 < 0.0) & (psi[active] <= opts["ctol"])
-            if releasable.any():
-                worst = np.argmin(np.where(releasable, mu1, np.inf))
-                active = np.delete(active, worst)
-                continue
-            db1 = w_inv * (g0 + la @ mu1)
-            mu2 = np.linalg.lstsq(bmat, psi[active], rcond=None)[0]
-            db2 = -w_inv * (la @ mu2)
-            break
-        norm_db1 = float(np.sqrt(db1 @ (w * db1)))
-        norm_db2 = float(np.sqrt(db2 @ (w * db2)))
-        slope = float(g0 @ db1)
-        violation = float(max(psi.max(initial=0.0), 0.0))
-        history.append(
-            {
-                "nit": nit,
-                "x": x.copy(),
-                "fun": f0,
-                "max_violation": violation,
-                "projected_gradient_norm": norm_db1,
-                "reduction": r_eff,
-                "active": active.tolist(),
-            }
-        )
-        if violation <= opts["ctol"] and norm_db1 <= opts["gtol"] and norm_db2 <= opts["gtol"]:
-            status, message = 0, "Converged: constraints satisfied and projected gradient below gtol."
-            break
+        mu_a, db1 = _projected_gradient(g, lmat[active].T, w_inv)
+        mu = np.zeros(psi.size)
+        mu[active] = mu_a
+        comp = float(np.max(mu * np.maximum(-psi, 0.0), initial=0.0))
+        pg = wnorm(db1)
+        viol = vmax(psi[:m_con])
+        return {
+            "mu": mu,
+            "db1": db1,
+            "binding": np.nonzero((mu > 0.0) | (psi > 0.0))[0],
+            "pg": pg,
+            "comp": comp,
+            "viol": viol,
+            "ok": viol <= ctol and pg <= gtol and comp <= gtol,
+        }
+
+    x = np.clip(x, lb, ub)
+    f0, psi = evaluate(x)
+    m_con = psi.size
+    block_of = (
+        np.concatenate([np.full(c[0](x).size, i) for i, c in enumerate(cons)]) if cons else np.zeros(0, int)
+    )
+    first_row = np.searchsorted(block_of, np.arange(len(cons)))
+    max_cuts = int(opts["max_cuts"])
+    cuts: list[tuple[int, np.ndarray, float, np.ndarray]] = []  # (constraint, x_t, psi_t, gradient at x_t)
+    r_eff = r
+    alpha_prev: float | None = None
+    s_prev: np.ndarray | None = None
+    g_prev: np.ndarray | None = None
+    k: dict[str, Any] = {}
+    nit = 0
+
+    def gradients(xx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nonlocal njev
+        njev += 1
+        gg = np.asarray(jac(xx), dtype=float).reshape(n)
+        if not np.all(np.isfinite(gg)):
+            raise FloatingPointError(f"non-finite gradient at x = {xx.tolist()}")
+        return gg, (np.concatenate([c[1](xx) for c in cons], axis=0) if cons else np.zeros((0, n)))
+
+    def augmented(
+        xx: np.ndarray, ps: np.ndarray, lm: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Constraint values, gradients and owners: the constraints, then the cuts still epsilon-active."""
+        # a cut is a linearization of one branch of its constraint, never more violated than the constraint
+        lin = [min(c[2] + float(c[3] @ (xx - c[1])), float(ps[c[0]])) for c in cuts]
+        keep = [i for i, v in enumerate(lin) if v >= -opts["eps_active"]]
+        cuts[:] = [cuts[i] for i in keep]
+        vals = np.concatenate([ps, [lin[i] for i in keep]])
+        rows = np.vstack([lm, *[c[3][None, :] for c in cuts]]) if cuts else lm
+        owner = np.concatenate([np.arange(m_con), [c[0] for c in cuts]]).astype(int)
+        return vals, rows, owner
+
+    def measures(gg: np.ndarray, ps: np.ndarray, lm: np.ndarray, own: np.ndarray) -> dict[str, Any]:
+        kk = kkt(gg, lm, ps)
+        mu = np.zeros(m_con)
+        np.add.at(mu, own, kk["mu"])
+        kk["mu_constraints"] = mu
+        return kk
+
+    g, lmat = np.zeros(n), np.zeros((0, n))
+    for nit in range(1, int(opts["maxiter"]) + 1):
+        g, lmat = gradients(x)
+        violation = vmax(psi)
+        infeasible = violation > ctol
         accepted = False
-        x_scale = 1.0 + float(np.sqrt(x @ (w * x)))
-        if slope > 1e-300 and f0 != 0.0:
-            eta = r_eff * abs(f0) / slope
-        else:  # zero cost (or no descent): a fixed fraction of the step cap
-            eta = r_eff * opts["max_step"] / max(norm_db1, 1e-300)
-        full = -eta * db1 + db2
-        full_norm = float(np.sqrt(full @ (w * full)))
-        if full_norm > opts["max_step"]:
-            full *= opts["max_step"] / full_norm
-            full_norm = float(opts["max_step"])
-        alpha = 1.0
-        while alpha * full_norm > opts["xtol"] * x_scale:
-            x_new = x + alpha * full
-            f_new, psi_new = evaluate(x_new)
-            v_new = float(max(psi_new.max(initial=0.0), 0.0))
-            # safeguard: accept a step that does not worsen feasibility (beyond ctol) and does not raise the
-            # cost of a feasible design, or one that halves the violation; otherwise halve it and retry
-            infeasible = violation > opts["ctol"]
-            if (v_new <= max(violation, opts["ctol"]) and (f_new <= f0 + 1e-12 * abs(f0) or infeasible)) or (
-                infeasible and v_new <= 0.5 * violation
-            ):
-                accepted = True
+        for attempt in range(max_cuts + 1):
+            psi_a, lmat_a, owner = augmented(x, psi, lmat)
+            k = measures(g, psi_a, lmat_a, owner)
+            db1, binding = k["db1"], k["binding"]
+            if attempt == 0:
+                history.append(
+                    {
+                        "nit": nit,
+                        "x": x.copy(),
+                        "fun": f0,
+                        "max_violation": violation,
+                        "projected_gradient_norm": k["pg"],
+                        "complementarity": k["comp"],
+                        "reduction": r_eff,
+                        "active": sorted({int(owner[i]) for i in binding}),
+                        "cuts": len(cuts),
+                    }
+                )
+            if k["ok"] and not infeasible:
                 break
-            alpha *= 0.5
-        if not accepted:
-            status = 0 if violation <= opts["ctol"] else 2
-            message = (
-                "Converged: no acceptable step longer than xtol reduces the cost further."
-                if status == 0
-                else "Stopped: constraint violated and no acceptable step found."
-            )
+            db2 = _correction(psi_a[binding], lmat_a[binding], w_inv)
+            norm_db1 = k["pg"]
+            slope = float(g @ db1)  # = ||db1||_W^2 >= 0
+            # -- trial step length eta along -db1 ----------------------------------------------------------
+            if norm_db1 <= 0.0:
+                eta = 0.0
+            elif seed_rule:
+                eta = (
+                    r_eff * abs(f0) / slope
+                    if f0 != 0.0 and slope > 1e-300
+                    else r_eff * max_step / norm_db1  # eq. (12) undefined at zero cost
+                )
+            else:
+                eta = max_step / norm_db1 if alpha_prev is None else 4.0 * alpha_prev
+                if s_prev is not None and g_prev is not None:
+                    sy = float(s_prev @ (g - g_prev))
+                    if sy > 0.0:
+                        eta = float(s_prev @ (w * s_prev)) / sy
+            eta = min(eta, max_step / norm_db1) if norm_db1 > 0.0 else 0.0
+            # ratio test: stop where a linearized inactive constraint would be crossed
+            if eta > 0.0 and psi_a.size:
+                rate = lmat_a @ (-db1)
+                base = psi_a + lmat_a @ db2
+                block = (rate > 1e-14 * (1.0 + np.abs(psi_a))) & (psi_a < 0.0)
+                block[binding] = False
+                if block.any():
+                    eta = min(eta, float(np.min(np.maximum(-base[block], 0.0) / rate[block])))
+            full = -eta * db1 + db2
+            full_norm = wnorm(full)
+            scale = 1.0
+            if full_norm > max_step:
+                scale = max_step / full_norm
+                full *= scale
+                full_norm = max_step
+            x_scale = 1.0 + wnorm(x)
+            t = 1.0
+            candidate: tuple[np.ndarray, np.ndarray] | None = None
+            while full_norm > 0.0 and (t == 1.0 or t * full_norm > opts["xtol"] * x_scale):
+                x_new = np.clip(x + t * full, lb, ub)
+                f_new, psi_new = evaluate(x_new)
+                if vmax(psi_new) > ctol:  # the linearization missed: a candidate for a cut
+                    candidate = (x_new, psi_new)
+                for _ in range(int(opts["max_corrections"])):  # chord corrections of violated constraints
+                    viol_idx = np.nonzero(psi_new > 0.0)[0]
+                    if not viol_idx.size or vmax(psi_new) <= ctol:
+                        break
+                    keep = np.union1d(viol_idx, [i for i in binding if i < m_con]).astype(int)
+                    x_c = np.clip(x_new + _correction(psi_new[keep], lmat[keep], w_inv), lb, ub)
+                    f_c, psi_c = evaluate(x_c)
+                    if vmax(psi_c) >= vmax(psi_new):
+                        break
+                    x_new, f_new, psi_new = x_c, f_c, psi_c
+                v_new = vmax(psi_new)
+                if infeasible:
+                    ok = v_new <= max(ctol, (1.0 - 0.5 * t) * violation)
+                else:
+                    decrease = opts["armijo"] * t * scale * eta * slope
+                    allowance = max(0.0, t * scale * float(g @ db2))  # the predicted cost of the correction
+                    rounding = 8.0 * _EPS * (1.0 + abs(f0))
+                    ok = v_new <= ctol and f_new <= f0 - decrease + allowance + rounding
+                if ok:
+                    accepted = True
+                    break
+                t *= 0.5
+            if accepted or candidate is None or len(cuts) >= max_cuts:
+                break
+            # the linearization misses a constraint along the step (a kink, e.g. a min over branches, or
+            # strong curvature): add the violated constraint's linearization at the nearest violating trial
+            x_t, psi_t = candidate
+            j = int(np.argmax(psi_t))
+            b = int(block_of[j])
+            rows_t = np.asarray(cons[b][1](x_t), dtype=float)
+            cuts.append((j, x_t.copy(), float(psi_t[j]), rows_t[j - first_row[b]].copy()))
+        if k.get("ok") and not infeasible and not accepted:
+            status, message = 0, "Converged: KKT conditions hold (projected gradient, complementarity, "
+            message += "feasibility within tolerance; multipliers >= 0)"
+            message += f", with {len(cuts)} linearization(s) from nearby points." if cuts else "."
             break
+        if not accepted:
+            if infeasible:
+                status = 4
+                message = f"Stopped: constraint violated by {violation:.3g} > ctol and no step reduces the violation."
+            else:
+                status = 2
+                message = (
+                    "Stopped: no acceptable step longer than xtol reduces the cost, but the KKT conditions "
+                    f"do not hold (projected-gradient norm {k['pg']:.3g}, complementarity {k['comp']:.3g}, "
+                    f"gtol {gtol:g})."
+                )
+                if seed_rule:
+                    message += (
+                        f" The seed's step rule asks for a cost reduction r |f| = {r_eff * abs(f0):.3g} per "
+                        "iteration, which presumes min f near 0; step_rule='armijo' does not."
+                    )
+            break
+        s_prev, g_prev = x_new - x, g
+        alpha_prev = t * scale * eta if eta > 0.0 else alpha_prev
         x, f0, psi = x_new, f_new, psi_new
-        r_eff = r_eff * alpha if alpha < 1.0 else min(r, 1.5 * r_eff)
+        if seed_rule:
+            r_eff = r_eff * t if t < 1.0 else min(r, 1.5 * r_eff)
         if callback is not None and callback(OptimizeResult(x=x.copy(), fun=f0, nit=nit, constr=-psi)):
             status, message = 3, "Stopped by the callback."
             break
+    if status in (1, 3):  # the KKT measures of the returned design
+        g, lmat = gradients(x)
+        psi_a, lmat_a, owner = augmented(x, psi, lmat)
+        k = measures(g, psi_a, lmat_a, owner)
+        if status == 1 and k["ok"]:
+            status, message = 0, "Converged: KKT conditions hold at the last iterate."
+    viol = vmax(psi)
     return OptimizeResult(
         x=x,
         fun=f0,
@@ -283,6 +507,11 @@ def gradient_projection(
         status=status,
         message=message,
         constr=-psi,
-        maxcv=float(max(psi.max(initial=0.0), 0.0)),
+        maxcv=viol,
+        multipliers=k.get("mu_constraints", np.zeros(psi.size)),
+        active=np.nonzero(psi >= -ctol)[0],
+        projected_gradient_norm=float(k.get("pg", math.nan)),
+        complementarity=float(k.get("comp", math.nan)),
+        kkt_residual=float(max(k.get("pg", math.nan), k.get("comp", math.nan), viol)),
         history=history,
     )
