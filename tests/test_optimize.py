@@ -120,9 +120,8 @@ def test_usable_as_a_scipy_minimize_method() -> None:
     np.testing.assert_allclose(res.x, [1.5, 0.0], atol=1e-8)
     np.testing.assert_allclose(res.x, ref.x, atol=1e-5)
     # KKT at (1.5, 0): grad f = (-3, 2) = lam_c (-1, -1) + lam_y (0, 1) gives lam_c = 3, lam_y = 5
-    mu = dict(
-        zip(["c", "y_lo", "x_lo", "x_hi", "y_hi"], [res.multipliers[0], *res.multipliers[[2, 1, 3, 4]]])
-    )
+    names = ["c", "y_lo", "x_lo", "x_hi", "y_hi"]  # constraint, then lower bounds, then upper bounds
+    mu = dict(zip(names, [res.multipliers[0], *res.multipliers[[2, 1, 3, 4]]], strict=True))
     assert mu["c"] == pytest.approx(3.0, abs=1e-8) and mu["y_lo"] == pytest.approx(5.0, abs=1e-8)
     assert mu["x_lo"] == mu["x_hi"] == mu["y_hi"] == 0.0
     assert sorted(res.active.tolist()) == [0, 2]
@@ -165,27 +164,28 @@ def _exact_qp(q: np.ndarray, c: np.ndarray, g: np.ndarray, h: np.ndarray) -> tup
     return best
 
 
+def _solve_qp(qp: tuple[np.ndarray, ...], step_rule: str, maxiter: int) -> OptimizeResult:
+    q, c, g, h, x0 = qp
+    cons = [
+        {"type": "ineq", "fun": lambda x, j=j: h[j] - g[j] @ x, "jac": lambda x, j=j: -g[j]} for j in range(2)
+    ]
+    return minimize(
+        lambda x: 0.5 * x @ q @ x + c @ x,
+        x0,
+        jac=lambda x: q @ x + c,
+        method=gradient_projection,
+        bounds=[(0.0, 2.0)] * c.size,
+        constraints=cons,
+        tol=1e-9,
+        options={"maxiter": maxiter, "step_rule": step_rule},
+    )
+
+
 def _probe(step_rule: str, maxiter: int = 3000) -> list[tuple[OptimizeResult, np.ndarray, float]]:
+    """The seeded probe: 30 random QPs, each solved by gradient projection and by :func:`_exact_qp`."""
     rng = np.random.default_rng(0)
-    out = []
-    for _ in range(30):
-        q, c, g, h, x0 = _random_qp(rng)
-        cons = [
-            {"type": "ineq", "fun": lambda x, j=j: h[j] - g[j] @ x, "jac": lambda x, j=j: -g[j]}
-            for j in range(2)
-        ]
-        res = minimize(
-            lambda x: 0.5 * x @ q @ x + c @ x,
-            x0,
-            jac=lambda x: q @ x + c,
-            method=gradient_projection,
-            bounds=[(0.0, 2.0)] * c.size,
-            constraints=cons,
-            tol=1e-9,
-            options={"maxiter": maxiter, "step_rule": step_rule},
-        )
-        out.append((res, *_exact_qp(q, c, g, h)))
-    return out
+    qps = [_random_qp(rng) for _ in range(30)]
+    return [(_solve_qp(qp, step_rule, maxiter), *_exact_qp(*qp[:4])) for qp in qps]
 
 
 def test_random_convex_qps_agree_with_an_exact_active_set_solve() -> None:
