@@ -327,6 +327,7 @@ def gradient_projection(
     max_cuts = int(opts["max_cuts"])
     cuts: list[tuple[int, np.ndarray, float, np.ndarray]] = []  # (constraint, x_t, psi_t, gradient at x_t)
     r_eff = r
+    rho = 0.0  # penalty weight of the merit function (module docstring)
     alpha_prev: float | None = None
     s_prev: np.ndarray | None = None
     g_prev: np.ndarray | None = None
@@ -387,7 +388,9 @@ def gradient_projection(
                 )
             if k["ok"] and not infeasible:
                 break
-            db2 = _correction(psi_a[binding], lmat_a[binding], w_inv)
+            floor = 1e-3 * ctol  # violations and slacks below it are left alone (the merit ignores them)
+            psi_b = psi_a[binding]
+            db2 = _correction(np.where(np.abs(psi_b) <= floor, 0.0, psi_b), lmat_a[binding], w_inv)
             norm_db1 = k["pg"]
             slope = float(g @ db1)  # = ||db1||_W^2 >= 0
             # -- trial step length eta along -db1 ----------------------------------------------------------
@@ -422,6 +425,8 @@ def gradient_projection(
                 full *= scale
                 full_norm = max_step
             x_scale = 1.0 + wnorm(x)
+            rho = max(rho, 2.0 * float(k["mu_constraints"].max(initial=0.0)))
+            merit0 = f0 + rho * float(np.maximum(psi - floor, 0.0).sum())
             t = 1.0
             candidate: tuple[np.ndarray, np.ndarray] | None = None
             while full_norm > 0.0 and (t == 1.0 or t * full_norm > opts["xtol"] * x_scale):
@@ -443,10 +448,12 @@ def gradient_projection(
                 if infeasible:
                     ok = v_new <= max(ctol, (1.0 - 0.5 * t) * violation)
                 else:
+                    # Armijo on the exact-penalty merit f + rho sum(max(psi, 0)) (rho > multipliers), so
+                    # that neither the correction of a violation within ctol nor a step into it cycles
                     decrease = opts["armijo"] * t * scale * eta * slope
-                    allowance = max(0.0, t * scale * float(g @ db2))  # the predicted cost of the correction
                     rounding = 8.0 * _EPS * (1.0 + abs(f0))
-                    ok = v_new <= ctol and f_new <= f0 - decrease + allowance + rounding
+                    merit_new = f_new + rho * float(np.maximum(psi_new - floor, 0.0).sum())
+                    ok = v_new <= ctol and merit_new <= merit0 - decrease + rounding
                 if ok:
                     accepted = True
                     break
