@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import Bounds, OptimizeResult, nnls
+from scipy.optimize import Bounds, OptimizeResult
 
 __all__ = ["GRADIENT_PROJECTION_OPTIONS", "STEP_RULES", "gradient_projection"]
 
@@ -161,24 +161,109 @@ def _constraint_list(
     return out, lb, ub
 
 
+def _matvec(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``a @ v`` without BLAS: elementwise products and numpy's pairwise sums, so the bits do not depend
+    on the BLAS kernel or its thread count (``@`` calls BLAS, whose kernels round differently)."""
+    return (a * v[None, :]).sum(axis=1)
+
+
+def _dot(u: np.ndarray, v: np.ndarray) -> float:
+    return float((u * v).sum())
+
+
+def _solve_spd(gram: np.ndarray, rhs: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
+    """Solve ``gram z = rhs`` for a small symmetric positive semi-definite ``gram`` by Cholesky with
+    diagonal pivoting, in Python loops (deterministic bits). Directions whose pivot falls below ``rtol`` times
+    the largest diagonal (dependent rows) get ``z = 0``: a least-squares-type solution of a singular
+    system."""
+    k = rhs.size
+    if not k:
+        return np.zeros(0)
+    a = gram.astype(float).copy()
+    perm = list(range(k))
+    lo = np.zeros((k, k))
+    top = max(float(np.max(np.diag(a))), 0.0)
+    rank = 0
+    for j in range(k):
+        d = [a[i, i] - sum(lo[i, m] ** 2 for m in range(j)) for i in range(j, k)]
+        piv = j + int(np.argmax(d))
+        if d[piv - j] <= rtol * top or top <= 0.0:
+            break
+        if piv != j:  # swap rows/columns j and piv
+            a[[j, piv]] = a[[piv, j]]
+            a[:, [j, piv]] = a[:, [piv, j]]
+            lo[[j, piv]] = lo[[piv, j]]
+            perm[j], perm[piv] = perm[piv], perm[j]
+        ljj = math.sqrt(d[piv - j])
+        lo[j, j] = ljj
+        for i in range(j + 1, k):
+            lo[i, j] = (a[i, j] - sum(lo[i, m] * lo[j, m] for m in range(j))) / ljj
+        rank += 1
+    b = rhs[perm]
+    y = np.zeros(rank)
+    for i in range(rank):  # forward, then backward substitution on the leading rank x rank block
+        y[i] = (b[i] - sum(lo[i, m] * y[m] for m in range(i))) / lo[i, i]
+    z = np.zeros(rank)
+    for i in reversed(range(rank)):
+        z[i] = (y[i] - sum(lo[m, i] * z[m] for m in range(i + 1, rank))) / lo[i, i]
+    out = np.zeros(k)
+    out[[perm[i] for i in range(rank)]] = z
+    return out
+
+
+def _gram(a: np.ndarray) -> np.ndarray:
+    """``a^T a`` without BLAS."""
+    return (a[:, :, None] * a[:, None, :]).sum(axis=0)
+
+
+def _nnls(e: np.ndarray, f: np.ndarray, max_iter: int) -> np.ndarray:
+    """``argmin_{mu >= 0} ||e mu - f||`` by Lawson and Hanson's active-set method: add the constraint with
+    the largest multiplier gradient to the passive set, solve the unconstrained least squares on it, and
+    step back to drop every coefficient that would turn negative (the multiplier sign check)."""
+    k = e.shape[1]
+    mu = np.zeros(k)
+    passive = np.zeros(k, dtype=bool)
+    scale = float(np.abs(e).max(initial=0.0)) * (float(np.abs(f).max(initial=0.0)) + 1.0)
+    tol = 1e3 * _EPS * max(scale, 1e-300) * max(k, 1)
+    gram, ef = _gram(e), _matvec(e.T, f)
+    for _ in range(max_iter):
+        wgrad = ef - _matvec(gram, mu)
+        free = ~passive & (wgrad > tol)
+        if not free.any():
+            break
+        passive[int(np.argmax(np.where(free, wgrad, -np.inf)))] = True
+        while True:
+            idx = np.nonzero(passive)[0]
+            z = np.zeros(k)
+            z[idx] = _solve_spd(gram[np.ix_(idx, idx)], ef[idx])
+            neg = passive & (z <= 0.0)
+            if not neg.any():
+                mu = z
+                break
+            alpha = float(np.min(mu[neg] / (mu[neg] - z[neg])))
+            mu = mu + alpha * (z - mu)
+            passive &= mu > tol * 1e-3
+            mu[~passive] = 0.0
+    return mu
+
+
 def _projected_gradient(g: np.ndarray, la: np.ndarray, w_inv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(mu1, db1)``: ``mu1 = argmin_{mu >= 0} ||W^-1/2 (g + la mu)||`` and ``db1 = W^-1 (g + la mu1)``."""
     if not la.shape[1]:
         return np.zeros(0), w_inv * g
     s = np.sqrt(w_inv)
     scale = float(np.max(np.abs(s[:, None] * la))) or 1.0
-    mu = nnls(s[:, None] * la / scale, -s * g, maxiter=50 * (la.shape[1] + 1))[0] / scale
-    return mu, w_inv * (g + la @ mu)
+    mu = _nnls(s[:, None] * la / scale, -s * g, 50 * (la.shape[1] + 1)) / scale
+    return mu, w_inv * (g + _matvec(la, mu))
 
 
 def _correction(psi_c: np.ndarray, lc: np.ndarray, w_inv: np.ndarray) -> np.ndarray:
-    """The least W-norm step ``db2`` with ``psi_C + l_C^T db2 = 0`` (eq. 13; least squares if inconsistent)."""
+    """The least W-norm step ``db2`` with ``psi_C + l_C^T db2 = 0`` (eq. 13; dependent rows dropped)."""
     if not psi_c.size:
         return np.zeros(w_inv.size)
-    s = np.sqrt(w_inv)
-    # db2 = -W^-1/2 pinv(l_C^T W^-1/2) psi_C: the minimum-norm solution in the W-metric
-    z = np.linalg.lstsq(lc * s[None, :], -psi_c, rcond=1e-12)[0]
-    return s * z
+    a = lc * np.sqrt(w_inv)[None, :]  # l_C^T W^-1/2: db2 = -W^-1/2 a^T (a a^T)^-1 psi_C
+    u = _solve_spd(_gram(a.T), -psi_c)
+    return np.sqrt(w_inv) * _matvec(a.T, u)
 
 
 def gradient_projection(
@@ -293,7 +378,7 @@ def gradient_projection(
         return f0, psi
 
     def wnorm(v: np.ndarray) -> float:
-        return float(np.sqrt(v @ (w * v)))
+        return math.sqrt(_dot(v, w * v))
 
     def vmax(p: np.ndarray) -> float:
         return float(max(p.max(initial=0.0), 0.0))
@@ -347,7 +432,7 @@ def gradient_projection(
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Constraint values, gradients and owners: the constraints, then the cuts still epsilon-active."""
         # a cut is a linearization of one branch of its constraint, never more violated than the constraint
-        lin = [min(c[2] + float(c[3] @ (xx - c[1])), float(ps[c[0]])) for c in cuts]
+        lin = [min(c[2] + _dot(c[3], xx - c[1]), float(ps[c[0]])) for c in cuts]
         keep = [i for i, v in enumerate(lin) if v >= -opts["eps_active"]]
         cuts[:] = [cuts[i] for i in keep]
         vals = np.concatenate([ps, [lin[i] for i in keep]])
@@ -392,7 +477,7 @@ def gradient_projection(
             psi_b = psi_a[binding]
             db2 = _correction(np.where(np.abs(psi_b) <= floor, 0.0, psi_b), lmat_a[binding], w_inv)
             norm_db1 = k["pg"]
-            slope = float(g @ db1)  # = ||db1||_W^2 >= 0
+            slope = _dot(g, db1)  # = ||db1||_W^2 >= 0
             # -- trial step length eta along -db1 ----------------------------------------------------------
             if norm_db1 <= 0.0:
                 eta = 0.0
@@ -405,14 +490,14 @@ def gradient_projection(
             else:
                 eta = max_step / norm_db1 if alpha_prev is None else 4.0 * alpha_prev
                 if s_prev is not None and g_prev is not None:
-                    sy = float(s_prev @ (g - g_prev))
+                    sy = _dot(s_prev, g - g_prev)
                     if sy > 0.0:
-                        eta = float(s_prev @ (w * s_prev)) / sy
+                        eta = _dot(s_prev, w * s_prev) / sy
             eta = min(eta, max_step / norm_db1) if norm_db1 > 0.0 else 0.0
             # ratio test: stop where a linearized inactive constraint would be crossed
             if eta > 0.0 and psi_a.size:
-                rate = lmat_a @ (-db1)
-                base = psi_a + lmat_a @ db2
+                rate = _matvec(lmat_a, -db1)
+                base = psi_a + _matvec(lmat_a, db2)
                 block = (rate > 1e-14 * (1.0 + np.abs(psi_a))) & (psi_a < 0.0)
                 block[binding] = False
                 if block.any():
