@@ -622,6 +622,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ImportError("--tensorboard needs the tensorboard package: pip install tensorboard")
     except (ValueError, ImportError) as exc:
         parser.error(str(exc))
+    outputs = written_files(args.budget, args.out)
+    print(f"baselines.compare: writing into {args.out.resolve()} (--out DIR to change)", file=sys.stderr)
     report = run(
         args.budget,
         args.out,
@@ -634,7 +636,16 @@ def main(argv: list[str] | None = None) -> int:
         seeds=args.seeds,
     )
     print(report["markdown"])
+    print("wrote " + ", ".join(str(p.resolve()) for p in outputs))
     return 0
+
+
+def written_files(budget: str, out_dir: Path) -> list[Path]:
+    """The files a run of ``budget`` writes into ``out_dir`` (the trained policies with ``full``)."""
+    names = [out_dir / f"comparison_{budget}.{ext}" for ext in ("md", "json", "png")]
+    if budget == "full":
+        names += [out_dir / "policies" / f"{algo.lower()}_contextual.zip" for algo in RL_ALGOS]
+    return names
 
 
 if __name__ == "__main__":

@@ -607,7 +607,7 @@ class CounterweightProblem:
             diff = vals[0] - (vals[1] if central else q0)
             diff[1] = (diff[1] + 180.0) % 360.0 - 180.0
             dq[:, j] = diff / ((2.0 if central else 1.0) * (pts[0][j] - x[j] if not central else d))
-        return dm_dq @ dq
+        return (dm_dq[:, None] * dq).sum(axis=0)  # not ``@``: BLAS kernels round differently
 
     def chart_constraint(
         self,

@@ -58,3 +58,26 @@ def test_readme_commands_name_existing_subcommands_and_files() -> None:
         assert ns is not None
     for path in ("examples/paper.toml", "hyperparams/sac.yml"):
         assert (ROOT / path).exists()
+
+
+def test_readme_examples_write_outside_the_checkout() -> None:
+    """Following README leaves the checkout clean: every output of the example commands (``--out``,
+    ``--plot``, ``--csv``, ``-f`` and shell redirections) is an absolute path under ``/tmp/clearance-demo``,
+    which the block creates first."""
+    import shlex
+
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```bash\n(.*?)\n```", readme, flags=re.S)
+    examples = next(b for b in blocks if "clearance-env simulate" in b)
+    assert examples.splitlines()[0] == "mkdir -p /tmp/clearance-demo"
+    zoo = next(b for b in blocks if "rl_zoo3.train" in b)
+    outputs = []
+    for line in [*examples.splitlines(), *zoo.splitlines()]:
+        words = shlex.split(line, comments=True)
+        for k, word in enumerate(words[:-1]):
+            if word in ("--out", "--plot", "--csv", "-f", ">", ">>"):
+                outputs.append(words[k + 1])
+        outputs += [w.split(">", 1)[1] for w in words if w.startswith(">") and len(w) > 2]
+    assert len(outputs) >= 7
+    for path in outputs:
+        assert path.startswith("/tmp/clearance-demo/"), path
