@@ -656,7 +656,8 @@ class CounterweightProblem:
             ``"slsqp"``: :func:`scipy.optimize.minimize` with SLSQP, default options ``maxiter=200,
             ftol=1e-12``; ``"gradient-projection"``: the seed's method
             (:func:`clearance_env.optimize.gradient_projection`) with the weights ``W = diag(1 / width^2)``
-            of the design box (each variable measured in its own range), ``maxiter=300, ctol=1e-4``. Both
+            of the design box (each variable measured in its own range), ``maxiter=300, ctol=1e-4`` and its
+            default Armijo step rule (``options={"step_rule": "seed"}``: the seed's eq. 12). Both
             take J's analytic gradient (:meth:`objective_gradient`) and the box (:meth:`scipy_bounds`).
         options : dict, optional
             Options of the optimizer, replacing the defaults above.

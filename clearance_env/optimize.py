@@ -17,35 +17,47 @@ gradients (one column per constraint)::
     db  = t (-eta db1 + db2)                                                                (11)
 
 The multipliers ``mu1`` solve the seed's ``B mu1 = -l^T W^-1 grad psi0`` (eq. 13) on the constraints that
-bind, with the sign condition ``mu1 >= 0``: a non-negative least-squares problem (Lawson-Hanson, an
-active-set method that drops the constraint with the most negative multiplier and re-solves until every
-multiplier is non-negative; :func:`scipy.optimize.nnls`). So ``-db1`` is the steepest feasible descent
-direction of the linearized active constraints (``l_A^T db1 >= 0``), also at a degenerate corner where more
-constraints than variables meet or their gradients are dependent. ``db2`` moves the binding and violated
-constraints onto ``psi = 0`` (to first order). With no active constraint the iteration is a steepest-descent
-step (the seed's "unconstrained optimization step", Step 3).
+bind, with the sign condition ``mu1 >= 0``: a non-negative least-squares problem, solved by Lawson and
+Hanson's active-set method (add the constraint with the largest multiplier gradient, solve the least squares
+on the chosen set, step back to drop every constraint whose multiplier would turn negative). So ``-db1`` is
+the steepest feasible descent direction of the linearized active constraints (``l_A^T db1 >= 0``), also at a
+degenerate corner where more constraints than variables meet or their gradients are dependent. ``db2`` moves
+the binding and violated constraints onto ``psi = 0`` (to first order; slacks and violations below
+``1e-3 ctol`` are left alone). With no active constraint the iteration is a steepest-descent step (the
+seed's "unconstrained optimization step", Step 3).
 
 Step length ``eta`` (option ``step_rule``):
 
 * ``"armijo"`` (default, for any smooth cost): the first trial is the Barzilai-Borwein step of the last
-  iteration (``s^T W s / s^T y``, the first iteration ``max_step / ||db1||_W``), then backtracking
-  (``t`` halved) until the actual decrease satisfies Armijo's condition
-  ``psi0(b + db) <= psi0(b) - c1 t eta ||db1||_W^2`` (``c1`` = option ``armijo``; a term
-  ``max(0, grad psi0 . t db2)`` is allowed for the correction of violated constraints, and a decrease
-  below the cost's rounding, ``8 eps_mach (1 + |psi0|)``, counts as none required).
+  iteration (``s^T W s / s^T y``; the first iteration ``max_step / ||db1||_W``), then backtracking (``t``
+  halved) until Armijo's condition holds on the actual decrease of the exact-penalty merit
+  ``phi = psi0 + rho sum max(psi_i, 0)`` (``rho`` twice the largest multiplier so far):
+  ``phi(b + db) <= phi(b) - c1 t eta ||db1||_W^2`` (``c1`` = option ``armijo``; a change below the cost's
+  rounding, ``8 eps_mach (1 + |psi0|)``, counts as none). The merit makes neither a step into the violation
+  that ``ctol`` allows nor its correction pay, so the iterates do not cycle in that band.
 * ``"seed"``: eq. (12), ``eta = r |psi0| / (grad psi0 . db1)``, the step that reduces the cost by the
   fraction ``r`` (option ``reduction``) per iteration to first order. This presumes a cost whose minimum is
-  near zero, as the seed's ``Y0 = m (a^2 + b^2) >= 0`` (eq. 4): for a minimum far from zero (or below it)
-  the rule keeps asking for a reduction ``r |psi0|`` that does not exist at the optimum, and at
-  ``psi0 -> 0`` it asks for none. Haug and Arora adjust ``r`` by hand; here a trial that fails the same
-  acceptance test is halved, ``r`` keeps the reduction that worked and recovers by 1.5 after a full step.
-  At ``psi0 = 0`` the step is ``r max_step``.
+  near zero, as the seed's ``Y0 = m (a^2 + b^2) >= 0`` (eq. 4): for a minimum far from zero the rule keeps
+  asking for a reduction ``r |psi0|`` that does not exist near the optimum, and as ``psi0`` crosses 0 it
+  asks for none and stalls (status 2, the message says why). Haug and Arora adjust ``r`` by hand; here a
+  trial that fails the same acceptance test is halved, ``r`` keeps the reduction that worked and recovers
+  by 1.5 after a full step. At ``psi0 = 0`` the step is ``r max_step``.
 
 Both rules cap ``||db||_W`` at ``max_step`` and stop the step where a linearized inactive constraint
 (a bound, a linear constraint exactly) would be crossed (ratio test), so that a corner is reached
 exactly. After a trial step the violated constraints are corrected again (up to ``max_corrections``
 chord steps with the iteration's gradients, for curved constraints). Infeasible iterates accept a trial
 that reduces the largest violation by ``t / 2`` of it, whatever the cost.
+
+Kinks (a constraint that is a minimum over branches, as the chart margin over the flypasts): when every
+trial fails and one violated a constraint by more than ``ctol`` before its correction, the linearization
+missed a branch; that constraint's gradient at the trial point joins the active set as a cut (a linear
+constraint through the trial point, never more violated than the constraint itself; at most ``max_cuts``,
+kept while epsilon-active), and the step is recomputed. The KKT conditions are then those of the
+constraints and their cuts (the multipliers of a constraint's cuts are added to its own).
+
+The small linear algebra (Gram matrices, pivoted Cholesky, NNLS) uses elementwise products and numpy's
+pairwise sums, not BLAS, so the iterates do not depend on the BLAS kernel or its thread count.
 
 Convergence (first-order KKT conditions, to ``gtol``/``ctol``) at the current design:
 

@@ -1,5 +1,6 @@
-"""What docs/baselines.md says is reproducible across machines: the chart methods' designs under two BLAS
-kernels and thread counts (environment set for the child processes only)."""
+"""What docs/baselines.md says is reproducible across machines: the chart methods' designs and the rigid
+and flexible simulations under two BLAS kernels and thread counts (environment set for the child processes
+only)."""
 
 from __future__ import annotations
 
@@ -29,6 +30,12 @@ for name, objective, margin, kind in cases:
         r = method(p, X0, margin=margin, kind=kind)
         out[f"{name} {method.__name__}"] = {"x": [v.hex() for v in r.x], "fun": float(r.fun).hex(),
                                           "nfev_chart": int(r.nfev_chart)}
+from clearance_env.flexible import simulate_flexible
+from clearance_env.rigid import simulate_rigid
+sc = preset("paper").with_design(0.1605, -0.1177, -0.0542)
+for name, simulate in (("rigid", simulate_rigid), ("flexible", simulate_flexible)):
+    st = simulate(sc).statistics
+    out[name] = [float(st.min_contact_force).hex(), float(st.max_contact_force).hex(), st.loss_events_per_rev]
 json.dump(out, sys.stdout)
 """
 
@@ -56,8 +63,13 @@ def test_chart_designs_across_blas_kernels_and_threads() -> None:
     differ (measured 205-212 at M = 1.0), so they are not compared."""
     a, b = _run("Sandybridge", 2), _run("Haswell", 1)
     assert a.keys() == b.keys()
+    assert a["rigid"] == b["rigid"]  # compiled, no BLAS: the same bits
+    # flexible links: LAPACK solves inside the compiled integrator (measured 1e-13 relative)
+    fa, fb = (np.array([float.fromhex(v) for v in r["flexible"][:2]]) for r in (a, b))
+    np.testing.assert_allclose(fa, fb, rtol=1e-9)
+    assert a["flexible"][2] == b["flexible"][2]
     widths = np.array([0.3, 0.4, 0.2])
-    for key in a:
+    for key in (k for k in a if "chart_" in k):
         if "gradient_projection" in key:
             assert a[key] == b[key], key
         else:
