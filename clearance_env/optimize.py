@@ -114,7 +114,8 @@ GRADIENT_PROJECTION_OPTIONS: dict[str, Any] = {
 ``max_step`` cap of ``||db||_W``; ``gtol`` on the projected-gradient norm ``||db1||_W`` and the
 complementarity; ``ctol`` on constraint violation; ``maxiter``; ``xtol``: the line search gives up when the
 trial step is shorter than ``xtol (1 + ||x||_W)``; ``armijo`` c1 of Armijo's condition; ``max_corrections``
-chord corrections of violated constraints after a trial step. ``minimize(tol=...)`` sets ``gtol`` and
+chord corrections of violated constraints after a trial step; ``max_cuts`` linearizations of missed
+branches (module docstring, kinks). ``minimize(tol=...)`` sets ``gtol`` and
 ``ctol`` unless they are given."""
 
 _EPS = np.finfo(float).eps
@@ -355,7 +356,7 @@ def gradient_projection(
         raise ValueError(f"max_step = {opts['max_step']!r} must be > 0")
     if not 0.0 <= opts["armijo"] < 0.5:
         raise ValueError(f"armijo = {opts['armijo']!r} must lie in [0, 0.5)")
-    for key in ("maxiter", "max_corrections"):
+    for key in ("maxiter", "max_corrections", "max_cuts"):
         v = opts[key]
         if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
             raise ValueError(f"{key} = {v!r} must be an integer >= 0")
