@@ -610,7 +610,7 @@ class CounterweightProblem:
             diff = vals[0] - (vals[1] if central else q0)
             diff[1] = (diff[1] + 180.0) % 360.0 - 180.0
             dq[:, j] = diff / ((2.0 if central else 1.0) * (pts[0][j] - x[j] if not central else d))
-        return dm_dq @ dq
+        return (dm_dq[:, None] * dq).sum(axis=0)  # not ``@``: BLAS kernels round differently
 
     def chart_constraint(
         self,
@@ -659,7 +659,8 @@ class CounterweightProblem:
             ``"slsqp"``: :func:`scipy.optimize.minimize` with SLSQP, default options ``maxiter=200,
             ftol=1e-12``; ``"gradient-projection"``: the seed's method
             (:func:`clearance_env.optimize.gradient_projection`) with the weights ``W = diag(1 / width^2)``
-            of the design box (each variable measured in its own range), ``maxiter=300, ctol=1e-4``. Both
+            of the design box (each variable measured in its own range), ``maxiter=300, ctol=1e-4`` and its
+            default Armijo step rule (``options={"step_rule": "seed"}``: the seed's eq. 12). Both
             take J's analytic gradient (:meth:`objective_gradient`) and the box (:meth:`scipy_bounds`).
         options : dict, optional
             Options of the optimizer, replacing the defaults above.
