@@ -18,6 +18,8 @@ class Case:
     repeat: int = 20
     unit: str = "ms"
     per: str = "call"
+    baseline: str | None = None
+    """Name of another case of the same run: the table adds this case's median over that one's (a ratio)."""
 
 
 @dataclass(frozen=True)
@@ -59,4 +61,16 @@ def format_rows(timings: list[Timing]) -> str:
             f"{t.case.name:58s} {t.median * s:9.3f} {t.case.unit:2s} {t.best * s:9.3f} {t.case.unit:2s} "
             f"{floor:>12s} {t.n:5d}  {verdict}"
         )
+    lines += ratio_lines(timings)
     return "\n".join(lines)
+
+
+def ratio_lines(timings: list[Timing]) -> list[str]:
+    """``ratio <case> / <baseline> = x`` for every case with a measured ``baseline`` (ratio of medians)."""
+    by_name = {t.case.name: t for t in timings}
+    out = []
+    for t in timings:
+        base = by_name.get(t.case.baseline) if t.case.baseline else None
+        if base is not None:
+            out.append(f"ratio of medians: {t.case.name} / {base.case.name} = {t.median / base.median:.3g}")
+    return ([""] if out else []) + out

@@ -200,9 +200,8 @@ def trace_of_package(run: PackageRun, omega: float, t_start: float) -> Trace:
 
 def trace_of_exudyn(run: ExudynRun, omega: float, t_start: float) -> Trace:
     s, st = run.settings, run.statistics
-    crank = "rigid crank" if s.crank_elements == 0 else f"{s.crank_elements} crank el."
     return Trace(
-        f"Exudyn, {s.elements} coupler + {crank}, h = {s.step:.3g} s",
+        trace_of_label(s),
         run.t,
         run.normal_force,
         omega,
@@ -256,6 +255,11 @@ def check_point(
                 FlexibleOptions(rtol=3e-6),
             ),
             ("clearance-env, no rotary inertia", FlexibleLinks(rotary_inertia=False), None),
+            (
+                "clearance-env, no geometric stiffening",
+                FlexibleLinks(geometric_stiffening=False),
+                None,
+            ),
         ]
     package = []
     for label, links, options in variants:
@@ -276,6 +280,94 @@ def _summary(tr: Trace) -> str:
         f"{tr.label}: {tr.wall_time_s:.1f} s, losses/rev {tr.losses_per_rev:.2f} {list(tr.losses_each_rev)}, "
         f"F {tr.min_force:.2f}..{tr.max_force:.2f} N, min at {tr.min_force_angle_deg:.1f} deg"
     )
+
+
+@dataclass
+class SpeedScan:
+    """One point's design, clearance and stiffness over a range of crank speeds, both codes."""
+
+    point: CheckPoint
+    package: list[Trace]
+    """clearance-env default runs at ``package_speeds``."""
+    package_speeds: list[float]
+    exudyn: list[Trace]
+    """Exudyn runs (default settings) at ``exudyn_speeds``."""
+    exudyn_speeds: list[float]
+
+
+def scan_speeds(
+    point: CheckPoint,
+    package_speeds: Sequence[float],
+    exudyn_speeds: Sequence[float],
+    revolutions: float,
+    transient: float,
+    settings: FlexSettings,
+    known: PointResult | None = None,
+    log: Callable[[str], None] = print,
+) -> SpeedScan:
+    """clearance-env and Exudyn at ``point`` with the crank speed varied; ``known`` supplies the point's own."""
+    pk, ex = [], []
+    for w in package_speeds:
+        sc = replace(point, omega=w).scenario()
+        t_start = transient * 2.0 * math.pi / w
+        run = run_package(sc, FlexibleLinks(), revolutions, transient, 3600, "clearance-env, defaults")
+        pk.append(trace_of_package(run, w, t_start))
+    for w in exudyn_speeds:
+        if known is not None and w == known.point.omega and known.exudyn[0].label == trace_of_label(settings):
+            ex.append(known.exudyn[0])
+            continue
+        pt = replace(point, omega=w)
+        sc = pt.scenario()
+        beta, _ = package_damping(sc, STEEL_E, DAMPING_RATIO)
+        run = run_exudyn(sc, settings, revolutions, transient * 2.0 * math.pi / w, beta)
+        ex.append(trace_of_exudyn(run, w, transient * 2.0 * math.pi / w))
+        log(f"  scan {pt.label}: {_summary(ex[-1])}")
+    return SpeedScan(point, pk, list(package_speeds), ex, list(exudyn_speeds))
+
+
+def trace_of_label(settings: FlexSettings) -> str:
+    """The label :func:`trace_of_exudyn` gives a run with these settings."""
+    crank = "rigid crank" if settings.crank_elements == 0 else f"{settings.crank_elements} crank el."
+    return f"Exudyn, {settings.elements} coupler + {crank}, h = {settings.step:.3g} s"
+
+
+def scan_table(scan: SpeedScan) -> str:
+    header = [
+        "omega [rad/s]",
+        "clearance-env min F [N]",
+        "losses / rev",
+        "min-F angle [deg]",
+        "Exudyn min F [N]",
+        "losses / rev",
+        "free-flight fraction",
+        "min-F angle [deg]",
+    ]
+    pk = dict(zip(scan.package_speeds, scan.package, strict=True))
+    ex = dict(zip(scan.exudyn_speeds, scan.exudyn, strict=True))
+    rows = []
+    for w in sorted(set(pk) | set(ex)):
+        a, b = pk.get(w), ex.get(w)
+        rows.append(
+            [
+                f"{w:g}",
+                *(
+                    ["-"] * 3
+                    if a is None
+                    else [f"{a.min_force:.2f}", f"{a.losses_per_rev:.2f}", f"{a.min_force_angle_deg:.1f}"]
+                ),
+                *(
+                    ["-"] * 4
+                    if b is None
+                    else [
+                        f"{b.min_force:.2f}",
+                        f"{b.losses_per_rev:.2f}",
+                        f"{b.free_flight_fraction:.5f}",
+                        f"{b.min_force_angle_deg:.1f}",
+                    ]
+                ),
+            ]
+        )
+    return markdown_table(header, rows)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -357,39 +449,90 @@ def verdict_lines(results: Sequence[PointResult]) -> list[str]:
     return out
 
 
-def plot(results: Sequence[PointResult], path: Path) -> None:
-    """|F| over the last steady revolution (top) and around clearance-env's minimum (bottom), each point."""
+def plot(results: Sequence[PointResult], scan: SpeedScan | None, path: Path) -> None:
+    """|F| over the last steady revolution (top) and around clearance-env's minimum (middle), each point;
+    the speed scan's minimum force and Exudyn's free-flight fraction (bottom)."""
     plt = pyplot()
     n = len(results)
-    fig, axes = plt.subplots(2, n, figsize=(4.6 * n, 7.5), squeeze=False)
+    rows = 3 if scan is not None else 2
+    fig = plt.figure(figsize=(max(4.6 * n, 10.0), 3.7 * rows))
+    grid = fig.add_gridspec(rows, n)
+    axes = [[fig.add_subplot(grid[row, col]) for col in range(n)] for row in range(2)]
     for col, r in enumerate(results):
         omega = r.scenario.omega
         period = 2.0 * math.pi / omega
         ref = r.package[0]
         t_last = ref.t[-1] - period
+        turns = 2.0 * math.pi * round(omega * t_last / (2.0 * math.pi))
         centre = ref.min_force_angle_deg
         styles = [("C0", "-", 2.6, 0.5, ref), ("k", "-", 0.8, 1.0, r.exudyn[0])]
-        if len(r.exudyn) > 1:
-            styles += [("C3", "--", 0.8, 1.0, tr) for tr in r.exudyn[1:2]]
+        styles += [("C3", "--", 0.8, 1.0, tr) for tr in r.exudyn[1:2]]
         for color, ls, lw, alpha, tr in styles:
             m = tr.t >= t_last - 1e-12
-            ang = np.degrees(tr.omega * tr.t[m] - 2.0 * math.pi * round(tr.omega * t_last / (2 * math.pi)))
+            ang = np.degrees(tr.omega * tr.t[m] - turns)
             for row in (0, 1):
-                axes[row, col].plot(
+                axes[row][col].plot(
                     ang, tr.normal_force[m], color=color, ls=ls, lw=lw, alpha=alpha, label=tr.label
                 )
-        axes[0, col].set_title(r.point.label, fontsize=9)
-        axes[0, col].set_xlim(0, 360)
-        axes[0, col].set_xticks(range(0, 361, 60))
-        axes[1, col].set_xlim(centre - 15.0, centre + 15.0)
+        axes[0][col].set_title(r.point.label, fontsize=9)
+        axes[0][col].set_xlim(0, 360)
+        axes[0][col].set_xticks(range(0, 361, 60))
+        axes[1][col].set_xlim(centre - 15.0, centre + 15.0)
         top = max(50.0, 4.0 * max(ref.min_force, r.exudyn[0].min_force))
-        axes[1, col].set_ylim(-0.05 * top, top)
-        axes[1, col].set_xlabel("crank angle [deg], last steady revolution")
+        axes[1][col].set_ylim(-0.05 * top, top)
+        axes[1][col].set_xlabel("crank angle [deg], last steady revolution")
         for row in (0, 1):
-            axes[row, col].grid(alpha=0.3)
-        axes[0, col].legend(fontsize=6, loc="upper left")
-    axes[0, 0].set_ylabel("|F| at A [N]")
-    axes[1, 0].set_ylabel("|F| at A [N], around clearance-env's minimum")
+            axes[row][col].grid(alpha=0.3)
+        axes[0][col].legend(fontsize=6, loc="upper left")
+    axes[0][0].set_ylabel("|F| at A [N]")
+    axes[1][0].set_ylabel("|F| at A [N], near clearance-env's minimum")
+    if scan is not None:
+        ax = fig.add_subplot(grid[2, :])
+        ax.plot(
+            scan.package_speeds,
+            [tr.min_force for tr in scan.package],
+            "o-",
+            color="C0",
+            ms=3,
+            label="clearance-env: min F over the steady revolutions",
+        )
+        ax.plot(
+            scan.exudyn_speeds,
+            [tr.min_force for tr in scan.exudyn],
+            "s-",
+            color="k",
+            ms=4,
+            label="Exudyn: min F",
+        )
+        ax.set_xlabel("crank speed omega [rad/s]")
+        ax.set_ylabel("min |F| at A [N]")
+        ax.grid(alpha=0.3)
+        twin = ax.twinx()
+        twin.plot(
+            scan.exudyn_speeds,
+            [tr.free_flight_fraction for tr in scan.exudyn],
+            "^:",
+            color="C3",
+            ms=4,
+            label="Exudyn: free-flight fraction (right)",
+        )
+        twin.plot(
+            scan.package_speeds,
+            [tr.free_flight_fraction for tr in scan.package],
+            "v:",
+            color="C2",
+            ms=3,
+            label="clearance-env: free-flight fraction (right)",
+        )
+        twin.set_ylabel("free-flight fraction [-]")
+        handles = ax.get_legend_handles_labels()
+        more = twin.get_legend_handles_labels()
+        ax.legend(handles[0] + more[0], handles[1] + more[1], fontsize=7, loc="upper right")
+        ax.set_title(
+            f"speed scan: {scan.point.design_name}, {1e6 * scan.point.clearance:g} um, "
+            f"k = {scan.point.stiffness:.0e} N/m",
+            fontsize=9,
+        )
     fig.suptitle(
         "Counterweighted designs at their worst points: clearance-env flexible model against Exudyn ANCF"
     )
@@ -412,6 +555,18 @@ def _index_list(text: str) -> list[int]:
     return values
 
 
+def _speed_list(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected crank speeds [rad/s] separated by commas, got {text!r}"
+        ) from None
+    if any(not (math.isfinite(v) and v > 0.0) for v in values):
+        raise argparse.ArgumentTypeError(f"crank speeds must be positive and finite, got {text!r}")
+    return values
+
+
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog=f"python -m {MODULE}",
@@ -430,6 +585,24 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--step", type=float, default=2e-6, help="Exudyn step [s] (default 2e-6)")
     p.add_argument("--elements", type=int, default=8, help="ANCF coupler elements (default 8)")
     p.add_argument("--crank-elements", type=int, default=4, help="ANCF crank elements (default 4)")
+    p.add_argument(
+        "--scan-point",
+        type=int,
+        default=1,
+        help="point whose crank speed is scanned in both codes (0: no scan; default 1)",
+    )
+    p.add_argument(
+        "--scan-exudyn",
+        type=_speed_list,
+        default=[93.0, 94.0, 94.5, 95.0, 95.5, 96.0, 97.0],
+        help="crank speeds of the scan's Exudyn runs [rad/s] (default 93,94,94.5,95,95.5,96,97)",
+    )
+    p.add_argument(
+        "--scan-package",
+        type=_speed_list,
+        default=[float(w) for w in np.arange(91.0, 99.01, 0.25)],
+        help="crank speeds of the scan's clearance-env runs [rad/s] (default 91 to 99 by 0.25)",
+    )
     p.add_argument("--out-dir", type=Path, default=ROOT / "results")
     p.add_argument("--name", default="exudyn_counterweight_comparison", help="file stem of the .md and .png")
     p.add_argument("--no-write", action="store_true", help="print only, write no files")
@@ -441,6 +614,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         )
     if not 0.0 < args.step <= 1e-4:
         p.error(f"--step {args.step:g} must lie in (0, 1e-4] s")
+    if not 0 <= args.scan_point <= len(POINTS):
+        p.error(f"--scan-point {args.scan_point} must lie in 0-{len(POINTS)}")
     if args.elements < 1 or args.crank_elements < 1:
         p.error(f"--elements {args.elements} and --crank-elements {args.crank_elements} must be >= 1")
     return args
@@ -461,6 +636,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for i in args.points:
         settings = [base, *finer] if i in args.convergence else [base]
         results.append(check_point(POINTS[i - 1], args.revolutions, args.transient, settings))
+    scan = None
+    if args.scan_point:
+        point = POINTS[args.scan_point - 1]
+        known = next((r for r in results if r.point == point), None)
+        scan = scan_speeds(
+            point, args.scan_package, args.scan_exudyn, args.revolutions, args.transient, base, known
+        )
 
     command = command_line(MODULE, argv)
     first = results[0].scenario
@@ -496,11 +678,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         agreement_table(results),
     ]
+    if scan is not None:
+        parts += [
+            "",
+            f"## Speed scan: {scan.point.design_name}, {1e6 * scan.point.clearance:g} um, "
+            f"k = {scan.point.stiffness:.0e} N/m",
+            "",
+            "Default settings of both codes (as the first row of each code above), the crank speed varied:",
+            "",
+            scan_table(scan),
+        ]
     text = "\n".join(parts) + "\n"
     print()
     print(text)
     if not args.no_write:
-        write_report(text, args.out_dir, args.name, "force traces", lambda path: plot(results, path))
+        write_report(text, args.out_dir, args.name, "force traces", lambda path: plot(results, scan, path))
     return 0
 
 
