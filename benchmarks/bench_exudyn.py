@@ -6,8 +6,8 @@ e = 50 um, k = 1e8 N/m, 4 revolutions from the centred start):
 * rigid clearance: :func:`validation.exudyn_rigid.run_exudyn` (rigid bodies, Kelvin-Voigt connector,
   generalized-alpha, fixed step ``RIGID_STEP``) against :func:`clearance_env.rigid.simulate_rigid` (defaults);
 * flexible links + clearance: :func:`validation.exudyn_flexible.run_exudyn` (ANCF coupler, 8 elements, and
-  ANCF crank, 4 elements; fixed step ``FLEXIBLE_STEP``) against :func:`clearance_env.flexible.simulate_flexible`
-  (defaults: both links flexible, 2 + 4 quintic elements).
+  ANCF crank, 4 elements; fixed step ``FLEXIBLE_STEP``) against
+  :func:`clearance_env.flexible.simulate_flexible` (defaults: both links flexible, 2 + 4 quintic elements).
 
 Each Exudyn row's name states its accuracy: the RMS difference of ``|F|`` at A from the clearance_env run over
 the last 3 revolutions, relative to its RMS, measured once when the cases are built (the validation reports,
@@ -36,7 +36,7 @@ from .harness import Case
 RIGID_STEP = 4e-6
 """Exudyn step of the rigid peer [s] (1.07 N RMS from clearance-env in results/exudyn_rigid_comparison.md)."""
 FLEXIBLE_STEP = 2e-6
-"""Exudyn step of the flexible peer [s] (within 0.03 N RMS of h = 5e-7 s in results/exudyn_flexible_comparison.md)."""
+"""Exudyn step of the flexible peer [s] (within 0.03 N RMS of h = 5e-7 s, results/exudyn_flexible_comparison.md)."""
 REVOLUTIONS = 4.0
 
 
@@ -52,7 +52,8 @@ def _relative_rms(
 def cases() -> list[Case]:
     if importlib.util.find_spec("exudyn") is None:
         print(
-            "  bench_exudyn skipped: Exudyn is not installed (optional extra 'validate': pip install -e '.[validate]')",
+            "  bench_exudyn skipped: Exudyn is not installed "
+            "(optional extra 'validate': pip install -e '.[validate]')",
             file=sys.stderr,
         )
         return []

@@ -15,18 +15,24 @@ statistics) and, for the flexible model, the coupler's midspan deflection:
   for the coupler (and, in a second comparison, the crank), with the ideal joint and with the clearance;
   element and step convergence studies, the package's own convergence and the causes of the remaining
   differences. Package model: ``docs/models/flexible.md``.
-* :mod:`validation.common`: what both share: the contact law as Exudyn evaluates it and its check against
-  :mod:`clearance_env.contact` (``docs/models/contact.md``), the nominal start state, the Exudyn building
-  blocks (rigid crank, slider, pinned point mass, clearance connector), the solver settings, the trace
-  comparison and the report helpers.
+* :mod:`validation.exudyn_counterweight`: counterweighted designs (the robust design of
+  ``examples/paper.toml``, the seed's margin-1.4 design) at their worst operating points, the flexible model
+  of :mod:`validation.exudyn_flexible` with both links flexible and the counterweight on a rigid arm at the
+  coupler's A node; the Exudyn step halved and the meshes doubled; a speed scan across a narrow dip.
+* :mod:`validation.common`: what the scripts share: the contact law as Exudyn evaluates it and its check
+  against :mod:`clearance_env.contact` (``docs/models/contact.md``), the nominal start state, the Exudyn
+  building blocks (rigid crank, slider, pinned point mass, clearance connector), the solver settings, the
+  trace comparison and the report helpers.
 
 How to run (from the repository root, in a venv with the optional extras ``validate`` and ``plot``,
 ``pip install -e ".[validate,plot]"``)::
 
     python -m validation.exudyn_rigid       # writes results/exudyn_rigid_comparison.{md,png}
     python -m validation.exudyn_flexible    # writes results/exudyn_flexible_comparison.{md,png}
+    python -m validation.exudyn_counterweight  # writes results/exudyn_counterweight_comparison.{md,png}
 
 Each takes several minutes on a 2-core machine; ``--help`` lists the options (designs, crank speed, run
 length, Exudyn steps, ``--no-write`` to print only). ``tests/validation`` builds both Exudyn models for the
-reference scenario and checks a short run of each against the package (skipped when Exudyn is not installed).
+reference scenario and checks a short run of each against the package, the counterweight model too (skipped
+when Exudyn is not installed).
 """

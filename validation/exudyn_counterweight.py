@@ -305,7 +305,7 @@ def scan_speeds(
     known: PointResult | None = None,
     log: Callable[[str], None] = print,
 ) -> SpeedScan:
-    """clearance-env and Exudyn at ``point`` with the crank speed varied; ``known`` supplies the point's own."""
+    """clearance-env and Exudyn at ``point`` with the crank speed varied (``known``: the point's own runs)."""
     pk, ex = [], []
     for w in package_speeds:
         sc = replace(point, omega=w).scenario()
@@ -656,8 +656,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"* Runs: {args.revolutions:g} revolutions from the undeformed, centred start with the nominal "
         f"velocities, the first {args.transient:g} discarded; statistics over the remaining "
         f"{args.revolutions - args.transient:g}. Kelvin-Voigt contact, zeta = "
-        f"{first.joint.contact.damping_ratio:g} on each design's m_eff (e.g. {cycle_mean_inertia(first):.5f} kg "
-        "for the first point), no friction, no gravity; links steel (E = 207 GPa, depth 5 mm), 2 % "
+        f"{first.joint.contact.damping_ratio:g} on each design's m_eff (e.g. "
+        f"{cycle_mean_inertia(first):.5f} kg for the first point), no friction, no gravity; links steel (E = 207 GPa, depth 5 mm), 2 % "
         "stiffness-proportional structural damping at the first coupler mode, the same beta in both codes.",
         "* clearance-env: `simulate_flexible` (both links flexible); its default run is the reference of the "
         "RMS column, output grid 3600 samples per revolution.",
@@ -666,8 +666,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "and its slope (rigid arm), generalized-alpha index 3, rho_inf 0.9, modified Newton 1e-8, fixed step "
         f"{args.step:g} s with adaptiveStep as a safety net; one sample a step. Convergence runs at points "
         f"{', '.join(str(c) for c in args.convergence)}: step halved, and both meshes doubled.",
-        "* `min-F angle`: crank angle of the smallest sampled |F| in the steady revolutions (with contact lost, "
-        "the first sample in free flight). `steps`: clearance-env's accepted steps; Exudyn's steps taken "
+        "* `min-F angle`: crank angle of the smallest sampled |F| in the steady revolutions (with contact "
+        "lost, the first sample in free flight). `steps`: clearance-env's accepted steps; Exudyn's steps taken "
         "(end time / h).",
         "",
         "## Verdicts (default runs of both codes)",
