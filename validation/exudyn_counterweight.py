@@ -657,7 +657,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"velocities, the first {args.transient:g} discarded; statistics over the remaining "
         f"{args.revolutions - args.transient:g}. Kelvin-Voigt contact, zeta = "
         f"{first.joint.contact.damping_ratio:g} on each design's m_eff (e.g. "
-        f"{cycle_mean_inertia(first):.5f} kg for the first point), no friction, no gravity; links steel (E = 207 GPa, depth 5 mm), 2 % "
+        f"{cycle_mean_inertia(first):.5f} kg for the first point), no friction, no gravity; links steel "
+        "(E = 207 GPa, depth 5 mm), 2 % "
         "stiffness-proportional structural damping at the first coupler mode, the same beta in both codes.",
         "* clearance-env: `simulate_flexible` (both links flexible); its default run is the reference of the "
         "RMS column, output grid 3600 samples per revolution.",
@@ -667,7 +668,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{args.step:g} s with adaptiveStep as a safety net; one sample a step. Convergence runs at points "
         f"{', '.join(str(c) for c in args.convergence)}: step halved, and both meshes doubled.",
         "* `min-F angle`: crank angle of the smallest sampled |F| in the steady revolutions (with contact "
-        "lost, the first sample in free flight). `steps`: clearance-env's accepted steps; Exudyn's steps taken "
+        "lost, the first sample in free flight). `steps`: clearance-env's accepted steps; Exudyn's steps "
+        "taken "
         "(end time / h).",
         "",
         "## Verdicts (default runs of both codes)",
