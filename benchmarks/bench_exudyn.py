@@ -36,7 +36,7 @@ from .harness import Case
 RIGID_STEP = 4e-6
 """Exudyn step of the rigid peer [s] (1.07 N RMS from clearance-env in results/exudyn_rigid_comparison.md)."""
 FLEXIBLE_STEP = 2e-6
-"""Exudyn step of the flexible peer [s] (0.03 N RMS from h = 5e-7 s: results/exudyn_flexible_comparison.md)."""
+"""Exudyn step of the flexible peer [s] (0.03 N RMS from h = 5e-7 s: results/exudyn_flexible_comparison)."""
 REVOLUTIONS = 4.0
 
 
