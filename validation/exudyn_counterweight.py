@@ -4,7 +4,7 @@ Run from the repository root: ``python -m validation.exudyn_counterweight`` (nee
 ``validate`` and ``plot``; ``--help`` lists the options). It writes
 ``results/exudyn_counterweight_comparison.md`` (tables) and ``results/exudyn_counterweight_comparison.png``
 (figure) and prints the tables. Default run: four points, the Exudyn convergence runs at two of them, about
-half an hour on a shared 2-core machine. ``tests/validation/test_exudyn_counterweight.py`` runs a short
+56 minutes on a heavily loaded 2-core machine (load average 6-23). ``tests/validation/test_exudyn_counterweight.py`` runs a short
 piece of it.
 
 Why these points

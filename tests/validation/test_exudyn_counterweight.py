@@ -11,7 +11,8 @@ b = -0.0542 m: station l3/2 + a = -0.042 m, beyond the A end).
   (tolerance 0.5 %).
 * Slow: the steady state at the reference point (100 rad/s, 50 um, 1e8 N/m), 3 revolutions with the first
   discarded, Exudyn h = 2e-6 s: both keep contact, minimum and maximum force within 1 % (the full check,
-  ``python -m validation.exudyn_counterweight``, finds 196.9 / 546.3 N against 196.8 / 546.5 N).
+  ``python -m validation.exudyn_counterweight``, 6 revolutions with 2 discarded, finds 197.33 / 537.8 N in
+  Exudyn against 197.67 / 537.6 N in clearance-env).
 
 Skipped, with the reason, only when Exudyn (the optional extra ``validate``) is not installed.
 """
