@@ -3,9 +3,9 @@ r"""Cross-check of counterweighted designs at their worst operating points: Exud
 Run from the repository root: ``python -m validation.exudyn_counterweight`` (needs the optional extras
 ``validate`` and ``plot``; ``--help`` lists the options). It writes
 ``results/exudyn_counterweight_comparison.md`` (tables) and ``results/exudyn_counterweight_comparison.png``
-(figure) and prints the tables. Default run: four points, the Exudyn convergence runs at two of them, about
-56 minutes on a heavily loaded 2-core machine (load average 6-23). ``tests/validation/test_exudyn_counterweight.py`` runs a short
-piece of it.
+(figure) and prints the tables. Default run: four points, the Exudyn convergence runs at two of them and
+a speed scan, 56 minutes on a heavily loaded 2-core machine (load average 6-23).
+``tests/validation/test_exudyn_counterweight.py`` runs a short piece of it.
 
 Why these points
 ----------------
