@@ -33,6 +33,8 @@ class Case:
     """Upper bound of that ratio (None: report only)."""
     setting: Callable[[], AbstractContextManager[object]] | None = None
     """Entered around the warm-up and the timing (e.g. :func:`busy_core`, an artificial load)."""
+    baseline: str | None = None
+    """Name of another case of the same run: the table adds this case's median over that one's (a ratio)."""
 
 
 @dataclass(frozen=True)
@@ -125,4 +127,16 @@ def format_rows(timings: list[Timing]) -> str:
             f"{t.case.name:58s} {t.median * s:9.3f} {t.case.unit:2s} {t.best * s:9.3f} {t.case.unit:2s} "
             f"{floor:>12s} {ratio:>14s} {t.n:5d}  {verdict}"
         )
+    lines += ratio_lines(timings)
     return "\n".join(lines)
+
+
+def ratio_lines(timings: list[Timing]) -> list[str]:
+    """``ratio <case> / <baseline> = x`` for every case with a measured ``baseline`` (ratio of medians)."""
+    by_name = {t.case.name: t for t in timings}
+    out = []
+    for t in timings:
+        base = by_name.get(t.case.baseline) if t.case.baseline else None
+        if base is not None:
+            out.append(f"ratio of medians: {t.case.name} / {base.case.name} = {t.median / base.median:.3g}")
+    return ([""] if out else []) + out
