@@ -609,7 +609,6 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, ImportError) as exc:
         parser.error(str(exc))
     outputs = written_files(args.budget, args.out)
-    print(f"baselines.compare: writing into {args.out.resolve()} (--out DIR to change)", file=sys.stderr)
     try:
         report = run(
             args.budget,

@@ -67,8 +67,7 @@ def test_seeds_option_sets_the_seeds_of_part_b(tmp_path) -> None:
 
 
 def test_main_says_where_it_writes(tmp_path, monkeypatch, capsys) -> None:
-    """``python -m baselines.compare`` names its output folder before it starts and every file it wrote
-    at the end (the run itself replaced: its outputs are tested above)."""
+    """``python -m baselines.compare`` names every file it wrote at the end (the run itself replaced: its outputs are tested above)."""
     import baselines.compare as compare
 
     seen = {}
@@ -79,7 +78,7 @@ def test_main_says_where_it_writes(tmp_path, monkeypatch, capsys) -> None:
     assert compare.main(["--budget", "full", "--out", str(out), "--quiet"]) == 0
     cap = capsys.readouterr()
     assert seen["out"] == out
-    assert f"writing into {out.resolve()}" in cap.err
+    assert "writing into" not in cap.err  # a failing start (e.g. no Ray cluster) stays one line
     last = cap.out.splitlines()[-1]
     assert last.startswith("wrote ") and f"{out.resolve()}/comparison_full.md" in last
     assert f"{out.resolve()}/policies/sac_contextual.zip" in last
