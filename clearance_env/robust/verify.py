@@ -1,70 +1,396 @@
-r"""The one verification of a robust design: the flexible-link simulation at more envelope points than any
-search.
+r"""The one verification of a robust design: a dense, refined, steady-state check on the flexible model that
+cannot miss a narrow resonance dip (docs: robust-design, "Dense verification").
 
-Point set (:func:`verification_points`), denser than the search's
-(:func:`clearance_env.robust.envelope.evaluate_envelope`:
-corners, centre, ``omega_samples`` + 2 speeds):
+Why dense: the links' bending modes meet crank harmonics ``n omega`` (:mod:`clearance_env.robust.campbell`),
+so the per-revolution minimum contact force dips over speed bands about ``2 zeta omega`` wide (``zeta`` about
+1 % for the lowest, crank+coupler, mode of the preset: 1.9 rad/s at 95 rad/s). A grid of a few speeds falls
+between them.
 
-* a grid of ``grid[0]`` crank speeds x ``grid[1]`` clearances, both equally spaced over their ranges (wear
-  grows
-  the clearance about linearly in time), at the envelope's centre stiffness;
-* every corner of the envelope's box (the stiffness extremes included) and its centre;
-* the 1-D omega search of the envelope evaluation at the worst of those points, with ``omega_samples``
-  interior
-  speeds (more than the search's by default) and the two midpoints beside the worst.
+Algorithm (:func:`verify_design`):
 
-Each point is simulated for ``revolutions`` revolutions (default 6, the first discarded: five steady
-revolutions,
-against three in the search, so a loss that appears only after the first steady revolutions is seen). The
-design
-*passes* when every point keeps contact (no loss event, successful run) with ``min_force_ratio`` at least the
-requirement's.
+1. **Neighbourhood.** A one-point envelope is verified over a default robustness neighbourhood (omega +- 10 %,
+   clearance x 0.8-1.2, stiffness x 0.5-2) with a warning, unless ``neighbourhood=False`` (then only the
+   warning).
+2. **Dense pass.** Speeds on a geometric grid of ratio ``1 + resolution * 2 zeta_min`` (the Campbell
+   diagram's relative step: one sample inside every half-power band) from the lowest to the highest speed,
+   at every combination of ``clearances`` clearances and ``stiffnesses`` stiffnesses (geometric, the
+   extremes included; default 2 x 2: the extremes).
+3. **Refinement along omega.** On each (clearance, stiffness) line, every local minimum of the
+   steady-state minimum-force curve, and every convex bend (second difference > ``bend``: the shoulder of
+   an undersampled dip), below ``requirement + refine_margin``, the lowest ``max_dips`` per line, is
+   refined by golden-section search on its bracket of neighbouring speeds to ``0.1`` of the local step.
+4. **The other dimensions where the curve says so.** At the worst refined point, interior clearances and
+   stiffnesses (3 each, geometric) are evaluated; when one is lower than the extremes there, a
+   golden-section search in log(clearance) / log(stiffness) finds its minimum and omega is refined again
+   on that line.
+5. **Worst point and neighbourhood.** The worst point (smallest steady contact margin) is reported with
+   the points at +- half and one local step in omega and x/÷ 1.1 in clearance and 1.5 in stiffness
+   (inside the envelope).
+
+Steady state, not a transient (:class:`SteadyState`, :func:`steady_point`): each point is simulated for
+``revolutions`` revolutions from the centred start; the per-revolution minimum of the sampled normal force
+(0 in a revolution with a contact loss) must vary by at most ``tolerance`` x the mean nominal bearing force
+over the last ``window`` revolutions; if not, the run is repeated with twice the revolutions, up to
+``max_revolutions``. The point is judged on the last ``window`` revolutions only (their exact statistics:
+the simulator's ``transient_revolutions`` is set so that its steady window is exactly them): minimum
+contact force, loss events, contact margin. The earlier revolutions are start-up, reported separately
+(their minimum, from the samples, excluding the first revolution whose start is artificial), and neither
+pass nor fail a design. A point that has not converged at the cap is judged on its last window and flagged.
+
+The design *passes* when every evaluated point keeps contact over its steady window (successful run, no
+loss event) with ``min_force_ratio`` at least the requirement's.
+
+Point evaluation is one function of a list of points (:class:`PointEvaluator`; the default
+:class:`SimulatorEvaluator` runs :func:`steady_point` on the simulator registry in ``workers`` processes),
+so that a faster or warm-started simulator can be dropped in without touching the algorithm.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import time
+import warnings
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..design import CounterweightProblem
-from .envelope import (
-    EnvelopeEvaluation,
-    EnvelopePoint,
-    OperatingEnvelope,
-    PointResult,
-    RobustRequirement,
-    evaluate_envelope,
-)
+from ..params import Scenario
+from ..simulation.registry import get_simulator, simulator_names
+from .envelope import FAILED_MARGIN, EnvelopePoint, OperatingEnvelope, RobustRequirement
 
-__all__ = ["Verification", "verification_points", "verify_design"]
+__all__ = [
+    "DEFAULT_NEIGHBOURHOOD",
+    "PointEvaluator",
+    "SimulatorEvaluator",
+    "SteadyPoint",
+    "SteadyState",
+    "Verification",
+    "dense_speeds",
+    "golden_section",
+    "steady_point",
+    "verify_design",
+]
+
+DEFAULT_NEIGHBOURHOOD = {"omega": (0.9, 1.1), "clearance": (0.8, 1.2), "stiffness": (0.5, 2.0)}
+"""Factors of the robustness neighbourhood of a one-point envelope."""
+
+_GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
-def _check_grid(grid: tuple[int, int]) -> tuple[int, int]:
-    try:
-        n_w, n_e = (int(g) for g in grid)
-    except (TypeError, ValueError):
-        raise ValueError(f"grid = {grid!r} must be two integers (speeds, clearances) in [1, 64]") from None
-    if (n_w, n_e) != tuple(grid) or not (1 <= n_w <= 64 and 1 <= n_e <= 64):
-        raise ValueError(f"grid = {grid!r} must be two integers (speeds, clearances) in [1, 64]")
-    return n_w, n_e
+@dataclass(frozen=True)
+class SteadyState:
+    """Convergence criterion of the per-revolution minimum contact force (module docstring)."""
+
+    revolutions: int = 8
+    """Revolutions of the first run, in [window + 2, max_revolutions]."""
+    max_revolutions: int = 24
+    """Cap, in [revolutions, 200]."""
+    window: int = 3
+    """Steady revolutions judged, in [2, 20]."""
+    tolerance: float = 0.01
+    """Largest spread of the per-revolution minimum over the window, as a fraction of the mean nominal
+    bearing force, in (0, 1]."""
+    samples_per_revolution: int = 1800
+    """Output samples per revolution of the sampled per-revolution minima, in [90, 36000]."""
+
+    def __post_init__(self) -> None:
+        own = type(self).__name__
+        for name, low, high in (
+            ("window", 2, 20),
+            ("revolutions", self.window + 2, 200),
+            ("max_revolutions", self.revolutions, 200),
+            ("samples_per_revolution", 90, 36000),
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or not low <= v <= high:
+                raise ValueError(f"{own}.{name} = {v!r} must be an integer in [{low}, {high}]")
+        t = self.tolerance
+        if isinstance(t, bool) or not isinstance(t, int | float) or not (math.isfinite(t) and 0.0 < t <= 1.0):
+            raise ValueError(f"{own}.tolerance = {t!r} must be a number in (0, 1]")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "revolutions": self.revolutions,
+            "max_revolutions": self.max_revolutions,
+            "window": self.window,
+            "tolerance": self.tolerance,
+            "samples_per_revolution": self.samples_per_revolution,
+        }
 
 
-def verification_points(envelope: OperatingEnvelope, grid: tuple[int, int] = (5, 4)) -> list[EnvelopePoint]:
-    """The speed x clearance grid at the centre stiffness (module docstring); corners and centre are added by
-    the envelope evaluation itself."""
-    n_w, n_e = _check_grid(grid)
-    k = envelope.centre.stiffness
-    ws = np.linspace(*envelope.omega, n_w) if envelope.omega[0] < envelope.omega[1] else [envelope.omega[0]]
-    es = (
-        np.linspace(*envelope.clearance, n_e)
-        if envelope.clearance[0] < envelope.clearance[1]
-        else [envelope.clearance[0]]
+@dataclass(frozen=True)
+class SteadyPoint:
+    """One envelope point simulated to steady state (module docstring)."""
+
+    point: EnvelopePoint
+    margin: float
+    """Contact margin over the steady window (``min_force_ratio``, or ``-free_flight_fraction`` when contact
+    is lost; -1 for a failed run)."""
+    min_force: float
+    """Minimum contact force over the steady window [N] (exact, from the simulator's statistics)."""
+    min_force_ratio: float
+    loss_events_per_rev: float
+    """Loss events per revolution in the steady window."""
+    reference_force: float
+    revolutions: int
+    """Revolutions simulated (of the last run)."""
+    converged: bool
+    per_revolution: tuple[float, ...] = ()
+    """Sampled minimum force ratio of each revolution (0 where contact was lost)."""
+    startup_min_force_ratio: float = math.nan
+    """Smallest sampled minimum over the start-up revolutions (the first excluded)."""
+    startup_loss_revolutions: int = 0
+    """Start-up revolutions (the first excluded) with a contact loss."""
+    status: int = 0
+    message: str = ""
+
+    def passes(self, requirement: RobustRequirement) -> bool:
+        return (
+            self.status == 0
+            and self.loss_events_per_rev == 0.0
+            and self.min_force_ratio >= requirement.min_force_ratio
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            **self.point.as_dict(),
+            "margin": self.margin,
+            "min_force": self.min_force,
+            "min_force_ratio": self.min_force_ratio,
+            "loss_events_per_rev": self.loss_events_per_rev,
+            "reference_force": self.reference_force,
+            "revolutions": self.revolutions,
+            "converged": self.converged,
+            "startup_min_force_ratio": self.startup_min_force_ratio,
+            "startup_loss_revolutions": self.startup_loss_revolutions,
+            "status": self.status,
+            "message": self.message,
+        }
+
+
+def _failed(point: EnvelopePoint, revolutions: int, message: str, ref: float = math.nan) -> SteadyPoint:
+    return SteadyPoint(
+        point, FAILED_MARGIN, 0.0, 0.0, math.inf, ref, revolutions, False, status=-1, message=message
     )
-    return [EnvelopePoint(float(w), float(e), k) for w in ws for e in es]
+
+
+def steady_point(
+    task: tuple[Scenario, OperatingEnvelope, EnvelopePoint, str, dict[str, Any], SteadyState],
+) -> SteadyPoint:
+    """Simulate ``(scenario with the design, envelope, point, fidelity, simulator options, criterion)`` to
+    steady state (module docstring). A top-level function: worker processes import it."""
+    base, envelope, point, fidelity, options, crit = task
+    sc = envelope.scenario_at(base, point)
+    sim = get_simulator(fidelity)
+    n = crit.samples_per_revolution
+    revs = crit.revolutions
+    while True:
+        try:
+            res = sim.simulate(
+                sc,
+                revolutions=float(revs),
+                transient_revolutions=float(revs - crit.window),
+                samples_per_revolution=n,
+                **options,
+            )
+        except (ValueError, ArithmeticError) as exc:
+            return _failed(point, revs, str(exc))
+        st = res.statistics
+        ref = float(st.reference_force)
+        if not res.success:
+            return _failed(point, revs, res.message, ref)
+        f = np.asarray(res.normal_force)
+        contact = np.asarray(res.in_contact).astype(bool)
+        per = []
+        lost = []
+        for k in range(revs):
+            seg = slice(k * n, (k + 1) * n + 1)
+            per.append(float(f[seg].min()) / ref if f[seg].size else math.nan)
+            lost.append(bool(k > 0 and not contact[seg].all()))
+        tail = per[-crit.window :]
+        converged = max(tail) - min(tail) <= crit.tolerance
+        if converged or revs >= crit.max_revolutions:
+            break
+        revs = min(2 * revs, crit.max_revolutions)
+    startup = per[1 : revs - crit.window]
+    return SteadyPoint(
+        point=point,
+        margin=float(st.contact_margin),
+        min_force=float(st.min_contact_force),
+        min_force_ratio=float(st.min_force_ratio),
+        loss_events_per_rev=float(st.loss_events_per_rev),
+        reference_force=ref,
+        revolutions=int(revs),
+        converged=bool(converged),
+        per_revolution=tuple(per),
+        startup_min_force_ratio=float(min(startup)) if startup else math.nan,
+        startup_loss_revolutions=int(sum(lost[1 : revs - crit.window])),
+        message=res.message,
+    )
+
+
+class PointEvaluator(Protocol):
+    """Evaluates a list of envelope points of one design to steady state (the verification's only access
+    to a simulator)."""
+
+    def __call__(self, points: Sequence[EnvelopePoint]) -> list[SteadyPoint]: ...
+
+
+class SimulatorEvaluator:
+    """:func:`steady_point` for each point on a registered simulator, in ``workers`` processes (cached).
+
+    Parameters
+    ----------
+    base : Scenario
+        The mechanism with the design's counterweight.
+    envelope : OperatingEnvelope
+        Contact law, damping and friction of the points.
+    fidelity : str
+        A registered simulator (default ``"flexible"``).
+    simulation_options : dict, optional
+        Further simulator arguments (e.g. ``links=FlexibleLinks(...)``).
+    criterion : SteadyState, optional
+    workers : int
+        Worker processes (spawned once, kept until :meth:`close`); 1 runs in this process.
+    """
+
+    def __init__(
+        self,
+        base: Scenario,
+        envelope: OperatingEnvelope,
+        fidelity: str = "flexible",
+        simulation_options: dict[str, Any] | None = None,
+        criterion: SteadyState | None = None,
+        workers: int = 1,
+    ) -> None:
+        if fidelity not in simulator_names():
+            raise ValueError(f"fidelity = {fidelity!r} must be one of {simulator_names()}")
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        self.base, self.envelope, self.fidelity = base, envelope, fidelity
+        self.options = dict(simulation_options or {})
+        self.criterion = criterion or SteadyState()
+        self.workers = workers
+        self.cache: dict[EnvelopePoint, SteadyPoint] = {}
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _map(self, points: list[EnvelopePoint]) -> list[SteadyPoint]:
+        tasks = [(self.base, self.envelope, p, self.fidelity, self.options, self.criterion) for p in points]
+        if self.workers == 1 or len(points) == 1:
+            return [steady_point(t) for t in tasks]
+        if self._pool is None:
+            import multiprocessing
+
+            from ..sweep.executors import thread_environment
+
+            saved = {k: os.environ.get(k) for k in thread_environment(1)}
+            os.environ.update(thread_environment(1))
+            try:
+                self._pool = ProcessPoolExecutor(
+                    self.workers, mp_context=multiprocessing.get_context("spawn")
+                )
+                list(self._pool.map(int, range(self.workers)))  # start the workers while the limits are set
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
+        return list(self._pool.map(steady_point, tasks))
+
+    def __call__(self, points: Sequence[EnvelopePoint]) -> list[SteadyPoint]:
+        new = list(dict.fromkeys(p for p in points if p not in self.cache))
+        for p, r in zip(new, self._map(new), strict=True):
+            self.cache[p] = r
+        return [self.cache[p] for p in points]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+def dense_speeds(omega: tuple[float, float], relative_step: float) -> np.ndarray:
+    """Geometric speed grid from ``omega[0]`` to ``omega[1]`` whose ratio is at most ``1 + relative_step``."""
+    lo, hi = omega
+    if not (math.isfinite(relative_step) and relative_step > 0.0):
+        raise ValueError(f"relative_step = {relative_step!r} must be a positive number")
+    if hi <= lo:
+        return np.array([lo])
+    n = max(2, math.ceil(math.log(hi / lo) / math.log1p(relative_step)) + 1)
+    return np.geomspace(lo, hi, n)
+
+
+def golden_section(
+    brackets: list[tuple[float, float]],
+    f: Callable[[list[tuple[int, float]]], list[float]],
+    xtol: Sequence[float],
+) -> list[tuple[float, float, list[tuple[float, float]]]]:
+    """Golden-section minimization on every bracket at once: each iteration evaluates one new abscissa per
+    unfinished bracket in one call ``f([(bracket index, x), ...])`` (a batch the evaluator can run in
+    parallel), until each bracket is shorter than its ``xtol``. Returns, per bracket, ``(x_min, f_min,
+    [(x, f) evaluated])`` (the smallest value seen)."""
+    state = []
+    first: list[tuple[int, float]] = []
+    for j, (a, b) in enumerate(brackets):
+        c, d = b - _GOLD * (b - a), a + _GOLD * (b - a)
+        state.append([a, b, c, d, None, None, []])
+        first += [(j, c), (j, d)]
+    vals = f(first) if first else []
+    for i, s in enumerate(state):
+        s[4], s[5] = vals[2 * i], vals[2 * i + 1]
+        s[6] += [(s[2], s[4]), (s[3], s[5])]
+    while True:
+        active = [i for i, s in enumerate(state) if s[1] - s[0] > xtol[i]]
+        if not active:
+            break
+        xs = []
+        for i in active:
+            a, b, c, d, fc, fd, _ = state[i]
+            if fc <= fd:  # minimum in [a, d]
+                state[i][1], state[i][3], state[i][5] = d, c, fc
+                state[i][2] = state[i][1] - _GOLD * (state[i][1] - a)
+                xs.append(state[i][2])
+            else:  # minimum in [c, b]
+                state[i][0], state[i][2], state[i][4] = c, d, fd
+                state[i][3] = state[i][0] + _GOLD * (b - state[i][0])
+                xs.append(state[i][3])
+        vals = f(list(zip(active, xs, strict=True)))
+        for i, x, v in zip(active, xs, vals, strict=True):
+            s = state[i]
+            if x == s[2]:
+                s[4] = v
+            else:
+                s[5] = v
+            s[6].append((x, v))
+    out = []
+    for s in state:
+        x, v = min(s[6], key=lambda t: t[1])
+        out.append((x, v, sorted(s[6])))
+    return out
+
+
+def _geometric(lo: float, hi: float, n: int) -> list[float]:
+    return [lo] if hi <= lo or n == 1 else [float(v) for v in np.geomspace(lo, hi, n)]
+
+
+def _neighbourhood_envelope(envelope: OperatingEnvelope) -> OperatingEnvelope:
+    from dataclasses import replace
+
+    f = DEFAULT_NEIGHBOURHOOD
+    w, e, k = envelope.omega[0], envelope.clearance[0], envelope.stiffness[0]  # type: ignore[index]
+    return replace(
+        envelope,
+        omega=(w * f["omega"][0], w * f["omega"][1]),
+        clearance=(max(e * f["clearance"][0], 1e-7), min(e * f["clearance"][1], 1e-2)),
+        stiffness=(max(k * f["stiffness"][0], 1e3), min(k * f["stiffness"][1], 1e15)),
+    )
 
 
 @dataclass(frozen=True)
@@ -77,31 +403,40 @@ class Verification:
     """J of the problem's objective [kg m^2]."""
     passed: bool
     worst_min_force_ratio: float
-    """Smallest normalized minimum contact force over the points [-] (0 where contact is lost)."""
+    """Smallest steady normalized minimum contact force over the points [-] (0 where contact is lost)."""
     worst_margin: float
-    """Smallest signed contact margin [-] (negative: contact lost somewhere)."""
+    """Smallest steady contact margin [-] (negative: contact lost somewhere)."""
     worst_point: EnvelopePoint
-    points: tuple[PointResult, ...]
+    points: tuple[SteadyPoint, ...]
     requirement: RobustRequirement
     fidelity: str
     revolutions: float
+    """Largest number of revolutions simulated at a point."""
     simulator_calls: dict[str, int]
-    wall_time_s: float = field(compare=False)
-    evaluation: EnvelopeEvaluation = field(repr=False, compare=False)
+    coverage: dict[str, Any] = field(default_factory=dict, compare=False)
+    """What was examined (speeds and resolution, clearances, stiffnesses, revolutions, dips, warnings)."""
+    dips: tuple[SteadyPoint, ...] = ()
+    """The refined local minima along omega, by margin."""
+    neighbourhood: tuple[SteadyPoint, ...] = ()
+    """The worst point's neighbours."""
+    envelope: OperatingEnvelope | None = field(default=None, compare=False)
+    """The envelope verified (the robustness neighbourhood of a one-point envelope)."""
+    warnings: tuple[str, ...] = ()
+    wall_time_s: float = field(default=0.0, compare=False)
+
+    @property
+    def failing(self) -> list[SteadyPoint]:
+        """The points that fail the requirement, worst first."""
+        return sorted((p for p in self.points if not p.passes(self.requirement)), key=lambda p: p.margin)
+
+    @property
+    def worst(self) -> SteadyPoint:
+        return min(self.points, key=lambda p: (p.margin, p.point))
 
     def table(self) -> list[dict[str, Any]]:
-        """One row per point: omega, clearance, stiffness, min force, ratio, losses/rev, pass."""
-        need = self.requirement.min_force_ratio
+        """One row per point: omega, clearance, stiffness, min force, ratio, losses/rev, revolutions, pass."""
         return [
-            {
-                "omega": p.point.omega,
-                "clearance": p.point.clearance,
-                "stiffness": p.point.stiffness,
-                "min_force": p.min_force,
-                "min_force_ratio": p.min_force_ratio,
-                "loss_events_per_rev": p.loss_events_per_rev,
-                "passed": bool(p.status == 0 and p.loss_events_per_rev == 0.0 and p.min_force_ratio >= need),
-            }
+            {**p.as_dict(), "passed": p.passes(self.requirement)}
             for p in sorted(self.points, key=lambda r: r.point)
         ]
 
@@ -118,6 +453,10 @@ class Verification:
             "revolutions": self.revolutions,
             "simulator_calls": dict(self.simulator_calls),
             "wall_time_s": self.wall_time_s,
+            "coverage": self.coverage,
+            "dips": [p.as_dict() for p in self.dips],
+            "neighbourhood": [p.as_dict() for p in self.neighbourhood],
+            "warnings": list(self.warnings),
             "points": self.table(),
         }
 
@@ -129,10 +468,18 @@ def verify_design(
     requirement: RobustRequirement | None = None,
     *,
     fidelity: str = "flexible",
-    grid: tuple[int, int] = (5, 4),
-    omega_samples: int = 5,
-    revolutions: float = 6.0,
+    clearances: int = 2,
+    stiffnesses: int = 2,
+    resolution: float = 1.0,
+    criterion: SteadyState | None = None,
+    refine_margin: float = 0.25,
+    bend: float = 0.02,
+    max_dips: int = 3,
+    neighbourhood: bool = True,
+    workers: int = 2,
     simulation_options: dict[str, Any] | None = None,
+    evaluator: PointEvaluator | None = None,
+    relative_step: float | None = None,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -147,14 +494,24 @@ def verify_design(
         Default ``min_force_ratio = 0.1``.
     fidelity : str
         The simulator (default ``"flexible"``).
-    grid : (int, int)
-        Speeds x clearances of the grid, each in [1, 64].
-    omega_samples : int
-        Interior speeds of the omega search.
-    revolutions : float
-        Simulated revolutions per point, the first discarded.
+    clearances, stiffnesses : int
+        Values of the dense pass in each range (geometric, extremes included), each in [1, 16].
+    resolution : float
+        Factor on the Campbell diagram's relative step, in [0.1, 4] (smaller: denser).
+    criterion : SteadyState, optional
+        Steady-state convergence (default: 8 revolutions, window 3, tolerance 0.01, cap 24).
+    refine_margin, bend, max_dips : float, float, int
+        Refinement of the omega lines (module docstring).
+    neighbourhood : bool
+        Verify a one-point envelope over the default robustness neighbourhood.
+    workers : int
+        Worker processes of the default evaluator.
     simulation_options : dict, optional
         Further simulator arguments (e.g. ``links=FlexibleLinks(...)``).
+    evaluator : PointEvaluator, optional
+        Replaces the default :class:`SimulatorEvaluator` (a faster or warm-started simulator).
+    relative_step : float, optional
+        Replaces the Campbell diagram's relative step (non-flexible fidelities default to 0.02).
 
     Returns
     -------
@@ -164,32 +521,240 @@ def verify_design(
     req = requirement or RobustRequirement()
     if not isinstance(req, RobustRequirement):
         raise ValueError(f"requirement = {requirement!r} must be a RobustRequirement")
+    if not isinstance(envelope, OperatingEnvelope):
+        raise ValueError(f"envelope = {envelope!r} must be an OperatingEnvelope")
+    for name, v in (("clearances", clearances), ("stiffnesses", stiffnesses), ("max_dips", max_dips)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 16:
+            raise ValueError(f"{name} = {v!r} must be an integer in [1, 16]")
+    if (
+        isinstance(resolution, bool)
+        or not isinstance(resolution, int | float)
+        or not 0.1 <= resolution <= 4.0
+    ):
+        raise ValueError(f"resolution = {resolution!r} must be a number in [0.1, 4]")
     x = problem._design(design)
-    ev = evaluate_envelope(
-        problem.scenario,
-        envelope,
-        x,
-        fidelity,
-        omega_samples=omega_samples,
-        revolutions=revolutions,
-        simulation_options=simulation_options,
-        extra_points=verification_points(envelope, grid),
+    base = problem.scenario.with_design(*x)
+    notes: list[str] = []
+    env = envelope
+    if not envelope.dimensions:
+        if neighbourhood:
+            env = _neighbourhood_envelope(envelope)
+            notes.append(
+                "the envelope is a single point: verified over the default robustness neighbourhood "
+                f"(omega {env.omega[0]:.4g}-{env.omega[1]:.4g} rad/s, clearance {env.clearance[0]:.3g}-"
+                f"{env.clearance[1]:.3g} m, stiffness {env.stiffness[0]:.3g}-{env.stiffness[1]:.3g})"  # type: ignore[index]
+            )
+        else:
+            notes.append(
+                "the envelope is a single point and no neighbourhood was asked for: one point verified"
+            )
+    for n in notes:
+        warnings.warn(n, stacklevel=2)
+    own = evaluator is None
+    crit = criterion or SteadyState()
+    ev: PointEvaluator = evaluator or SimulatorEvaluator(
+        base, env, fidelity, simulation_options, crit, workers=workers
     )
-    for fid, n in ev.simulator_calls.items():
-        problem.evaluation_counts[fid] += n
-    worst_ratio = min(p.min_force_ratio if p.status == 0 else 0.0 for p in ev.points)
+    campbell = None
+    try:
+        if relative_step is None:
+            if fidelity == "flexible":
+                from .campbell import campbell_diagram
+
+                campbell = campbell_diagram(
+                    base.with_omega(env.centre.omega), (simulation_options or {}).get("links"), env.omega
+                )
+                relative_step = campbell.relative_step
+            else:
+                relative_step = 0.02
+        rel = float(np.clip(resolution * relative_step, 0.002, 0.1))
+        speeds = dense_speeds(env.omega, rel)
+        es = _geometric(*env.clearance, clearances)
+        ks = _geometric(*env.stiffness, stiffnesses)  # type: ignore[misc]
+        lines = [(e, k) for e in es for k in ks]
+        dense = [EnvelopePoint(float(w), e, k) for e, k in lines for w in speeds]
+        results = {p: r for p, r in zip(dense, ev(dense), strict=True)}
+        rmin = req.min_force_ratio
+
+        def refine_lines(
+            line_list: list[tuple[float, float]], around: float | None = None
+        ) -> list[SteadyPoint]:
+            brackets, tol, keys = [], [], []
+            for e, k in line_list:
+                if around is None:
+                    ws = list(speeds)
+                else:
+                    ws = [w for w in speeds if abs(w - around) <= 2.5 * rel * around] or [around]
+                    ws = sorted({*ws, around})
+                m = [results[EnvelopePoint(float(w), e, k)].margin for w in ws] if around is None else None
+                if around is not None:
+                    lo, hi = max(env.omega[0], around * (1 - rel)), min(env.omega[1], around * (1 + rel))
+                    if hi > lo:
+                        brackets.append((lo, hi))
+                        tol.append(0.1 * rel * around)
+                        keys.append((e, k))
+                    continue
+                cand = []
+                for i in range(len(ws)):
+                    left = m[i - 1] if i > 0 else math.inf
+                    right = m[i + 1] if i + 1 < len(ws) else math.inf
+                    is_min = m[i] <= left and m[i] <= right
+                    is_bend = 0 < i < len(ws) - 1 and (left - 2 * m[i] + right) > bend
+                    if (is_min or is_bend) and m[i] < rmin + refine_margin:
+                        cand.append((m[i], i))
+                for _, i in sorted(cand)[:max_dips]:
+                    lo, hi = ws[max(i - 1, 0)], ws[min(i + 1, len(ws) - 1)]
+                    if hi > lo:
+                        brackets.append((float(lo), float(hi)))
+                        tol.append(0.1 * rel * ws[i])
+                        keys.append((e, k))
+
+            def f(items: list[tuple[int, float]]) -> list[float]:
+                pts = [EnvelopePoint(float(w), *keys[j]) for j, w in items]
+                out = ev(pts)
+                for p, r in zip(pts, out, strict=True):
+                    results[p] = r
+                return [r.margin for r in out]
+
+            found = []
+            for j, (w, _, _) in enumerate(golden_section(brackets, f, tol) if brackets else []):
+                found.append(results[EnvelopePoint(float(w), *keys[j])])
+            return found
+
+        dips = refine_lines(lines)
+        worst = min(results.values(), key=lambda r: (r.margin, r.point))
+        # the other dimensions at the worst speed: interior clearances and stiffnesses
+        w0 = worst.point.omega
+        extra_lines: list[tuple[float, float]] = []
+        for dim, values in (
+            ("clearance", _geometric(*env.clearance, 5)[1:-1] if env.clearance[1] > env.clearance[0] else []),
+            ("stiffness", _geometric(*env.stiffness, 5)[1:-1] if env.stiffness[1] > env.stiffness[0] else []),  # type: ignore[misc]
+        ):
+            if not values:
+                continue
+            pts = [
+                EnvelopePoint(w0, v, worst.point.stiffness)
+                if dim == "clearance"
+                else EnvelopePoint(w0, worst.point.clearance, v)
+                for v in values
+            ]
+            for p, r in zip(pts, ev(pts), strict=True):
+                results[p] = r
+            best = min(pts, key=lambda p: results[p].margin)
+            if results[best].margin < worst.margin:
+                vals = [getattr(p, dim) for p in pts]
+                i = vals.index(getattr(best, dim))
+                grid = [
+                    env.clearance[0] if dim == "clearance" else env.stiffness[0],
+                    *vals,  # type: ignore[index]
+                    env.clearance[1] if dim == "clearance" else env.stiffness[1],
+                ]  # type: ignore[index]
+                lo, hi = math.log(grid[i]), math.log(grid[i + 2])
+
+                def g(
+                    items: list[tuple[int, float]], dim: str = dim, wpt: EnvelopePoint = worst.point
+                ) -> list[float]:
+                    pts2 = [
+                        EnvelopePoint(w0, math.exp(u), wpt.stiffness)
+                        if dim == "clearance"
+                        else EnvelopePoint(w0, wpt.clearance, math.exp(u))
+                        for _, u in items
+                    ]
+                    out = ev(pts2)
+                    for p, r in zip(pts2, out, strict=True):
+                        results[p] = r
+                    return [r.margin for r in out]
+
+                u, _, _ = golden_section([(lo, hi)], g, [0.05 * (hi - lo)])[0]
+                p_new = (
+                    EnvelopePoint(w0, math.exp(u), worst.point.stiffness)
+                    if dim == "clearance"
+                    else EnvelopePoint(w0, worst.point.clearance, math.exp(u))
+                )
+                extra_lines.append((p_new.clearance, p_new.stiffness))
+                worst = min(results.values(), key=lambda r: (r.margin, r.point))
+        if extra_lines:
+            dips += refine_lines(extra_lines, around=w0)
+        worst = min(results.values(), key=lambda r: (r.margin, r.point))
+        # the worst point's neighbourhood
+        wp = worst.point
+        cand = [
+            EnvelopePoint(wp.omega * (1 + s * rel), wp.clearance, wp.stiffness)
+            for s in (-1.0, -0.5, 0.5, 1.0)
+        ] + [EnvelopePoint(wp.omega, wp.clearance * f, wp.stiffness) for f in (1 / 1.1, 1.1)]
+        cand += [EnvelopePoint(wp.omega, wp.clearance, wp.stiffness * f) for f in (1 / 1.5, 1.5)]
+        nb_pts = [
+            p
+            for p in cand
+            if env.omega[0] <= p.omega <= env.omega[1]
+            and env.clearance[0] <= p.clearance <= env.clearance[1]
+            and env.stiffness[0] <= p.stiffness <= env.stiffness[1]  # type: ignore[index]
+        ]
+        for p, r in zip(nb_pts, ev(nb_pts), strict=True):
+            results[p] = r
+        worst = min(results.values(), key=lambda r: (r.margin, r.point))
+    finally:
+        if own:
+            ev.close()  # type: ignore[attr-defined]
+    pts = tuple(results.values())
+    passed = all(p.passes(req) for p in pts)
+    worst_ratio = min(p.min_force_ratio if p.status == 0 and p.loss_events_per_rev == 0 else 0.0 for p in pts)
+    all_w = sorted({p.point.omega for p in pts})
+    gaps = np.diff(all_w) if len(all_w) > 1 else np.array([0.0])
+    dips_sorted = tuple(sorted({d.point: d for d in dips}.values(), key=lambda d: d.margin))
+    coverage = {
+        "envelope": env.as_dict(),
+        "speeds": {
+            "range": list(env.omega),
+            "dense": len(speeds),
+            "dense_relative_step": rel,
+            "dense_step_min": float(np.min(np.diff(speeds))) if len(speeds) > 1 else 0.0,
+            "dense_step_max": float(np.max(np.diff(speeds))) if len(speeds) > 1 else 0.0,
+            "distinct": len(all_w),
+            "finest_spacing": float(gaps[gaps > 0].min()) if np.any(gaps > 0) else 0.0,
+        },
+        "clearances": sorted({p.point.clearance for p in pts}),
+        "stiffnesses": sorted({p.point.stiffness for p in pts}),
+        "dense_lines": [list(line) for line in lines],
+        "points": len(pts),
+        "revolutions": {
+            "min": int(min(p.revolutions for p in pts)),
+            "max": int(max(p.revolutions for p in pts)),
+            "total": int(sum(p.revolutions for p in pts)),
+            "not_converged": int(sum(not p.converged for p in pts if p.status == 0)),
+            "criterion": crit.as_dict(),
+        },
+        "startup_losses_only": int(
+            sum(p.startup_loss_revolutions > 0 and p.loss_events_per_rev == 0 for p in pts)
+        ),
+        "campbell": None
+        if campbell is None
+        else {
+            "lowest_frequency": campbell.lowest_frequency,
+            "min_damping_ratio": campbell.min_damping_ratio,
+            "relative_step": campbell.relative_step,
+            "predicted_crossings": len(campbell.crossings()),
+        },
+        "dips": [d.as_dict() for d in dips_sorted],
+        "failing_points": int(sum(not p.passes(req) for p in pts)),
+        "warnings": notes,
+    }
     return Verification(
-        design=ev.design,
+        design=x,
         objective=problem.objective(x),
-        passed=ev.satisfies(req),
+        passed=passed,
         worst_min_force_ratio=float(worst_ratio),
-        worst_margin=ev.worst_margin,
-        worst_point=ev.worst_point,
-        points=ev.points,
+        worst_margin=float(worst.margin),
+        worst_point=worst.point,
+        points=pts,
         requirement=req,
         fidelity=fidelity,
-        revolutions=float(revolutions),
-        simulator_calls=dict(ev.simulator_calls),
+        revolutions=float(max(p.revolutions for p in pts)),
+        simulator_calls={fidelity: len(pts)},
+        coverage=coverage,
+        dips=dips_sorted,
+        neighbourhood=tuple(results[p] for p in nb_pts),
+        envelope=env,
+        warnings=tuple(notes),
         wall_time_s=time.perf_counter() - t0,
-        evaluation=ev,
     )
