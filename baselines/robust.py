@@ -5,23 +5,25 @@ Each method of :func:`clearance_env.robust.methods.robust_design` designs a coun
 mechanism
 over the envelope of ``examples/paper.toml`` (80-150 rad/s, clearance 50-300 um, k = 5e7-2e8 N/m,
 frictionless);
-every design, and the seed's Table 2 margin-1.4 design, is then judged by the ONE verification
-(:func:`clearance_env.robust.verify.verify_design`: flexible links, more envelope points and revolutions
-than any
-method saw). ``robust_section(budget, seed)`` returns the Markdown lines and a JSON-ready dict; it writes
-nothing.
+every design, and the seed's Table 2 margin-1.4 design, is then judged by the ONE dense verification
+(:func:`clearance_env.robust.verify.verify_design`: flexible links, a Campbell-derived dense speed pass at the
+clearance and stiffness extremes, every dip refined, each point run to steady state). ``robust_section(budget,
+seed)`` returns the Markdown lines and a JSON-ready dict; it writes nothing. ``rejudge(report)`` re-judges
+part D of a written comparison report and rewrites only that part of its files.
 
 Budgets: ``quick`` (the chart methods, black-box methods at 100 rigid calls, no multi-fidelity run - its chart
-family alone takes ~40 s -, a smaller verification: 2 x 2 grid + corners + centre + 3-speed search, 3
-revolutions) and ``full`` (every method; black-box
-methods at 600 rigid calls and, at equal budget, at the flexible calls the multi-fidelity method used; the
-verification of the CLI: 5 x 4 grid + corners + centre + 5-speed search, 6 revolutions).
+family alone takes ~40 s -, a coarser verification: resolution factor 3, the clearance extremes at the
+centre stiffness, one dip refined per line, 6-12 revolutions) and ``full`` (every method; black-box methods at
+600 rigid calls and, at equal budget, at the flexible calls the multi-fidelity method used; the verification
+of the CLI: resolution 1, 2 x 2 extremes, 8-24 revolutions).
 
     python -m baselines.robust --budget quick     # prints the section
+    python -m baselines.robust --rejudge results/comparison_full.json   # part D of that report only
 """
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -33,9 +35,17 @@ import numpy as np
 from clearance_env.params import SEED_TABLE2_DESIGNS
 from clearance_env.robust.config import load_study
 from clearance_env.robust.methods import robust_design
-from clearance_env.robust.verify import verify_design
+from clearance_env.robust.verify import SteadyState, verify_design
 
-__all__ = ["BUDGETS", "CONFIG", "robust_report", "robust_section", "robust_task", "robust_tasks"]
+__all__ = [
+    "BUDGETS",
+    "CONFIG",
+    "rejudge",
+    "robust_report",
+    "robust_section",
+    "robust_task",
+    "robust_tasks",
+]
 
 CONFIG = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 """The study of the section."""
@@ -47,7 +57,14 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "multi_fidelity": ("flexible",),
         "chart_methods": ("seed-chart", "envelope-chart-slsqp", "compliant-chart-slsqp"),
         "black_box": ("cma-es", "tpe", "random"),
-        "verify": {"grid": (2, 2), "omega_samples": 3, "revolutions": 3.0},
+        "verify": {
+            "clearances": 2,
+            "stiffnesses": 1,
+            "resolution": 3.0,
+            "max_dips": 1,
+            "revolutions": 6,
+            "max_revolutions": 12,
+        },
         "seed_chart_options": {"optimizer_options": {"maxiter": 60}},
     },
     "full": {
@@ -63,7 +80,14 @@ BUDGETS: dict[str, dict[str, Any]] = {
             "compliant-chart-slsqp",
         ),
         "black_box": ("cma-es", "tpe", "random"),
-        "verify": {"grid": (5, 4), "omega_samples": 5, "revolutions": 6.0},
+        "verify": {
+            "clearances": 2,
+            "stiffnesses": 2,
+            "resolution": 1.0,
+            "max_dips": 3,
+            "revolutions": 8,
+            "max_revolutions": 24,
+        },
         "seed_chart_options": {},
     },
 }
@@ -100,15 +124,37 @@ def robust_tasks(budget: str, seed: int) -> list[dict[str, Any]]:
     return tasks
 
 
+def _verify_kwargs(cfg: dict[str, Any], flex: dict[str, Any]) -> dict[str, Any]:
+    """Keyword arguments of :func:`verify_design` of a budget (the dense verification)."""
+    v = dict(cfg["verify"])
+    crit = SteadyState(revolutions=v.pop("revolutions"), max_revolutions=v.pop("max_revolutions"))
+    return {**v, "criterion": crit, "simulation_options": flex}
+
+
 def robust_task(task: dict[str, Any]) -> dict[str, Any]:
-    """Run one task of :func:`robust_tasks`: design (if a method), then the ONE verification of the design."""
+    """Run one task of :func:`robust_tasks`: design (if a method), then the ONE verification of the design.
+
+    ``kind = "given"`` re-judges a stored design (``task["entry"]``, a row of an earlier report) without
+    running its method again (the designs of the methods without the verification loop do not depend on
+    the verification)."""
     cfg = _check(task["budget"], task["seed"])
     study = load_study(CONFIG)
     env, req = study.envelope, study.requirement
     flex = study.simulation_options("flexible")
-    verify_kw = {**cfg["verify"], "simulation_options": flex}
+    verify_kw = _verify_kwargs(cfg, flex)
     kind, seed = task["kind"], task["seed"]
     res = None
+    if kind == "given":
+        old = task["entry"]
+        x = np.asarray(old["x"], dtype=float)
+        v = verify_design(study.problem(), env, x, req, stop_at_failure=True, **verify_kw)
+        entry = {**old, **_verdict(v)}
+        print(
+            f"robust  {old['method']:40s} x={np.round(x, 4)} J={entry['J']:.3e} passed={v.passed} "
+            f"worst ratio={v.worst_min_force_ratio:.3f} (re-judged)",
+            file=sys.stderr,
+        )
+        return entry
     if kind == "published":
         cw = SEED_TABLE2_DESIGNS["margin-1.4"]
         label, x = "seed Table 2, margin 1.4 (published design)", np.array([cw.mass, cw.a, cw.b])
@@ -137,18 +183,16 @@ def robust_task(task: dict[str, Any]) -> dict[str, Any]:
             study.problem(), env, task["method"], budget=cfg["black_box_calls"], seed=seed, requirement=req
         )
         label, x = f"{task['method']} (rigid, {cfg['black_box_calls']} calls)", res.x
-    v = verify_design(study.problem(), env, x, req, **verify_kw)
+    v = res.get("verification") if res is not None else None
+    if v is None or not np.array_equal(np.asarray(v.design), np.asarray(x)):
+        v = verify_design(study.problem(), env, x, req, stop_at_failure=True, **verify_kw)
     entry = {
         "method": label,
         "x": [float(t) for t in x],
         "J": float(study.problem().objective(x)),
-        "passed": bool(v.passed),
-        "worst_min_force_ratio": float(v.worst_min_force_ratio),
-        "worst_point": v.worst_point.as_dict(),
+        **_verdict(v),
         "simulator_calls": {} if res is None else {k: int(c) for k, c in res.simulator_calls.items()},
         "wall_time_s": None if res is None else float(res.wall_time_s),
-        "verification_wall_time_s": float(v.wall_time_s),
-        "verification_points": len(v.points),
         "method_success": None if res is None else bool(res.success),
         "message": "" if res is None else str(res.message),
         "search_fidelity": None if res is None else res.get("search_fidelity"),
@@ -160,6 +204,26 @@ def robust_task(task: dict[str, Any]) -> dict[str, Any]:
         file=sys.stderr,
     )
     return entry
+
+
+def _verdict(v: Any) -> dict[str, Any]:
+    """The verification's verdict fields of a row."""
+    cov = v.coverage
+    return {
+        "passed": bool(v.passed),
+        "worst_min_force_ratio": float(v.worst_min_force_ratio),
+        "worst_point": v.worst_point.as_dict(),
+        "verification_wall_time_s": float(v.wall_time_s),
+        "verification_points": len(v.points),
+        "failing_points": int(cov["failing_points"]),
+        "refined": not cov["stopped_after_dense_pass"],
+        "dense_speeds": int(cov["speeds"]["dense"]),
+        "revolutions": [int(cov["revolutions"]["min"]), int(cov["revolutions"]["max"])],
+        "dips": [
+            {k: d[k] for k in ("omega", "clearance", "stiffness", "min_force_ratio", "loss_events_per_rev")}
+            for d in cov["dips"][:5]
+        ],
+    }
 
 
 def robust_report(
@@ -181,16 +245,24 @@ def robust_report(
         f"{k_hi:g} N/m, damping ratio {env.damping_ratio:g}, friction {env.friction:g}. "
         f"Requirement: min contact force >= {req.min_force_ratio:g} x mean nominal bearing force at every "
         "point. "
-        f"Objective J = Y0 + m (l3/2)^2. Verification (the same for every row): flexible links, "
-        f"{entries[0]['verification_points']} envelope points (grid {verify_kw['grid'][0]} x {verify_kw['grid'][1]} "
-        "speeds x clearances, "
-        f"the box corners and centre, a {verify_kw['omega_samples']}-speed search at the worst), "
-        f"{verify_kw['revolutions']:g} revolutions, the first discarded; the search evaluates at most 14 "
-        f"points with 4 revolutions. Budget `{budget}`, seed {seed}; {wall:.0f} s of tasks.",
+        "Objective J = Y0 + m (l3/2)^2. Verification (the same for every row, docs: robust-design, "
+        '"Dense verification"): flexible links; a dense pass over omega on a geometric grid whose step '
+        f"follows from the Campbell diagram (resolution factor {verify_kw['resolution']:g}), at "
+        f"{verify_kw['clearances']} clearance(s) x {verify_kw['stiffnesses']} stiffness(es) (extremes "
+        f"included); every local minimum of the steady min-force curve below requirement + 0.25 (at most "
+        f"{verify_kw['max_dips']} per line) refined by golden-section search to 0.1 of the local step, "
+        "interior clearances and stiffnesses at the worst speed, the worst point's neighbourhood. Each point "
+        f"runs {verify_kw['revolutions']} revolutions, doubled up to {verify_kw['max_revolutions']} until the "
+        "per-revolution min force varies by <= 1 % of the mean nominal bearing force over the last 3, "
+        "and is judged on those 3 (start-up neither passes nor fails). A design that already fails on the "
+        "dense pass is not refined (column 'refined': its worst point is the dense pass's). The searches "
+        "evaluate at most 14 points with 4 revolutions. "
+        f"Budget `{budget}`, seed {seed}; {wall:.0f} s of tasks.",
         "",
         "| method | m [kg] | a [m] | b [m] | J [kg m^2] | J / J(seed 1.4) | verification | worst min F ratio "
-        "| worst point (omega, e, k) | simulator calls (search) | wall [s] |",
-        "|" + "---|" * 11,
+        "| worst point (omega, e, k) | failing points / points | refined | simulator calls (search) "
+        "| wall [s] |",
+        "|" + "---|" * 13,
     ]
     for e in entries:
         wp = e["worst_point"]
@@ -198,7 +270,9 @@ def robust_report(
             f"| {e['method']} | {e['x'][0]:.4f} | {e['x'][1]:.4f} | {e['x'][2]:.4f} | {e['J']:.3e} | "
             f"{e['J'] / ref_j:.3f} | {'pass' if e['passed'] else 'FAIL'} | "
             f"{e['worst_min_force_ratio']:.3f} | "
-            f"({wp['omega']:.0f}, {wp['clearance']:.2e}, {wp['stiffness']:.1e}) | "
+            f"({wp['omega']:.2f}, {wp['clearance']:.2e}, {wp['stiffness']:.1e}) | "
+            f"{e.get('failing_points', '-')} / {e['verification_points']} | "
+            f"{'yes' if e.get('refined', True) else 'no'} | "
             f"{_calls(e['simulator_calls'])} | "
             f"{_fmt(e['wall_time_s'], '.1f')} |"
         )
@@ -238,6 +312,36 @@ def robust_section(budget: str, seed: int) -> tuple[list[str], dict[str, Any]]:
     return robust_report(budget, seed, rows, time.perf_counter() - t0)
 
 
+def rejudge(report_path: Path, *, rerun_loop: bool = True) -> dict[str, Any]:
+    """Re-judge part D of a written comparison report (``comparison_<budget>.json``) with this verification
+    and rewrite that report's files (``.md``, ``.json``, ``.png``) with only part D replaced.
+
+    The rows of the methods without a verification loop keep their design (it does not depend on the
+    verification) and are verified again; the multi-fidelity rows, whose design the loop changes, are run
+    again unless ``rerun_loop`` is False."""
+    import json
+
+    from .compare import _write
+
+    report = json.loads(Path(report_path).read_text())
+    budget, seed = report["D"]["budget"], int(report["D"]["seed"])
+    t0 = time.perf_counter()
+    rows = []
+    for old in report["D"]["rows"]:
+        label = old["method"]
+        if rerun_loop and label.startswith("multi-fidelity"):
+            refine = "flexible" if "-> flexible ->" in label else "rigid"
+            rows.append(
+                robust_task({"kind": "multi-fidelity", "refine": refine, "budget": budget, "seed": seed})
+            )
+        else:
+            rows.append(robust_task({"kind": "given", "entry": old, "budget": budget, "seed": seed}))
+    lines, data = robust_report(budget, seed, rows, time.perf_counter() - t0)
+    report["D"], report["D_lines"] = data, lines
+    _write(report, Path(report_path).parent, budget)
+    return report
+
+
 def main(argv: list[str] | None = None) -> int:
     from clearance_env.cli._common import CliParser
 
@@ -245,7 +349,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", choices=sorted(BUDGETS), default="quick")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the dict as JSON")
+    parser.add_argument(
+        "--rejudge",
+        type=Path,
+        metavar="REPORT.json",
+        help="re-judge part D of a written comparison report and rewrite its files (part D only)",
+    )
     args = parser.parse_args(argv)
+    if args.rejudge is not None:
+        if not args.rejudge.is_file():
+            parser.error(f"--rejudge {args.rejudge}: no such report")
+        rejudge(args.rejudge)
+        print("\n".join(json.loads(args.rejudge.read_text())["D_lines"]))
+        return 0
     if args.json is not None:
         from clearance_env._io import check_output_path
 
@@ -256,8 +372,6 @@ def main(argv: list[str] | None = None) -> int:
     lines, data = robust_section(args.budget, args.seed)
     print("\n".join(lines))
     if args.json is not None:
-        import json
-
         from clearance_env._io import atomic_output
 
         with atomic_output(args.json) as tmp:

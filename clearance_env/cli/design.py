@@ -61,11 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _method_options(study: Any, method: str) -> dict[str, Any]:
-    verify_options = {
-        "grid": study.verification_grid,
-        "revolutions": study.verification_revolutions,
-        "simulation_options": study.simulation_options("flexible"),
-    }
+    verify_options = study.verify_options()
     if method == "multi-fidelity":
         return {"verify_options": verify_options, "simulation_options": study.simulation_options("flexible")}
     return {}
@@ -109,13 +105,7 @@ def run(args: argparse.Namespace) -> int:
     verification = res.get("verification")
     if verification is None:
         verification = verify_design(
-            problem,
-            study.envelope,
-            res.x,
-            study.requirement,
-            grid=study.verification_grid,
-            revolutions=study.verification_revolutions,
-            simulation_options=study.simulation_options("flexible"),
+            problem, study.envelope, res.x, study.requirement, **study.verify_options()
         )
     calls = {k: int(v) for k, v in res.simulator_calls.items() if "verification" not in k}
     calls["flexible (verification)"] = int(verification.simulator_calls.get("flexible", 0))
@@ -127,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
         "worst_min_force_ratio": verification.worst_min_force_ratio,
         "worst_point": verification.worst_point.as_dict(),
         "min_force_ratio_required": study.requirement.min_force_ratio,
+        "coverage": verification.coverage,
+        "dips": [d.as_dict() for d in verification.dips],
+        "worst_neighbourhood": [p.as_dict() for p in verification.neighbourhood],
+        "warnings": list(verification.warnings),
         "verification": [
             {
                 k: row[k]
@@ -137,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
                     "min_force",
                     "min_force_ratio",
                     "loss_events_per_rev",
+                    "revolutions",
+                    "converged",
                     "passed",
                 )
             }
@@ -172,27 +168,78 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
         f"omega = {payload['worst_point']['omega']:.1f} rad/s, "
         f"e = {payload['worst_point']['clearance']:.3g} m, k = {payload['worst_point']['stiffness']:.3g}"
     )
-    rows = [
-        [
-            f"{r['omega']:.1f}",
-            f"{r['clearance']:.3g}",
-            f"{r['stiffness']:.3g}",
-            f"{r['min_force']:.1f}",
-            f"{r['min_force_ratio']:.3f}",
-            f"{r['loss_events_per_rev']:.2f}",
-            "yes" if r["passed"] else "NO",
-        ]
-        for r in payload["verification"]
-    ]
-    print(
-        format_table(
-            ["omega", "clearance", "stiffness", "min F [N]", "min F ratio", "losses/rev", "pass"], rows
+    if not payload["passed"]:
+        print(
+            "NO PASSING DESIGN: the design above fails the dense flexible verification; "
+            f"method: {payload['method_message']}"
         )
-    )
+    for w in payload["warnings"]:
+        print(f"WARNING: {w}")
+    print(_coverage_text(payload["coverage"]))
+    need = payload["min_force_ratio_required"]
+
+    def rows(items: list[dict[str, Any]]) -> list[list[str]]:
+        return [
+            [
+                f"{r['omega']:.2f}",
+                f"{r['clearance']:.3g}",
+                f"{r['stiffness']:.3g}",
+                f"{r['min_force']:.1f}",
+                f"{r['min_force_ratio']:.3f}",
+                f"{r['loss_events_per_rev']:.2f}",
+                f"{r['revolutions']}" + ("" if r.get("converged", True) else "*"),
+                "yes"
+                if r.get("status", 0) == 0 and r["loss_events_per_rev"] == 0 and r["min_force_ratio"] >= need
+                else "NO",
+            ]
+            for r in items
+        ]
+
+    head = ["omega", "clearance", "stiffness", "min F [N]", "min F ratio", "losses/rev", "revs", "pass"]
+    print("dips found (refined local minima of the steady min force along omega, worst first):")
+    print(format_table(head, rows(payload["dips"][:12])))
+    print("the worst point and its neighbourhood:")
+    worst = [r for r in payload["verification"] if _same_point(r, payload["worst_point"])]
+    print(format_table(head, rows(worst + payload["worst_neighbourhood"])))
+    failing = [r for r in payload["verification"] if not r["passed"]]
+    if failing:
+        print(f"failing points ({len(failing)}, worst 12):")
+        print(format_table(head, rows(sorted(failing, key=lambda r: r["min_force_ratio"])[:12])))
+    print("(revs: revolutions simulated; * not settled at the cap, judged on its last revolutions)")
     calls = ", ".join(f"{k}: {v}" for k, v in payload["simulator_calls"].items())
     print(f"simulator calls: {calls}; wall time {payload['wall_time_s']:.1f} s")
     for path in payload.get("outputs", []):
         print(f"wrote {path}", file=sys.stderr)
+
+
+def _same_point(row: dict[str, Any], point: dict[str, Any]) -> bool:
+    return all(row[k] == point[k] for k in ("omega", "clearance", "stiffness"))
+
+
+def _coverage_text(cov: dict[str, Any]) -> str:
+    """What the verification examined, in a few lines."""
+    sp, rv = cov["speeds"], cov["revolutions"]
+    lines = [
+        f"coverage: {cov['points']} points; speeds {sp['range'][0]:g}-{sp['range'][1]:g} rad/s: dense pass of "
+        f"{sp['dense']} speeds (relative step {sp['dense_relative_step']:.4f}, {sp['dense_step_min']:.2f}-"
+        f"{sp['dense_step_max']:.2f} rad/s), {sp['distinct']} distinct speeds after refinement, finest "
+        f"spacing {sp['finest_spacing']:.3f} rad/s",
+        "  clearances [m]: " + ", ".join(f"{e:.3g}" for e in cov["clearances"]),
+        "  stiffnesses: " + ", ".join(f"{k:.3g}" for k in cov["stiffnesses"]),
+        f"  revolutions per point {rv['min']}-{rv['max']} (total {rv['total']}); steady when the per-revolution "
+        f"min force varies by <= {rv['criterion']['tolerance']:g} x the mean nominal bearing force over the "
+        f"last {rv['criterion']['window']}; {rv['not_converged']} point(s) not settled at "
+        f"{rv['criterion']['max_revolutions']}; {cov['startup_losses_only']} point(s) lose contact in start-up "
+        "only (not judged)",
+    ]
+    cb = cov.get("campbell")
+    if cb:
+        lines.append(
+            f"  Campbell: lowest link mode {cb['lowest_frequency']:.0f} rad/s, damping ratio "
+            f"{cb['min_damping_ratio']:.4f} -> step 2 zeta = {cb['relative_step']:.4f}; "
+            f"{cb['predicted_crossings']} predicted harmonic crossings in the range"
+        )
+    return "\n".join(lines)
 
 
 def _write_outputs(

@@ -17,7 +17,8 @@ sections and keys are refused. All values in SI units::
     [counterweight]  mass [kg], a [m], b [m]: [low, high] bounds of the design variables
     [requirement]    min_force_ratio (0, 1]; objective ("mass-and-inertia" | "seed"); reference_length [m]
     [search]         method; budget (simulator calls); seed
-    [verification]   grid = [speeds, clearances]; revolutions
+    [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
+                     tolerance (steady-state criterion); resolution; neighbourhood (bool); workers
 
 ``[links]`` maps onto :class:`clearance_env.flexible.FlexibleLinks` (``structural_damping`` is its
 ``damping_ratio``); the flexible links' ``clearance`` switch is not exposed (the joint always has clearance).
@@ -94,8 +95,15 @@ SCHEMA: dict[str, dict[str, str]] = {
         "seed": "random seed, an integer in [0, 2**32)",
     },
     "verification": {
-        "grid": "verification grid [speeds, clearances], integers in [1, 64]",
-        "revolutions": "revolutions per verification point (the first discarded), in [3, 100]",
+        "grid": "values of the dense pass [clearances, stiffnesses], extremes included, integers in [1, 16]",
+        "revolutions": "revolutions of a point's first run, an integer in [5, 200] (steady-state criterion)",
+        "max_revolutions": "revolutions cap of a point that has not settled, an integer in [revolutions, 200]",
+        "tolerance": "steady when the per-revolution min force varies by <= tolerance x the mean nominal "
+        "bearing force over the last 3 revolutions, in (0, 1]",
+        "resolution": "factor on the Campbell diagram's speed step, in [0.1, 4] (smaller: denser)",
+        "neighbourhood": "verify a one-point envelope over omega +-10 %, clearance x0.8-1.2, stiffness "
+        "x0.5-2 (true, the default) or at the point only (false)",
+        "workers": "worker processes of the verification, an integer in [1, 64]",
     },
 }
 """Every section and key of the file, with what it takes (the ``--help`` of ``clearance-env design`` prints
@@ -140,9 +148,33 @@ class DesignStudy:
     method: str = "multi-fidelity"
     budget: int | None = None
     seed: int = 0
-    verification_grid: tuple[int, int] = (5, 4)
-    verification_revolutions: float = 6.0
+    verification_grid: tuple[int, int] = (2, 2)
+    """Clearances x stiffnesses of the dense pass."""
+    verification_revolutions: int = 8
+    verification_max_revolutions: int = 24
+    verification_tolerance: float = 0.01
+    verification_resolution: float = 1.0
+    verification_neighbourhood: bool = True
+    verification_workers: int = 2
     source: str = "<string>"
+
+    def verify_options(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`clearance_env.robust.verify.verify_design` for this study."""
+        from .verify import SteadyState
+
+        return {
+            "clearances": self.verification_grid[0],
+            "stiffnesses": self.verification_grid[1],
+            "criterion": SteadyState(
+                revolutions=self.verification_revolutions,
+                max_revolutions=self.verification_max_revolutions,
+                tolerance=self.verification_tolerance,
+            ),
+            "resolution": self.verification_resolution,
+            "neighbourhood": self.verification_neighbourhood,
+            "workers": self.verification_workers,
+            "simulation_options": self.simulation_options("flexible"),
+        }
 
     def problem(self) -> CounterweightProblem:
         """The design problem of the study (rigid fidelity, the study's objective and bounds)."""
@@ -334,13 +366,24 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     budget = _integer(source, "[search] budget", se["budget"], 1, 100_000) if "budget" in se else None
     seed = _integer(source, "[search] seed", se.get("seed", 0), 0, 2**32 - 1)
     ve = sec["verification"]
-    grid_value = ve.get("grid", [5, 4])
+    grid_value = ve.get("grid", [2, 2])
     if not isinstance(grid_value, list) or len(grid_value) != 2:
-        raise _fail(source, "[verification] grid", f"{grid_value!r} must be [speeds, clearances]")
-    grid = tuple(_integer(source, "[verification] grid", g, 1, 64) for g in grid_value)
-    revs = _number(source, "[verification] revolutions", ve.get("revolutions", 6.0))
-    if not 3.0 <= revs <= 100.0:
-        raise _fail(source, "[verification] revolutions", f"{revs!r} must lie in [3, 100]")
+        raise _fail(source, "[verification] grid", f"{grid_value!r} must be [clearances, stiffnesses]")
+    grid = tuple(_integer(source, "[verification] grid", g, 1, 16) for g in grid_value)
+    revs = _integer(source, "[verification] revolutions", ve.get("revolutions", 8), 5, 200)
+    max_revs = _integer(
+        source, "[verification] max_revolutions", ve.get("max_revolutions", max(24, revs)), revs, 200
+    )
+    tol = _number(source, "[verification] tolerance", ve.get("tolerance", 0.01))
+    if not 0.0 < tol <= 1.0:
+        raise _fail(source, "[verification] tolerance", f"{tol!r} must lie in (0, 1]")
+    resolution = _number(source, "[verification] resolution", ve.get("resolution", 1.0))
+    if not 0.1 <= resolution <= 4.0:
+        raise _fail(source, "[verification] resolution", f"{resolution!r} must lie in [0.1, 4]")
+    nbh = ve.get("neighbourhood", True)
+    if not isinstance(nbh, bool):
+        raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
+    workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
     return DesignStudy(
         scenario=scenario,
         envelope=envelope,
@@ -354,6 +397,11 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         seed=seed,
         verification_grid=grid,  # type: ignore[arg-type]
         verification_revolutions=revs,
+        verification_max_revolutions=max_revs,
+        verification_tolerance=tol,
+        verification_resolution=resolution,
+        verification_neighbourhood=nbh,
+        verification_workers=workers,
         source=source,
     )
 

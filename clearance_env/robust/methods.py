@@ -40,7 +40,8 @@ Methods (``robust_design(method=...)``):
   halved down to ``options["min_step"]``). (4) The flexible verification
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
   its failing points join the search's point set, the enforced requirement rises by ``options["repair_step"]``
-  (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (2) times.
+  (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (3) times; the result says so when
+  the last design still fails (the failing points added are the worst of each dip, at most 6).
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -90,8 +91,10 @@ __all__ = ["METHODS", "SEED_DESIGN_MARGIN", "EnvelopeSearch", "robust_design"]
 
 SEED_DESIGN_MARGIN = 1.4
 """The seed's largest design margin M (its Table 2, eq. 33)."""
-X0 = (0.1, 0.0, 0.0)
-"""Default initial design of the chart methods (the seed gives none)."""
+X0_UNIT = (-1.0 / 3.0, 0.0, 0.0)
+"""Default initial design of the chart methods in the unit box of the bounds (the seed gives none): the mass
+at one third of its range, the arms at the centre of theirs (for the default box, mass [0, 0.3] kg: (0.1, 0,
+0)). A start point always comes from the bounds, so every box has a feasible start."""
 
 METHODS = (
     "seed-chart",
@@ -243,7 +246,7 @@ def _options(options: dict[str, Any] | None, allowed: dict[str, Any], method: st
 
 
 def _x0(problem: CounterweightProblem, x0: Any) -> np.ndarray:
-    x = problem._design(X0 if x0 is None else x0)
+    x = problem._design(problem.bounds.from_unit(np.asarray(X0_UNIT)) if x0 is None else x0)
     if not problem.bounds.contains(x):
         raise ValueError(f"x0 = {x.tolist()} must lie inside the design bounds")
     return x
@@ -398,6 +401,25 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
     return bounds.from_unit(u), nit
 
 
+def _repair_points(verification: Any, limit: int = 6) -> list[EnvelopePoint]:
+    """The failing points of a verification that go back into the search: the worst of each dip (points
+    within 2 % in speed on the same clearance and stiffness count as one), at most ``limit``, worst first."""
+    chosen: list[EnvelopePoint] = []
+    for p in verification.failing:
+        q = p.point
+        if any(
+            c.clearance == q.clearance
+            and c.stiffness == q.stiffness
+            and abs(c.omega - q.omega) <= 0.02 * q.omega
+            for c in chosen
+        ):
+            continue
+        chosen.append(q)
+        if len(chosen) == limit:
+            break
+    return chosen
+
+
 def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, callback, eval_opts, name):
     # type: ignore[no-untyped-def]
     t0 = time.perf_counter()
@@ -411,7 +433,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "step": 0.1,
             "min_step": 0.0125,
             "repair_step": 0.05,
-            "max_repairs": 2,
+            "max_repairs": 3,
             "verify": True,
             "verify_options": {},
         },
@@ -453,6 +475,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
     x = None
     message = "no chart margin of the ladder gave a feasible design"
     nit = 0
+    repairs = 0
     try:
         for attempt in range(int(opts["max_repairs"]) + 1):
             # 1. calibrate the chart margin on the simulator: the first feasible design of the ladder, then
@@ -506,8 +529,8 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             )
             if verification.passed or search.exhausted:
                 break
-            failing = [p.point for p in verification.points if p.margin < requirement.min_force_ratio]
-            search.repair(failing, float(opts["repair_step"]))
+            search.repair(_repair_points(verification), float(opts["repair_step"]))
+            repairs += 1
     except _Stop as stop:
         message = f"stopped: {stop}"
     if x is None:
@@ -529,7 +552,17 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         nfev=len(search.history),
         success=bool(passed and not search.stopped_by_callback),
         status=3 if search.stopped_by_callback else (0 if passed else (5 if verification is not None else 1)),
-        message=message if passed else f"{message}; the design does not meet the requirement",
+        message=message
+        if passed
+        else (
+            f"{message}; the design does not meet the requirement"
+            + (
+                f": the dense verification still fails after {repairs} repair(s) (its failing points "
+                "joined the search and the enforced requirement was raised each time)"
+                if verification is not None
+                else ""
+            )
+        ),
         history=search.history,
         simulator_calls=dict(calls),
         wall_time_s=time.perf_counter() - t0,

@@ -480,6 +480,7 @@ def verify_design(
     simulation_options: dict[str, Any] | None = None,
     evaluator: PointEvaluator | None = None,
     relative_step: float | None = None,
+    stop_at_failure: bool = False,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -512,6 +513,9 @@ def verify_design(
         Replaces the default :class:`SimulatorEvaluator` (a faster or warm-started simulator).
     relative_step : float, optional
         Replaces the Campbell diagram's relative step (non-flexible fidelities default to 0.02).
+    stop_at_failure : bool
+        Stop after the dense pass when it already fails (a verdict, not the refined worst point; the
+        coverage says so).
 
     Returns
     -------
@@ -621,14 +625,25 @@ def verify_design(
                 found.append(results[EnvelopePoint(float(w), *keys[j])])
             return found
 
-        dips = refine_lines(lines)
+        screened = stop_at_failure and any(not r.passes(req) for r in results.values())
+        dips = [] if screened else refine_lines(lines)
         worst = min(results.values(), key=lambda r: (r.margin, r.point))
         # the other dimensions at the worst speed: interior clearances and stiffnesses
         w0 = worst.point.omega
         extra_lines: list[tuple[float, float]] = []
         for dim, values in (
-            ("clearance", _geometric(*env.clearance, 5)[1:-1] if env.clearance[1] > env.clearance[0] else []),
-            ("stiffness", _geometric(*env.stiffness, 5)[1:-1] if env.stiffness[1] > env.stiffness[0] else []),  # type: ignore[misc]
+            []
+            if screened
+            else (
+                (
+                    "clearance",
+                    _geometric(*env.clearance, 5)[1:-1] if env.clearance[1] > env.clearance[0] else [],
+                ),
+                (
+                    "stiffness",
+                    _geometric(*env.stiffness, 5)[1:-1] if env.stiffness[1] > env.stiffness[0] else [],
+                ),  # type: ignore[misc]
+            )
         ):
             if not values:
                 continue
@@ -685,7 +700,7 @@ def verify_design(
         cand += [EnvelopePoint(wp.omega, wp.clearance, wp.stiffness * f) for f in (1 / 1.5, 1.5)]
         nb_pts = [
             p
-            for p in cand
+            for p in ([] if screened else cand)
             if env.omega[0] <= p.omega <= env.omega[1]
             and env.clearance[0] <= p.clearance <= env.clearance[1]
             and env.stiffness[0] <= p.stiffness <= env.stiffness[1]  # type: ignore[index]
@@ -737,6 +752,7 @@ def verify_design(
         },
         "dips": [d.as_dict() for d in dips_sorted],
         "failing_points": int(sum(not p.passes(req) for p in pts)),
+        "stopped_after_dense_pass": bool(screened),
         "warnings": notes,
     }
     return Verification(

@@ -53,7 +53,7 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[requirement]\nmin_force_ratio = 0", "[requirement] min_force_ratio", "(0, 1]"),
         ("[requirement]\nobjective = 'cost'", "[requirement] objective", "mass-and-inertia"),
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
-        ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 64]"),
+        ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 16]"),
         ("preset = 'lab'", "preset", "paper"),
         ("[clearance\nradius = 1", "", "not valid TOML"),
     ],
