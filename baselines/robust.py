@@ -124,7 +124,7 @@ def robust_tasks(budget: str, seed: int) -> list[dict[str, Any]]:
     return tasks
 
 
-def _verify_kwargs(cfg: dict[str, Any], flex: dict[str, Any]) -> dict[str, Any]:
+def verify_kwargs(cfg: dict[str, Any], flex: dict[str, Any]) -> dict[str, Any]:
     """Keyword arguments of :func:`verify_design` of a budget (the dense verification)."""
     v = dict(cfg["verify"])
     crit = SteadyState(revolutions=v.pop("revolutions"), max_revolutions=v.pop("max_revolutions"))
@@ -141,7 +141,7 @@ def robust_task(task: dict[str, Any]) -> dict[str, Any]:
     study = load_study(CONFIG)
     env, req = study.envelope, study.requirement
     flex = study.simulation_options("flexible")
-    verify_kw = _verify_kwargs(cfg, flex)
+    verify_kw = verify_kwargs(cfg, flex)
     kind, seed = task["kind"], task["seed"]
     res = None
     if kind == "given":

@@ -5,8 +5,8 @@ verification of the comparison's quick budget (:mod:`baselines.robust`).
 
 Runs ``robust_design(method)`` for "compliant-chart" and "compliant-chart-slsqp" (and "envelope-chart-slsqp",
 the rigid chart's physical margin, for comparison) and verifies each design with
-:func:`clearance_env.robust.verify.verify_design` at the quick budget (2 x 2 grid + corners + centre, a
-3-speed search at the worst point, 3 revolutions, flexible links).
+:func:`clearance_env.robust.verify.verify_design` at the quick budget (the dense verification at resolution
+factor 3, the clearance extremes at the centre stiffness, 6-12 revolutions, flexible links).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import argparse
 import json
 import time
 
-from baselines.robust import BUDGETS, CONFIG
+from baselines.robust import BUDGETS, CONFIG, verify_kwargs
 from clearance_env.robust.config import load_study
 from clearance_env.robust.methods import robust_design
 from clearance_env.robust.verify import verify_design
@@ -30,7 +30,7 @@ def main() -> None:
     args = ap.parse_args()
     study = load_study(CONFIG)
     env, req = study.envelope, study.requirement
-    verify_kw = {**BUDGETS["quick"]["verify"], "simulation_options": study.simulation_options("flexible")}
+    verify_kw = verify_kwargs(BUDGETS["quick"], study.simulation_options("flexible"))
     rows = []
     for method in METHODS:
         t0 = time.perf_counter()

@@ -481,6 +481,7 @@ def verify_design(
     evaluator: PointEvaluator | None = None,
     relative_step: float | None = None,
     stop_at_failure: bool = False,
+    progress: Callable[[str], object] | None = None,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -516,6 +517,8 @@ def verify_design(
     stop_at_failure : bool
         Stop after the dense pass when it already fails (a verdict, not the refined worst point; the
         coverage says so).
+    progress : callable, optional
+        Called with a one-line message after each stage.
 
     Returns
     -------
@@ -577,7 +580,13 @@ def verify_design(
         ks = _geometric(*env.stiffness, stiffnesses)  # type: ignore[misc]
         lines = [(e, k) for e in es for k in ks]
         dense = [EnvelopePoint(float(w), e, k) for e, k in lines for w in speeds]
+        say = progress or (lambda msg: None)
+        say(f"verification: dense pass, {len(speeds)} speeds x {len(lines)} lines (relative step {rel:.4f})")
         results = {p: r for p, r in zip(dense, ev(dense), strict=True)}
+        say(
+            f"verification: dense pass done ({time.perf_counter() - t0:.0f} s), worst steady margin "
+            f"{min(r.margin for r in results.values()):.3f}"
+        )
         rmin = req.min_force_ratio
 
         def refine_lines(
@@ -628,6 +637,9 @@ def verify_design(
         screened = stop_at_failure and any(not r.passes(req) for r in results.values())
         dips = [] if screened else refine_lines(lines)
         worst = min(results.values(), key=lambda r: (r.margin, r.point))
+        say(
+            f"verification: {len(dips)} dip(s) refined ({time.perf_counter() - t0:.0f} s), worst {worst.margin:.3f}"
+        )
         # the other dimensions at the worst speed: interior clearances and stiffnesses
         w0 = worst.point.omega
         extra_lines: list[tuple[float, float]] = []
