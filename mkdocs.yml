@@ -120,6 +120,7 @@ nav:
       - clearance_env.optimize: api/optimize.md
       - clearance_env.robust: api/robust.md
       - clearance_env.robust.chart: api/robust.chart.md
+      - clearance_env.robust.campbell: api/robust.campbell.md
       - clearance_env.robust.config: api/robust.config.md
       - clearance_env.robust.envelope: api/robust.envelope.md
       - clearance_env.robust.methods: api/robust.methods.md

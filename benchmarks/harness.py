@@ -18,6 +18,8 @@ class Case:
     repeat: int = 20
     unit: str = "ms"
     per: str = "call"
+    warmup: bool = True
+    """Run once untimed first (JIT compilation, caches); False for long end-to-end runs."""
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,8 @@ class Timing:
 
 
 def measure(case: Case, min_time: float = 0.5) -> Timing:
-    case.run()  # warm-up (JIT compilation, caches)
+    if case.warmup:
+        case.run()  # warm-up (JIT compilation, caches)
     times: list[float] = []
     start = time.perf_counter()
     while len(times) < case.repeat or (

@@ -35,7 +35,9 @@ over the last ``window`` revolutions; if not, the run is repeated with twice the
 the simulator's ``transient_revolutions`` is set so that its steady window is exactly them): minimum
 contact force, loss events, contact margin. The earlier revolutions are start-up, reported separately
 (their minimum, from the samples, excluding the first revolution whose start is artificial), and neither
-pass nor fail a design. A point that has not converged at the cap is judged on its last window and flagged.
+pass nor fail a design. The per-revolution minima come from 9000 samples per revolution with a parabolic
+refinement (:func:`sampled_minimum`): the force can pass through a sharp V-shaped minimum about 0.3 ms wide.
+A point that has not converged at the cap is judged on its last window and flagged.
 
 The design *passes* when every evaluated point keeps contact over its steady window (successful run, no
 loss event) with ``min_force_ratio`` at least the requirement's.
@@ -73,6 +75,7 @@ __all__ = [
     "Verification",
     "dense_speeds",
     "golden_section",
+    "sampled_minimum",
     "steady_point",
     "verify_design",
 ]
@@ -96,8 +99,11 @@ class SteadyState:
     tolerance: float = 0.01
     """Largest spread of the per-revolution minimum over the window, as a fraction of the mean nominal
     bearing force, in (0, 1]."""
-    samples_per_revolution: int = 1800
-    """Output samples per revolution of the sampled per-revolution minima, in [90, 36000]."""
+    samples_per_revolution: int = 9000
+    """Output samples per revolution of the sampled per-revolution minima, in [90, 36000]. The contact
+    force can pass through a sharp V-shaped minimum (about 0.3 ms wide at the preset, 95 rad/s, 300 um): at
+    1800 samples the sampled minimum missed it by 7 N, at 9000 by 0.4 N (after the parabolic refinement
+    of :func:`sampled_minimum`); the run's cost does not depend on it."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
@@ -180,6 +186,20 @@ def _failed(point: EnvelopePoint, revolutions: int, message: str, ref: float = m
     )
 
 
+def sampled_minimum(values: np.ndarray) -> float:
+    """Minimum of equally spaced samples, refined by the parabola through the smallest sample and its two
+    neighbours (never above the smallest sample, never below 0 for a force)."""
+    v = np.asarray(values, dtype=float)
+    i = int(np.argmin(v))
+    low = float(v[i])
+    if 0 < i < v.size - 1:
+        a, b, c = float(v[i - 1]), low, float(v[i + 1])
+        curv = a - 2.0 * b + c
+        if curv > 0.0:
+            low = max(b - (a - c) ** 2 / (8.0 * curv), 0.0 if b >= 0.0 else -math.inf)
+    return min(low, float(v[i]))
+
+
 def steady_point(
     task: tuple[Scenario, OperatingEnvelope, EnvelopePoint, str, dict[str, Any], SteadyState],
 ) -> SteadyPoint:
@@ -211,7 +231,7 @@ def steady_point(
         lost = []
         for k in range(revs):
             seg = slice(k * n, (k + 1) * n + 1)
-            per.append(float(f[seg].min()) / ref if f[seg].size else math.nan)
+            per.append(sampled_minimum(f[seg]) / ref if f[seg].size else math.nan)
             lost.append(bool(k > 0 and not contact[seg].all()))
         tail = per[-crit.window :]
         converged = max(tail) - min(tail) <= crit.tolerance
