@@ -54,6 +54,15 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[requirement]\nobjective = 'cost'", "[requirement] objective", "mass-and-inertia"),
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
         ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 16]"),
+        ("[verification]\nrevolutions = 4", "[verification] revolutions", "[5, 200]"),
+        (
+            "[verification]\nrevolutions = 10\nmax_revolutions = 9",
+            "[verification] max_revolutions",
+            "[10, 200]",
+        ),
+        ("[verification]\ntolerance = 0", "[verification] tolerance", "(0, 1]"),
+        ("[verification]\nresolution = 5", "[verification] resolution", "[0.1, 4]"),
+        ("[verification]\nneighbourhood = 1", "[verification] neighbourhood", "true or false"),
         ("preset = 'lab'", "preset", "paper"),
         ("[clearance\nradius = 1", "", "not valid TOML"),
     ],
@@ -90,13 +99,14 @@ def test_cli_compliant_chart_refuses_a_law_it_does_not_tabulate(
 
 @pytest.mark.slow
 def test_cli_end_to_end_small_config(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A chart method (no simulation in the search) on a one-point envelope, verified on a 1 x 1 grid: the
+    """A chart method (no simulation in the search) on a one-point envelope, verified at the point only: the
     JSON
     object has the documented keys and its verdict is the conjunction of its rows."""
     cfg = tmp_path / "small.toml"
     cfg.write_text(
         "[operating]\nomega = 150.0\n[clearance]\nradius = 5e-5\n"
-        "[search]\nmethod = 'envelope-chart-slsqp'\n[verification]\ngrid = [1, 1]\nrevolutions = 3\n"
+        "[search]\nmethod = 'envelope-chart-slsqp'\n[verification]\ngrid = [1, 1]\nrevolutions = 5\n"
+        "max_revolutions = 5\nresolution = 4\nneighbourhood = false\n"
     )
     out = tmp_path / "figs"
     assert main(["design", "--config", str(cfg), "--json", "--out", str(out)]) == 0
@@ -112,3 +122,31 @@ def test_cli_end_to_end_small_config(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["design.json", "design_chart.png", "worst_point_force.png", "min_force_vs_omega.png"]
     )
+
+
+def test_verification_keys_reach_the_verification() -> None:
+    study = parse_study(
+        "[verification]\ngrid = [3, 1]\nrevolutions = 10\nmax_revolutions = 30\ntolerance = 0.02\n"
+        "resolution = 0.5\nneighbourhood = false\nworkers = 1\n"
+    )
+    kw = study.verify_options()
+    assert (kw["clearances"], kw["stiffnesses"], kw["resolution"], kw["neighbourhood"], kw["workers"]) == (
+        3,
+        1,
+        0.5,
+        False,
+        1,
+    )
+    crit = kw["criterion"]
+    assert (crit.revolutions, crit.max_revolutions, crit.tolerance) == (10, 30, 0.02)
+
+
+def test_a_small_mass_box_gets_a_start_point_inside_it() -> None:
+    """The chart methods' start comes from the bounds: a box that excludes the old constant start works."""
+    from clearance_env.robust.methods import robust_design
+
+    study = parse_study("[counterweight]\nmass = [0.0, 0.005]\n")
+    res = robust_design(
+        study.problem(), study.envelope, "envelope-chart-slsqp", requirement=study.requirement
+    )
+    assert study.bounds.contains(res.x)

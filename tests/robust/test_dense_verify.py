@@ -16,6 +16,8 @@ from clearance_env.robust.verify import (
     SteadyState,
     dense_speeds,
     golden_section,
+    sampled_minimum,
+    steady_point,
     verify_design,
 )
 
@@ -82,7 +84,7 @@ def test_narrow_dip_between_dense_speeds_is_found_and_refined() -> None:
     assert worst.clearance == pytest.approx(3e-4) and worst.stiffness == pytest.approx(5e7)
     assert worst.omega == pytest.approx(dip.w0, abs=0.1 * 0.02 * dip.w0)
     assert v.worst_margin == pytest.approx(dip.ratio(EnvelopePoint(dip.w0, 3e-4, 5e7)), abs=0.01)
-    assert v.dips and v.dips[0].point == worst or v.dips[0].margin <= v.worst_margin + 1e-12
+    assert v.dips and v.dips[0].margin == pytest.approx(v.worst_margin, abs=0.01)
     assert len(v.neighbourhood) >= 4
     cov = v.coverage
     assert cov["speeds"]["dense"] == len(ws) and cov["clearances"][0] == pytest.approx(5e-5)
@@ -125,3 +127,29 @@ def test_steady_state_criterion_is_validated() -> None:
         SteadyState(tolerance=0.0)
     with pytest.raises(ValueError, match="revolutions"):
         SteadyState(revolutions=4, window=3)
+
+
+def test_sampled_minimum_is_exact_for_a_parabola() -> None:
+    x = np.linspace(-1.0, 1.0, 41)
+    assert sampled_minimum(100.0 * (x - 0.013) ** 2 + 3.6) == pytest.approx(3.6, abs=1e-12)
+    assert sampled_minimum(np.array([5.0, 4.0, 4.0, 5.0])) <= 4.0
+
+
+def test_steady_point_judges_exactly_the_last_window() -> None:
+    """On the rigid simulator (cheap): the steady statistics are those of a run whose steady window is the
+    last 3 of the revolutions simulated, and a settled point stops at the first run."""
+    from clearance_env.rigid import simulate_rigid
+
+    env = OperatingEnvelope(omega=(100.0, 100.0), clearance=(5e-5, 5e-5), stiffness=(1e8, 1e8))
+    base = preset("paper").with_design(0.1605, -0.1177, -0.0542)
+    pt = EnvelopePoint(100.0, 5e-5, 1e8)
+    crit = SteadyState(revolutions=6, max_revolutions=12)
+    r = steady_point((base, env, pt, "rigid", {}, crit))
+    ref = simulate_rigid(
+        env.scenario_at(base, pt), revolutions=r.revolutions, transient_revolutions=r.revolutions - 3
+    )
+    assert r.min_force == ref.statistics.min_contact_force and r.margin == ref.statistics.contact_margin
+    assert r.status == 0 and len(r.per_revolution) == r.revolutions
+    tail = r.per_revolution[-3:]
+    assert r.converged == (max(tail) - min(tail) <= crit.tolerance)
+    assert r.revolutions in (6, 12)
