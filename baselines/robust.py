@@ -226,6 +226,11 @@ def _verdict(v: Any) -> dict[str, Any]:
     }
 
 
+def _verdict_text(e: dict[str, Any]) -> str:
+    text = "pass" if e["passed"] else "FAIL"
+    return text if e.get("rejudged", True) else f"{text} (old verification, not re-judged)"
+
+
 def robust_report(
     budget: str, seed: int, rows: list[dict[str, Any]], wall: float
 ) -> tuple[list[str], dict[str, Any]]:
@@ -254,8 +259,9 @@ def robust_report(
         "interior clearances and stiffnesses at the worst speed, the worst point's neighbourhood. Each point "
         f"runs {verify_kw['revolutions']} revolutions, doubled up to {verify_kw['max_revolutions']} until the "
         "per-revolution min force varies by <= 1 % of the mean nominal bearing force over the last 3, "
-        "and is judged on those 3 (start-up neither passes nor fails). A design that already fails on the "
-        "dense pass is not refined (column 'refined': its worst point is the dense pass's). The searches "
+        "and is judged on those 3 (start-up neither passes nor fails). For a verdict, the dense pass runs "
+        "the largest clearance and smallest stiffness first and stops at the first failing chunk of points "
+        "(column 'refined' no: the worst point is the worst seen before that stop). The searches "
         "evaluate at most 14 points with 4 revolutions. "
         f"Budget `{budget}`, seed {seed}; {wall:.0f} s of tasks.",
         "",
@@ -268,7 +274,7 @@ def robust_report(
         wp = e["worst_point"]
         lines.append(
             f"| {e['method']} | {e['x'][0]:.4f} | {e['x'][1]:.4f} | {e['x'][2]:.4f} | {e['J']:.3e} | "
-            f"{e['J'] / ref_j:.3f} | {'pass' if e['passed'] else 'FAIL'} | "
+            f"{e['J'] / ref_j:.3f} | {_verdict_text(e)} | "
             f"{e['worst_min_force_ratio']:.3f} | "
             f"({wp['omega']:.2f}, {wp['clearance']:.2e}, {wp['stiffness']:.1e}) | "
             f"{e.get('failing_points', '-')} / {e['verification_points']} | "
@@ -312,34 +318,99 @@ def robust_section(budget: str, seed: int) -> tuple[list[str], dict[str, Any]]:
     return robust_report(budget, seed, rows, time.perf_counter() - t0)
 
 
-def rejudge(report_path: Path, *, rerun_loop: bool = True) -> dict[str, Any]:
+def rejudge(
+    report_path: Path,
+    *,
+    design_json: Path | None = None,
+    checkpoint: Path | None = None,
+    time_limit: float | None = None,
+) -> dict[str, Any]:
     """Re-judge part D of a written comparison report (``comparison_<budget>.json``) with this verification
     and rewrite that report's files (``.md``, ``.json``, ``.png``) with only part D replaced.
 
     The rows of the methods without a verification loop keep their design (it does not depend on the
-    verification) and are verified again; the multi-fidelity rows, whose design the loop changes, are run
-    again unless ``rerun_loop`` is False."""
-    import json
-
+    verification) and are verified again. The multi-fidelity row refined on the flexible model is the
+    design command's (``design_json``, the ``design.json`` of ``clearance-env design --config
+    examples/paper.toml --out DIR``: same method, budget, seed and verification); the one refined on the
+    rigid model is run again (its loop changes its design). Each finished row is appended to
+    ``checkpoint`` (JSON lines; a rerun resumes from it). With ``time_limit`` [s] no row starts after it:
+    the rows not re-judged keep their old verdict and are marked "old verification" in the table."""
     from .compare import _write
 
     report = json.loads(Path(report_path).read_text())
     budget, seed = report["D"]["budget"], int(report["D"]["seed"])
+    old_rows = report["D"]["rows"]
+    done: dict[str, dict[str, Any]] = {}
+    if checkpoint is not None and Path(checkpoint).is_file():
+        for line in Path(checkpoint).read_text().splitlines():
+            if line.strip():
+                row = json.loads(line)
+                done[row["method"]] = row
     t0 = time.perf_counter()
-    rows = []
-    for old in report["D"]["rows"]:
+    # the published design first, then the designs that failed before (a verdict stops early), then those
+    # that passed, the multi-fidelity runs (a design search each) last
+    order = sorted(
+        range(len(old_rows)),
+        key=lambda i: (i != 0, old_rows[i]["method"].startswith("multi-fidelity"), old_rows[i]["passed"], i),
+    )
+    for i in order:
+        old = old_rows[i]
         label = old["method"]
-        if rerun_loop and label.startswith("multi-fidelity"):
-            refine = "flexible" if "-> flexible ->" in label else "rigid"
-            rows.append(
-                robust_task({"kind": "multi-fidelity", "refine": refine, "budget": budget, "seed": seed})
-            )
+        if label in done:
+            continue
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+        if label.startswith("multi-fidelity") and "-> flexible ->" in label:
+            if design_json is None:
+                continue
+            row = _design_command_row(old, json.loads(Path(design_json).read_text()))
+        elif label.startswith("multi-fidelity"):
+            row = robust_task({"kind": "multi-fidelity", "refine": "rigid", "budget": budget, "seed": seed})
+            row["method"] = label
         else:
-            rows.append(robust_task({"kind": "given", "entry": old, "budget": budget, "seed": seed}))
-    lines, data = robust_report(budget, seed, rows, time.perf_counter() - t0)
+            row = robust_task({"kind": "given", "entry": old, "budget": budget, "seed": seed})
+        row["rejudged"] = True
+        done[label] = row
+        if checkpoint is not None:
+            with open(checkpoint, "a") as fh:
+                fh.write(json.dumps(row, default=float) + "\n")
+    rows = [done.get(r["method"], {**r, "rejudged": False}) for r in old_rows]
+    wall = sum(float(r.get("verification_wall_time_s") or 0.0) for r in rows if r.get("rejudged"))
+    lines, data = robust_report(budget, seed, rows, wall)
     report["D"], report["D_lines"] = data, lines
     _write(report, Path(report_path).parent, budget)
     return report
+
+
+def _design_command_row(old: dict[str, Any], payload: dict[str, Any]) -> dict[str, Any]:
+    """A part D row from the ``design.json`` of ``clearance-env design`` (multi-fidelity, chart -> flexible)."""
+    cov = payload["coverage"]
+    x = [payload["design"][k] for k in ("m", "a", "b")]
+    return {
+        "method": old["method"],
+        "x": x,
+        "J": float(payload["objective"]),
+        "passed": bool(payload["passed"]),
+        "worst_min_force_ratio": float(payload["worst_min_force_ratio"]),
+        "worst_point": payload["worst_point"],
+        "verification_wall_time_s": None,
+        "verification_points": int(cov["points"]),
+        "failing_points": int(cov["failing_points"]),
+        "refined": not cov.get("stopped_after_dense_pass", False),
+        "dense_speeds": int(cov["speeds"]["dense"]),
+        "revolutions": [int(cov["revolutions"]["min"]), int(cov["revolutions"]["max"])],
+        "dips": [
+            {k: d[k] for k in ("omega", "clearance", "stiffness", "min_force_ratio", "loss_events_per_rev")}
+            for d in cov["dips"][:5]
+        ],
+        "simulator_calls": {k: int(v) for k, v in payload["simulator_calls"].items()},
+        "wall_time_s": float(payload["wall_time_s"]),
+        "method_success": bool(payload["method_success"]),
+        "message": str(payload["method_message"]),
+        "search_fidelity": "flexible",
+        "search_worst_margin": None,
+        "source": "clearance-env design --config examples/paper.toml",
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -355,11 +426,25 @@ def main(argv: list[str] | None = None) -> int:
         metavar="REPORT.json",
         help="re-judge part D of a written comparison report and rewrite its files (part D only)",
     )
+    parser.add_argument(
+        "--design-json",
+        type=Path,
+        metavar="DESIGN.json",
+        help="with --rejudge: the design.json of `clearance-env design --config examples/paper.toml --out DIR`",
+    )
+    parser.add_argument("--checkpoint", type=Path, metavar="ROWS.jsonl", help="with --rejudge: resume file")
+    parser.add_argument(
+        "--time-limit", type=float, metavar="S", help="with --rejudge: start no row after S s"
+    )
     args = parser.parse_args(argv)
     if args.rejudge is not None:
         if not args.rejudge.is_file():
             parser.error(f"--rejudge {args.rejudge}: no such report")
-        rejudge(args.rejudge)
+        if args.design_json is not None and not args.design_json.is_file():
+            parser.error(f"--design-json {args.design_json}: no such file")
+        rejudge(
+            args.rejudge, design_json=args.design_json, checkpoint=args.checkpoint, time_limit=args.time_limit
+        )
         print("\n".join(json.loads(args.rejudge.read_text())["D_lines"]))
         return 0
     if args.json is not None:

@@ -535,8 +535,9 @@ def verify_design(
     relative_step : float, optional
         Replaces the Campbell diagram's relative step (non-flexible fidelities default to 0.02).
     stop_at_failure : bool
-        Stop after the dense pass when it already fails (a verdict, not the refined worst point; the
-        coverage says so).
+        A verdict, not a search for the worst point: the dense pass runs the lines of the largest
+        clearance and smallest stiffness first, in chunks, and stops at the first chunk with a failing point;
+        a design that passes the dense pass is then refined as usual (the coverage says which).
     progress : callable, optional
         Called with a one-line message after each stage.
 
@@ -602,7 +603,19 @@ def verify_design(
         dense = [EnvelopePoint(float(w), e, k) for e, k in lines for w in speeds]
         say = progress or (lambda msg: None)
         say(f"verification: dense pass, {len(speeds)} speeds x {len(lines)} lines (relative step {rel:.4f})")
-        results = {p: r for p, r in zip(dense, ev(dense), strict=True)}
+        if stop_at_failure:
+            # screening: the lines of the largest clearance and smallest stiffness first, in chunks; stop
+            # at the first chunk with a failing point
+            order = sorted(dense, key=lambda p: (-p.clearance, p.stiffness, p.omega))
+            chunk = 4 * max(getattr(ev, "workers", 1), 1)
+            results = {}
+            for i in range(0, len(order), chunk):
+                part = order[i : i + chunk]
+                results.update(zip(part, ev(part), strict=True))
+                if any(not r.passes(req) for r in results.values()):
+                    break
+        else:
+            results = {p: r for p, r in zip(dense, ev(dense), strict=True)}
         say(
             f"verification: dense pass done ({time.perf_counter() - t0:.0f} s), worst steady margin "
             f"{min(r.margin for r in results.values()):.3f}"
