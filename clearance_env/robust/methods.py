@@ -41,7 +41,10 @@ Methods (``robust_design(method=...)``):
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
   its failing points join the search's point set, the enforced requirement rises by ``options["repair_step"]``
   (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (3) times; the result says so when
-  the last design still fails (the failing points added are the worst of each dip, at most 6).
+  the last design still fails (the failing points added are the worst of each dip, at most 6). The loop's
+  verifications screen (``stop_at_failure=True``): a design that fails stops at the first failing chunk of
+  the dense pass, a design that passes it gets the full refinement, so the returned verification of a
+  passing design is complete.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -518,7 +521,11 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             if not opts["verify"]:
                 break
             # 3. the one verification; repair: its failing points join the search, the requirement is raised
-            verification = verify_design(problem, envelope, x, requirement, **opts["verify_options"])
+            # a failing design only needs its failing points (screening stops at the first failing chunk
+            # of the dense pass); a design that passes the dense pass is refined in full
+            verification = verify_design(
+                problem, envelope, x, requirement, **{"stop_at_failure": True, **opts["verify_options"]}
+            )
             stages.append(
                 {
                     "stage": f"verify {attempt}",
