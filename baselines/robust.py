@@ -324,6 +324,7 @@ def rejudge(
     design_json: Path | None = None,
     checkpoint: Path | None = None,
     time_limit: float | None = None,
+    only: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """Re-judge part D of a written comparison report (``comparison_<budget>.json``) with this verification
     and rewrite that report's files (``.md``, ``.json``, ``.png``) with only part D replaced.
@@ -334,7 +335,8 @@ def rejudge(
     examples/paper.toml --out DIR``: same method, budget, seed and verification); the one refined on the
     rigid model is run again (its loop changes its design). Each finished row is appended to
     ``checkpoint`` (JSON lines; a rerun resumes from it). With ``time_limit`` [s] no row starts after it:
-    the rows not re-judged keep their old verdict and are marked "old verification" in the table."""
+    the rows not re-judged keep their old verdict and are marked "old verification" in the table. ``only``
+    restricts the run to those method labels."""
     from .compare import _write
 
     report = json.loads(Path(report_path).read_text())
@@ -356,7 +358,7 @@ def rejudge(
     for i in order:
         old = old_rows[i]
         label = old["method"]
-        if label in done:
+        if label in done or (only and label not in only):
             continue
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             break
@@ -436,6 +438,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--time-limit", type=float, metavar="S", help="with --rejudge: start no row after S s"
     )
+    parser.add_argument(
+        "--rows",
+        nargs="+",
+        default=(),
+        metavar="METHOD",
+        help="with --rejudge: only these rows (method labels)",
+    )
     args = parser.parse_args(argv)
     if args.rejudge is not None:
         if not args.rejudge.is_file():
@@ -443,7 +452,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.design_json is not None and not args.design_json.is_file():
             parser.error(f"--design-json {args.design_json}: no such file")
         rejudge(
-            args.rejudge, design_json=args.design_json, checkpoint=args.checkpoint, time_limit=args.time_limit
+            args.rejudge,
+            design_json=args.design_json,
+            checkpoint=args.checkpoint,
+            time_limit=args.time_limit,
+            only=tuple(args.rows),
         )
         print("\n".join(json.loads(args.rejudge.read_text())["D_lines"]))
         return 0
