@@ -13,6 +13,7 @@ from clearance_env.rewards import RewardWeights
 from clearance_env.robust.envelope import OperatingEnvelope, RobustRequirement, evaluate_envelope
 from clearance_env.robust.methods import robust_design
 from clearance_env.robust.reward import robust_reward
+from clearance_env.robust.verify import SteadyState
 
 # small, cheap envelope (rigid simulations of ~0.02 s)
 ENV = OperatingEnvelope(omega=(150.0, 200.0), clearance=(5e-5, 1e-4))
@@ -107,7 +108,15 @@ def test_multi_fidelity_meets_its_requirement_and_never_raises_j_in_refinement()
         env,
         "multi-fidelity",
         budget=300,
-        options={"refine_fidelity": "rigid", "verify_options": {"grid": (2, 2), "revolutions": 4.0}},
+        options={
+            "refine_fidelity": "rigid",
+            "verify_options": {
+                "clearances": 2,
+                "stiffnesses": 1,
+                "resolution": 4.0,
+                "criterion": SteadyState(revolutions=5, max_revolutions=5),
+            },
+        },
     )
     calibrate = next(s for s in res.stages if s["stage"].startswith("calibrate"))
     assert res.fun <= calibrate["J"] + 1e-15
