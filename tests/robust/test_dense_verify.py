@@ -176,3 +176,38 @@ def test_repair_points_take_the_worst_of_each_dip() -> None:
     ]
     many = [sp(80.0 * 1.05**i, 3e-4, 0.01 * i) for i in range(10)]
     assert len(_repair_points(SimpleNamespace(failing=many))) == 6
+
+
+def test_design_cli_prints_coverage_dips_and_the_failing_verdict(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The design command's text and JSON outputs of a verification (synthetic: a dip at 95.3 rad/s)."""
+    import json
+
+    from scipy.optimize import OptimizeResult
+
+    import clearance_env.robust.methods as methods
+    from clearance_env.cli import main
+
+    v = _verify(Dip())
+
+    def fake_design(problem, envelope, method, **kw):  # type: ignore[no-untyped-def]
+        return OptimizeResult(
+            x=np.array([0.1, 0.0, 0.0]),
+            fun=v.objective,
+            success=False,
+            message="calibrated; the dense verification still fails after 3 repair(s)",
+            simulator_calls={"flexible": 10},
+            wall_time_s=1.0,
+            verification=v,
+        )
+
+    monkeypatch.setattr(methods, "robust_design", fake_design)
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[operating]\nomega = [80.0, 150.0]\n")
+    assert main(["design", "--config", str(cfg), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "NO PASSING DESIGN" in out and "coverage:" in out and "dips found" in out
+    assert f"dense pass of {v.coverage['speeds']['dense']} speeds" in out
+    assert main(["design", "--config", str(cfg), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["passed"] is False and payload["coverage"]["points"] == len(payload["verification"])
+    assert payload["dips"] and payload["worst_neighbourhood"]
