@@ -534,7 +534,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                     "worst_point": verification.worst_point.as_dict(),
                 }
             )
-            if verification.passed or search.exhausted:
+            if verification.passed or search.exhausted or attempt == int(opts["max_repairs"]):
                 break
             search.repair(_repair_points(verification), float(opts["repair_step"]))
             repairs += 1
