@@ -35,6 +35,8 @@ class Case:
     """Entered around the warm-up and the timing (e.g. :func:`busy_core`, an artificial load)."""
     baseline: str | None = None
     """Name of another case of the same run: the table adds this case's median over that one's (a ratio)."""
+    warmup: bool = True
+    """Run once untimed first (JIT compilation, caches); False for long end-to-end runs."""
 
 
 @dataclass(frozen=True)
@@ -65,9 +67,10 @@ def measure(case: Case, min_time: float = 0.5) -> Timing:
 
 
 def _measure(case: Case, min_time: float) -> Timing:
-    case.run()  # warm-up (JIT compilation, caches)
-    if case.reference is not None:
-        case.reference()
+    if case.warmup:
+        case.run()  # warm-up (JIT compilation, caches)
+        if case.reference is not None:
+            case.reference()
     times: list[float] = []
     ref_times: list[float] = []
     start = time.perf_counter()
