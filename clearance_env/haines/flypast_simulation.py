@@ -140,12 +140,25 @@ class FlypastSimulation:
     min_force_over_f0: float
     """``min_contact_force`` over the flypast's force scale F0 [-] (the compliant indicator's unit)."""
     nsteps: int
+    free_flight_fraction: float = math.nan
+    """Free-flight time over the window's length [-] (0 while contact is kept; NaN for a failed run)."""
     result: SimulationResult | None = field(default=None, repr=False, compare=False)
     """The simulation itself (time histories), when asked for."""
 
     @property
     def success(self) -> bool:
         return self.status == 0
+
+    @property
+    def contact_margin(self) -> float:
+        """Signed, continuous margin of the window [-]: ``min_force_ratio`` while contact is kept,
+        ``-free_flight_fraction`` once it is lost (both tend to 0 at the onset of a loss); -1 for a failed
+        run (as :func:`clearance_env.robust.envelope.evaluate_envelope` counts one)."""
+        if not self.success:
+            return -1.0
+        if self.contact_lost or self.free_flight_fraction > 0.0:
+            return -self.free_flight_fraction
+        return self.min_force_ratio
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready summary (no time histories)."""
@@ -163,6 +176,7 @@ class FlypastSimulation:
             "min_force_ratio": self.min_force_ratio,
             "min_force_over_f0": self.min_force_over_f0,
             "nsteps": self.nsteps,
+            "free_flight_fraction": None if math.isnan(self.free_flight_fraction) else self.free_flight_fraction,
         }
 
 
@@ -431,6 +445,7 @@ def simulate_flypast(
         min_force_ratio=st.min_contact_force / f_ref,
         min_force_over_f0=st.min_contact_force / fp.force_scale,
         nsteps=res.nsteps,
+        free_flight_fraction=st.free_flight_fraction if res.success else math.nan,
         result=res if keep_result else None,
     )
 
