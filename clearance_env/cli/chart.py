@@ -73,7 +73,20 @@ def _register_validity(cmds: argparse._SubParsersAction) -> None:
         description="Random designs in the default bounds at the reference scenario and each --stiffness: "
         "the steady rigid simulation (the truth: a loss in the steady revolutions after the first) against "
         "the rigid chart, the compliant chart (raw and conservative), the compliant flypast solver and the "
-        "simulated flypast. Writes validity_map.md, .json and .png into --out (docs: models/chart).",
+        "simulated flypast. Writes validity_map.md, .json and .png into --out (--sample stratified: "
+        "validity_stratified.*; docs: models/chart).",
+    )
+    v.add_argument(
+        "--sample",
+        choices=("uniform", "stratified"),
+        default="uniform",
+        help="uniform designs in the box (default), or stratified by the rigid chart's physical margin: 80 %% "
+        "within +-0.3 of the threshold",
+    )
+    v.add_argument(
+        "--flypast-margin",
+        action="store_true",
+        help="also the simulated-flypast margin (critical clearance scale) of every flypast",
     )
     v.add_argument("--designs", type=int, default=2600, metavar="N", help="random designs (default 2600)")
     v.add_argument(
@@ -111,15 +124,16 @@ def _register_validity(cmds: argparse._SubParsersAction) -> None:
 def run_validity(args: argparse.Namespace) -> int:
     from ..haines.validity_report import report_paths, run_validity_map, write_validity_report
 
-    for path in report_paths(args.out):
+    for path in report_paths(args.out, args.sample):
         if path.exists():
             check_output_path(path)
     if args.sweep_out is not None:
         check_output_path(args.sweep_out, (".jsonl",))
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise CliError(f"--workers = {args.workers} must lie in [1, 1024]")
-    if not 1 <= args.designs <= 1_000_000:
-        raise CliError(f"--designs = {args.designs} must lie in [1, 1000000]")
+    top = 1_000_000 if args.sample == "uniform" else 100_000
+    if not 1 <= args.designs <= top:
+        raise CliError(f"--designs = {args.designs} must lie in [1, {top}] (--sample {args.sample})")
     opts = sweep_options(args)
     opts["checkpoint"] = opts.pop("out")
     from ..render import require_matplotlib
@@ -132,6 +146,8 @@ def run_validity(args: argparse.Namespace) -> int:
         revolutions=args.revolutions,
         friction=args.friction,
         pin_radius=args.pin_radius,
+        sample=args.sample,
+        flypast_margin=args.flypast_margin,
         horizon=args.horizon,
         progress=not args.quiet,
         **opts,

@@ -18,14 +18,19 @@ lost, -1 for a failed run). Both branches tend to 0 at the onset of a loss, so `
 The **critical clearance scale** ``s*_k`` is the sign change of ``phi_k`` nearest to ``s = 1`` on the
 bracketing path:
 
-* contact kept at ``s = 1``: ``s`` grows by the factor ``growth`` (default 2) until the window loses contact;
+* contact kept at ``s = 1``: ``s`` grows by the factor ``growth`` (default 1.25, a step of 7.7 % in ``h1``)
+  until the window loses contact;
 * contact lost at ``s = 1``: ``s`` shrinks by the same factor until it keeps contact;
 
 then the bracket (contact kept at its lower end, lost at its upper end) is narrowed by the Illinois rule
 (regula falsi that halves the retained end's value), with a bisection step whenever two iterations have not
 halved the bracket, to a width ``xtol`` (default 1e-6) in ``log s``. ``s*_k`` is the bracket's geometric
 midpoint, so the simulated flypast keeps contact at the bracket's lower end and loses it at its upper end.
-A sign change narrower than one bracketing step (a loss "island") may be stepped over.
+``phi_k`` need not be monotone: a later minimum of the force can take over as ``s`` grows, and contact can
+return at a larger clearance (measured at 150 rad/s, e = 300 um, k = 5e7 N/m: lost from s = 3.1 to about 4,
+kept near 4.2, lost again from 5.5 to 16). The small bracketing step finds the first sign change unless the
+lost interval is narrower than one step; with a coarser step (factor 2, tried first) the margin jumped
+between sign changes when the design moved by 1e-4 of its bounds.
 
 The **margin** is the physical margin of the simulated flypast in the rigid chart's units::
 
@@ -36,7 +41,7 @@ contact at the design's clearance and ``< 0`` when it loses it. With the rigid c
 the simulation it would be exactly the rigid chart's physical margin ``h1 / h1*(h3, h2) - 1``, since ``h2``
 and ``h3`` do not change with ``e``. A design's margin is the smallest over its flypasts.
 
-Limits. The bracket stays within ``[min_scale, max_scale]`` (default 1e-3 and 27: margins -0.9 and +2) and
+Limits. The bracket stays within ``[min_scale, max_scale]`` (default 1e-3 and 8: margins -0.9 and +1) and
 within the clearances a :class:`~clearance_env.params.JointParams` accepts (1e-7 to 1e-2 m). When no sign
 change lies inside, the margin is the limit's and the result is ``censored`` ("above": no loss up to the
 largest scale; "below": a loss down to the smallest). A failed window counts as a loss (``phi = -1``) and is
@@ -46,11 +51,13 @@ Gradient
 --------
 :func:`simulated_flypast_margin_gradient`: central differences in the design ``(m, a, b)`` of the active
 flypast's margin (the flypast with the smallest margin, tracked by its crank angle), with steps ``step``
-times the widths of the default design bounds (``DesignBounds()``: 0.3 kg, 0.4 m, 0.2 m; ``step`` = 1e-3
+times the widths of the default design bounds (``DesignBounds()``: 0.3 kg, 0.4 m, 0.2 m; ``step`` = 3e-4
 by default), and a forward difference where a central step would leave ``m >= 0``. That is six margin
-evaluations. The margin's resolution (``xtol`` in ``log s``, 3.3e-7 in the margin, and the integrator's
-tolerance) sets how small a step can be. Measured on the reference designs, the central differences at
-``step`` 1e-3 and 5e-4 agree to 1e-3 relative (the tests).
+evaluations. The margin is resolved to about ``xtol / 6`` (1.7e-6 at the default ``xtol``), which sets how
+small a step can be; its curvature sets how large. Measured on the margin-1.0 design (margin +0.61, active
+second flypast): the a-derivative is -53.4, -51.8, -51.6 and -51.7 /m at steps 1e-3, 3e-4, 1e-4 and 3e-5
+(curvature, then resolution), and the default step's gradient matches the margin's central change along a
+direction (step 1e-4) to 0.2 % (the tests check 1 %).
 
 Cost: one window is one rigid simulation of a few tens of ``T`` (about 6-8 ms at the reference). A flypast's
 margin takes 8-20 windows.
@@ -91,9 +98,9 @@ class CriticalScaleSettings:
 
     min_scale: float = 1e-3
     """Smallest clearance scale tried [-], in (0, 1)."""
-    max_scale: float = 27.0
-    """Largest clearance scale tried [-], in (1, 1e6]."""
-    growth: float = 2.0
+    max_scale: float = 8.0
+    """Largest clearance scale tried [-], in (1, 1e6] (8: the margin is at most 1)."""
+    growth: float = 1.25
     """Factor between the scales of the bracketing steps [-], in (1, 100]."""
     xtol: float = 1e-5
     """Width of the final bracket in ``log s`` [-], in [1e-12, 0.1] (the margin to about ``xtol / 3``)."""
@@ -259,9 +266,7 @@ def _estimate(kept: list[tuple[float, float]]) -> float:
     return math.nan
 
 
-def _narrow(
-    phi: _Window, kept: list[tuple[float, float]], b: float, xtol: float
-) -> tuple[float, float, str]:
+def _narrow(phi: _Window, kept: list[tuple[float, float]], b: float, xtol: float) -> tuple[float, float, str]:
     """Narrow ``[a, b]`` to width ``xtol``, ``a = kept[-1][0]`` (positive force), ``phi(b) <= 0``; the final
     bracket and a message.
 
@@ -328,8 +333,14 @@ def critical_clearance_scale(
 
     st = settings or CriticalScaleSettings()
     ha = analysis if analysis is not None else haines_parameters(scenario)
-    if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < len(ha.flypasts):
-        raise ValueError(f"index = {index!r} must be an integer in [0, {len(ha.flypasts) - 1}] (the flypasts)")
+    if (
+        isinstance(index, bool)
+        or not isinstance(index, int | np.integer)
+        or not 0 <= index < len(ha.flypasts)
+    ):
+        raise ValueError(
+            f"index = {index!r} must be an integer in [0, {len(ha.flypasts) - 1}] (the flypasts)"
+        )
     fp = ha.flypasts[int(index)]
     e = scenario.clearance
     lo = math.log(max(st.min_scale, _MIN_CLEARANCE / e))
@@ -368,7 +379,9 @@ def critical_clearance_scale(
         while True:  # bracketing: a positive contact force at a, not at b
             if fx > 0.0:
                 if x >= hi:
-                    return result(x, x, kept, "above", f"no loss up to the clearance scale {math.exp(hi):.4g}")
+                    return result(
+                        x, x, kept, "above", f"no loss up to the clearance scale {math.exp(hi):.4g}"
+                    )
                 xn = min(x + step, hi)
                 fn, _ = phi(xn)
                 kept_points.append((x, fx))
@@ -377,7 +390,9 @@ def critical_clearance_scale(
                     break
             else:
                 if x <= lo:
-                    return result(x, x, kept, "below", f"a loss down to the clearance scale {math.exp(lo):.4g}")
+                    return result(
+                        x, x, kept, "below", f"a loss down to the clearance scale {math.exp(lo):.4g}"
+                    )
                 xn = max(x - step, lo)
                 fn, _ = phi(xn)
                 if fn > 0.0:
@@ -414,7 +429,12 @@ def simulated_flypast_margin(
     return SimulatedFlypastMargin(
         tuple(
             critical_clearance_scale(
-                scenario, k, analysis=ha, settings=settings, flypast_settings=flypast_settings, options=options
+                scenario,
+                k,
+                analysis=ha,
+                settings=settings,
+                flypast_settings=flypast_settings,
+                options=options,
             )
             for k in range(len(ha.flypasts))
         )
@@ -424,7 +444,7 @@ def simulated_flypast_margin(
 def simulated_flypast_margin_gradient(
     scenario: Scenario,
     *,
-    step: float = 1e-3,
+    step: float = 3e-4,
     settings: CriticalScaleSettings | None = None,
     flypast_settings: FlypastSimulationSettings | None = None,
     options: IntegratorOptions | None = None,

@@ -176,7 +176,9 @@ class FlypastSimulation:
             "min_force_ratio": self.min_force_ratio,
             "min_force_over_f0": self.min_force_over_f0,
             "nsteps": self.nsteps,
-            "free_flight_fraction": None if math.isnan(self.free_flight_fraction) else self.free_flight_fraction,
+            "free_flight_fraction": None
+            if math.isnan(self.free_flight_fraction)
+            else self.free_flight_fraction,
         }
 
 

@@ -30,6 +30,21 @@ Confusion table per predictor against the truth: ``lost_both`` (loss predicted, 
 (lost_both + kept_both) / designs. Designs whose truth run failed are left out and counted. ``Pi`` of a
 design: that of its rigid-chart critical flypast (the smallest margin).
 
+Samples. ``uniform`` (:func:`random_designs`): counterweights uniform in the design box; most of them lie
+far from any threshold. ``stratified`` (:func:`stratified_designs`): the same seeded stream of uniform
+candidates, kept by the **stratification margin** until each stratum is full. That margin is the rigid chart's
+physical margin ``h1 / h1*(h3, h2) - 1`` of the design's worst flypast at the reference clearance (e = 50
+um), so it does not depend on the contact stiffness or the crank speed and the same designs serve at every
+stiffness. By default 80 % of the designs lie within +-0.3 of it (six strata 0.1 wide, equally full), the
+rest are the first candidates outside. Candidates without a flypast are skipped. Design constraints act at
+the threshold; this sample weighs the designs there. :func:`summarize` also tabulates the agreement in bins
+of that margin (``by_rigid_margin``) for either sample.
+
+Optional simulated-flypast margin (``flypast_margin=True``): every flypast also gets the critical clearance
+scale of :mod:`clearance_env.haines.flypast_margin` and its margin ``s*^(1/3) - 1`` (bracket
+:data:`MARGIN_XTOL`); the design's is the smallest. The summary then counts how often its sign agrees
+with the simulated-flypast verdict and which margin covers the sample's losses.
+
 One task per (design, stiffness) through :func:`clearance_env.sweep.run_sweep` (:func:`validity_task`), rows
 identical whatever the executor; :func:`summarize` turns rows into the tables.
 """
@@ -49,10 +64,14 @@ from ..params import Scenario, preset
 
 __all__ = [
     "HORIZONS",
+    "MARGIN_BIN_EDGES",
     "PREDICTORS",
+    "SAMPLES",
     "confusion",
     "random_designs",
+    "rigid_design_margin",
     "simulated_min_force_ratio",
+    "stratified_designs",
     "summarize",
     "validity_task",
     "validity_tasks",
@@ -81,6 +100,79 @@ def random_designs(n: int, seed: int, bounds: Any = None) -> np.ndarray:
     return np.array([b.from_unit(rng.uniform(-1.0, 1.0, 3)) for _ in range(n)])
 
 
+MARGIN_XTOL = 1e-3
+"""Bracket width in ``log s`` of the validity map's simulated-flypast margins (the margin to about 3e-4: the
+tables need no more; design constraints use the default 1e-5)."""
+SAMPLES = ("uniform", "stratified")
+"""Names of the design samples (module docstring)."""
+MARGIN_BIN_EDGES = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)
+"""Inner edges of the bins of the rigid chart's physical margin (``by_rigid_margin``; two open bins beyond)."""
+
+
+def rigid_design_margin(design: Any) -> float:
+    """The stratification margin: the rigid chart's physical margin ``h1 / h1* - 1`` of the design's worst
+    flypast at the reference scenario (preset 'paper'; independent of the contact stiffness and the speed).
+
+    Raises ``ValueError`` when the design has no flypast.
+    """
+    from .hparams import haines_parameters
+
+    m, a, b = (float(v) for v in np.asarray(design, dtype=float).reshape(3))
+    return float(
+        min(f.physical_margin for f in haines_parameters(preset("paper").with_design(m, a, b)).flypasts)
+    )
+
+
+def stratified_designs(
+    n: int,
+    seed: int,
+    bounds: Any = None,
+    *,
+    band: float = 0.3,
+    inside_fraction: float = 0.8,
+    strata: int = 6,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` counterweights stratified by :func:`rigid_design_margin` (module docstring), and their margins.
+
+    Uniform candidates from ``default_rng(seed)`` in ``bounds`` (default ``DesignBounds()``), kept in the order
+    drawn: ``round(inside_fraction n)`` designs with the margin in ``[-band, band)``, split equally over
+    ``strata`` equal bins (the first bins take the remainder), the others the first candidates outside.
+    """
+    from ..design import DesignBounds
+
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100_000:
+        raise ValueError(f"n = {n!r} designs must be an integer in [1, 100000]")
+    if not (isinstance(band, float | int) and math.isfinite(band) and 0.0 < band <= 2.0):
+        raise ValueError(f"band = {band!r} must lie in (0, 2] (physical margin)")
+    if not (isinstance(inside_fraction, float | int) and 0.0 <= inside_fraction <= 1.0):
+        raise ValueError(f"inside_fraction = {inside_fraction!r} must lie in [0, 1]")
+    if isinstance(strata, bool) or not isinstance(strata, int) or not 1 <= strata <= 100:
+        raise ValueError(f"strata = {strata!r} must be an integer in [1, 100]")
+    b = bounds or DesignBounds()
+    rng = np.random.default_rng(seed)
+    inside = round(inside_fraction * n)
+    quota = [inside // strata + (1 if i < inside % strata else 0) for i in range(strata)] + [n - inside]
+    picked: list[list[tuple[int, np.ndarray, float]]] = [[] for _ in quota]
+    max_candidates = 1000 * n + 10_000
+    for i in range(max_candidates):
+        if all(len(p) >= q for p, q in zip(picked, quota, strict=True)):
+            break
+        x = b.from_unit(rng.uniform(-1.0, 1.0, 3))
+        try:
+            m = rigid_design_margin(x)
+        except ValueError:  # no flypast: no margin
+            continue
+        k = math.floor((m + band) / (2.0 * band) * strata) if -band <= m < band else strata
+        if len(picked[k]) < quota[k]:
+            picked[k].append((i, x, m))
+    else:
+        raise ValueError(
+            f"stratified_designs: {max_candidates} candidates did not fill the strata {quota} within +-{band:g}"
+        )
+    order = sorted((row for p in picked for row in p), key=lambda row: row[0])  # the order drawn
+    return np.array([x for _, x, _ in order]), np.array([m for _, _, m in order])
+
+
 def validity_tasks(
     designs: np.ndarray,
     stiffnesses: Sequence[float],
@@ -89,11 +181,13 @@ def validity_tasks(
     flypast_settings: Mapping[str, float] | None = None,
     friction: float = 0.0,
     pin_radius: float = 0.0,
+    flypast_margin: bool = False,
 ) -> list[dict[str, Any]]:
     """One task per (design, stiffness), stiffness outermost; each scenario checked here.
 
     ``friction`` (mu) and ``pin_radius`` [m] of the joint (default 0: the frictionless point journal) apply
     to the truth and to the simulated flypast; the chart and solver predictions are frictionless models.
+    ``flypast_margin``: also the simulated-flypast margin of every flypast (module docstring).
     """
     from ..simulation.grid import check_run_arguments
     from .flypast_simulation import FlypastSimulationSettings
@@ -114,6 +208,8 @@ def validity_tasks(
                 joint is not None
             ):  # absent for the frictionless joint (the tasks of earlier runs hash the same)
                 task["joint"] = joint
+            if flypast_margin:  # absent otherwise (earlier runs' tasks hash the same)
+                task["flypast_margin"] = {"xtol": MARGIN_XTOL}
             _scenario(task)
             tasks.append(task)
     return tasks
@@ -186,6 +282,25 @@ def validity_task(task: Mapping[str, Any]) -> dict[str, Any]:
         t3 = time.perf_counter()
         walls["solver"] += t2 - t1
         walls["simulated"] += t3 - t2
+        margin = None
+        if task.get("flypast_margin"):
+            from .flypast_margin import CriticalScaleSettings, critical_clearance_scale
+
+            fm = critical_clearance_scale(
+                sc,
+                k,
+                analysis=ha,
+                flypast_settings=fs,
+                settings=CriticalScaleSettings(**task["flypast_margin"]),
+            )
+            walls["margin"] = walls.get("margin", 0.0) + time.perf_counter() - t3
+            margin = {
+                "margin": fm.margin,
+                "censored": fm.censored,
+                "kept_at_nominal": fm.kept_at_nominal,
+                "windows": fm.windows,
+                "failures": fm.failures,
+            }
         flypasts.append(
             {
                 "crank_angle_deg": f.crank_angle_deg,
@@ -201,6 +316,7 @@ def validity_task(task: Mapping[str, Any]) -> dict[str, Any]:
                 "solver_indicator": run.indicator if run.success else None,
                 "solver_tau_first_loss": None if math.isnan(run.tau_first_loss) else run.tau_first_loss,
                 "simulated": sim.as_dict(),
+                **({"simulated_margin": margin} if margin is not None else {}),
             }
         )
 
@@ -226,6 +342,8 @@ def validity_task(task: Mapping[str, Any]) -> dict[str, Any]:
         outside_compliant_chart=any(fp["compliant_physical_margin"] is None for fp in flypasts),
         wall_time_s=walls,
     )
+    if task.get("flypast_margin"):
+        row["simulated_margin"] = min(fp["simulated_margin"]["margin"] for fp in flypasts)
     return row
 
 
@@ -296,6 +414,56 @@ def _covering_margins(rows: Sequence[Mapping[str, Any]], truth: np.ndarray) -> d
     return out
 
 
+def _margin_bins(rows: Sequence[Mapping[str, Any]], truth: np.ndarray) -> list[dict[str, Any]]:
+    """Agreement in bins of the rigid chart's physical margin of the worst flypast (:data:`MARGIN_BIN_EDGES`)."""
+    m = np.array([_worst(r, "rigid_physical_margin") for r in rows])
+    edges = (-math.inf, *MARGIN_BIN_EDGES, math.inf)
+    out = []
+    for lo, hi in itertools.pairwise(edges):
+        sel = (m >= lo) & (m < hi)
+        if not sel.any():
+            continue
+        out.append(
+            {
+                "margin_range": [None if math.isinf(lo) else lo, None if math.isinf(hi) else hi],
+                "designs": int(sel.sum()),
+                "lost_fraction": float(truth[sel].mean()),
+                "confusion": {
+                    name: confusion(
+                        np.array([r["predictions"][name] for r, s in zip(rows, sel, strict=True) if s]),
+                        truth[sel],
+                    )
+                    for name in PREDICTORS
+                },
+            }
+        )
+    return out
+
+
+SIMULATED_MARGIN_REQUIREMENTS = (0.0, 0.02, 0.05, 0.1)
+"""Requirements ``simulated-flypast margin >= M`` tabulated against the truth."""
+
+
+def _simulated_margin_summary(rows: Sequence[Mapping[str, Any]], truth: np.ndarray) -> dict[str, Any]:
+    """The simulated-flypast margin against its own verdict and against the truth."""
+    m = np.array([r["simulated_margin"] for r in rows])
+    verdict = np.array([r["predictions"]["simulated_flypast"] for r in rows])
+    cover = float(m[truth].max()) if truth.any() else -math.inf
+    windows = [fp["simulated_margin"]["windows"] for r in rows for fp in r["flypasts"]]
+    return {
+        "sign_agrees_with_verdict": int(np.sum((m < 0.0) == verdict)),
+        "designs": len(rows),
+        "censored_flypasts": int(
+            sum(fp["simulated_margin"]["censored"] is not None for r in rows for fp in r["flypasts"])
+        ),
+        "windows_per_flypast_median_max": [float(np.median(windows)), int(max(windows))],
+        "largest_margin_of_a_loss": cover if math.isfinite(cover) else None,
+        "kept_designs_above_it": int(np.sum(~truth & (m > cover))),
+        "kept_designs": int(np.sum(~truth)),
+        "requirements": {f"{req:g}": confusion(m < req, truth) for req in SIMULATED_MARGIN_REQUIREMENTS},
+    }
+
+
 def _pi(row: Mapping[str, Any]) -> float:
     return float(row["flypasts"][row["critical"]]["pi"])
 
@@ -350,6 +518,12 @@ def summarize(rows: Sequence[Mapping[str, Any]], horizon: int) -> dict[str, Any]
                 for h in horizons
             },
             "covering_margins": _covering_margins(rk, truth),
+            "by_rigid_margin": _margin_bins(rk, truth),
+            **(
+                {"simulated_margin": _simulated_margin_summary(rk, truth)}
+                if all("simulated_margin" in r for r in rk)
+                else {}
+            ),
             "first_loss_revolution_counts": np.bincount(first[first >= 0], minlength=steady_revs).tolist(),
             "lossy_revolutions_of_losing_designs_quantiles_0_5_50": (
                 [float(q) for q in np.quantile((counts[lost] > 0).sum(axis=1), [0.0, 0.05, 0.5])]

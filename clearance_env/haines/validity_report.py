@@ -3,7 +3,8 @@
 :func:`run_validity_map` draws the random designs, runs
 :func:`clearance_env.haines.validity.validity_task` over designs x stiffnesses through
 :func:`clearance_env.sweep.run_sweep` and summarizes;
-:func:`write_validity_report` writes ``validity_map.md``, ``.json`` and ``.png`` into a directory through
+:func:`write_validity_report` writes ``validity_map.md``, ``.json`` and ``.png`` (the stratified sample:
+``validity_stratified.*``) into a directory through
 :func:`clearance_env._io.atomic_outputs` (all three or none).
 """
 
@@ -22,8 +23,10 @@ import numpy as np
 from .._io import atomic_outputs, check_output_dir, check_output_path
 from .validity import (
     PREDICTORS,
+    SAMPLES,
     random_designs,
     simulated_min_force_ratio,
+    stratified_designs,
     summarize,
     validity_task,
     validity_tasks,
@@ -32,6 +35,8 @@ from .validity import (
 __all__ = ["REPORT_NAMES", "report_paths", "run_validity_map", "validity_markdown", "write_validity_report"]
 
 REPORT_NAMES = ("validity_map.md", "validity_map.json", "validity_map.png")
+"""Files of the uniform sample's report; the stratified sample's are ``validity_stratified.*``."""
+_STEMS = {"uniform": "validity_map", "stratified": "validity_stratified"}
 _MARGIN_NAMES = ("rigid_chart", "compliant_chart", "compliant_chart_conservative")
 _LABELS = {
     "rigid_chart": "rigid chart",
@@ -42,10 +47,13 @@ _LABELS = {
 }
 
 
-def report_paths(out_dir: str | os.PathLike[str]) -> list[Path]:
-    """The three output files in ``out_dir``, checked (the directory may be created later)."""
+def report_paths(out_dir: str | os.PathLike[str], sample: str = "uniform") -> list[Path]:
+    """The three output files of ``sample``'s report in ``out_dir``, checked (the directory may be created
+    later)."""
+    if sample not in SAMPLES:
+        raise ValueError(f"sample = {sample!r} must be one of {SAMPLES}")
     d = check_output_dir(out_dir)
-    return [d / name for name in REPORT_NAMES]
+    return [d / f"{_STEMS[sample]}{ext}" for ext in (".md", ".json", ".png")]
 
 
 def run_validity_map(
@@ -56,6 +64,8 @@ def run_validity_map(
     revolutions: float = 21.0,
     friction: float = 0.0,
     pin_radius: float = 0.0,
+    sample: str = "uniform",
+    flypast_margin: bool = False,
     horizon: int | None = None,
     executor: Any = "process",
     workers: int | None = 2,
@@ -67,7 +77,9 @@ def run_validity_map(
 ) -> tuple[list[dict[str, Any]], dict[str, Any], dict[str, Any]]:
     """Rows, summary and metadata of the validity map (see :mod:`clearance_env.haines.validity`).
 
-    ``horizon``: steady revolutions of the truth (default ``revolutions - 1``, all of them).
+    ``horizon``: steady revolutions of the truth (default ``revolutions - 1``, all of them). ``sample``:
+    ``"uniform"`` or ``"stratified"`` designs; ``flypast_margin``: also the simulated-flypast margin
+    (:mod:`clearance_env.haines.validity`).
     """
     from .. import __version__
     from ..sweep import run_sweep
@@ -78,9 +90,19 @@ def run_validity_map(
     h = steady if horizon is None else horizon
     if isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= steady:
         raise ValueError(f"horizon = {horizon!r} must be an integer in [1, {steady}] (revolutions - 1)")
-    designs = random_designs(n_designs, seed)
+    if sample not in SAMPLES:
+        raise ValueError(f"sample = {sample!r} must be one of {SAMPLES}")
+    if sample == "uniform":
+        designs = random_designs(n_designs, seed)
+    else:
+        designs, _ = stratified_designs(n_designs, seed)
     tasks = validity_tasks(
-        designs, stiffnesses, revolutions=revolutions, friction=friction, pin_radius=pin_radius
+        designs,
+        stiffnesses,
+        revolutions=revolutions,
+        friction=friction,
+        pin_radius=pin_radius,
+        flypast_margin=flypast_margin,
     )
     if checkpoint is not None:
         check_output_path(checkpoint, (".jsonl",))
@@ -119,6 +141,8 @@ def run_validity_map(
         "friction": float(friction),
         "pin_radius": float(pin_radius),
         "bounds": "DesignBounds(): m in [0, 0.3] kg, a in [-0.2, 0.2] m, b in [-0.1, 0.1] m",
+        "sample": sample,
+        "flypast_margin": bool(flypast_margin),
         "flypast_settings": tasks[0]["flypast"],
         "executor": executor if isinstance(executor, str) else type(executor).__name__,
         "workers": 1 if executor == "local" else workers,
@@ -149,6 +173,8 @@ def validity_markdown(summary: Mapping[str, Any], meta: Mapping[str, Any]) -> st
             if meta.get("friction") or meta.get("pin_radius")
             else ""
         )
+        + (f" --sample {meta['sample']}" if meta.get("sample", "uniform") != "uniform" else "")
+        + (" --flypast-margin" if meta.get("flypast_margin") else "")
         + (f" --checkpoint {Path(meta['checkpoint']).name}" if meta.get("checkpoint") else "")
         + f"` (clearance-env {meta['version']}; {meta['executor']} executor, "
         f"{meta['workers']} workers, {meta['wall_seconds'] / 60.0:.1f} min wall time on a shared 2-core "
@@ -157,9 +183,16 @@ def validity_markdown(summary: Mapping[str, Any], meta: Mapping[str, Any]) -> st
         f"{sum(sum(v.values()) for v in meta['task_seconds'].values()) / 60.0:.1f} min, which counts the "
         "rows a `--checkpoint` run resumed at what they cost when computed).",
         "",
-        f"Designs: {meta['designs']} random counterweights, uniform in {meta['bounds']} (seed "
-        f"{meta['seed']}), "
-        f"the same designs at every stiffness. Scenario: {meta['scenario']}; the contact stiffness k varies.",
+        (
+            f"Designs: {meta['designs']} random counterweights, uniform in {meta['bounds']} (seed "
+            f"{meta['seed']}), "
+            if meta.get("sample", "uniform") == "uniform"
+            else f"Designs: {meta['designs']} counterweights stratified by the rigid chart's physical margin "
+            "h1 / h1* - 1 of the design's worst flypast at e = 50 um (independent of k): uniform candidates in "
+            f"{meta['bounds']} (seed {meta['seed']}) kept until 80 % of the designs lie within +-0.3 of it "
+            "(six strata 0.1 wide, equally full) and 20 % outside, "
+        )
+        + f"the same designs at every stiffness. Scenario: {meta['scenario']}; the contact stiffness k varies.",
         "",
         f"**Truth**: the rigid simulator (exact 2-DOF model, rtol 1e-7) from the centred start, "
         f"{meta['revolutions']:g} revolutions, the first discarded; contact *lost* when a loss event occurs "
@@ -286,6 +319,7 @@ def validity_markdown(summary: Mapping[str, Any], meta: Mapping[str, Any]) -> st
                 + f" ({c['kept_designs_above_it']} of {c['kept_designs']} kept)"
             )
         lines.append(f"| {key} | " + " | ".join(cells) + " |")
+    lines += _margin_sections(ks, h)
     lines += ["", "## Ranking", ""]
     for key, s in ks.items():
         ranked = sorted(PREDICTORS, key=lambda p: -s["confusion"][p]["agreement"])
@@ -305,14 +339,89 @@ def validity_markdown(summary: Mapping[str, Any], meta: Mapping[str, Any]) -> st
         "simulated: "
         "the flypast windows), over the workers:",
         "",
-        "| k [N/m] | truth | solver | simulated |",
-        "|---|---|---|---|",
+        "| k [N/m] | truth | solver | simulated | simulated margin |",
+        "|---|---|---|---|---|",
     ]
     for key, v in w.items():
         lines.append(
-            f"| {key} | {v.get('truth', 0):.1f} | {v.get('solver', 0):.1f} | {v.get('simulated', 0):.1f} |"
+            f"| {key} | {v.get('truth', 0):.1f} | {v.get('solver', 0):.1f} | {v.get('simulated', 0):.1f} | "
+            + (f"{v['margin']:.1f}" if "margin" in v else "-")
+            + " |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _range(lo: float | None, hi: float | None) -> str:
+    if lo is None:
+        return f"< {hi:+.1f}"
+    if hi is None:
+        return f">= {lo:+.1f}"
+    return f"{lo:+.1f} to {hi:+.1f}"
+
+
+def _margin_sections(ks: Mapping[str, Any], h: int) -> list[str]:
+    """The tables by the rigid chart's margin and of the simulated-flypast margin."""
+    lines = [
+        "",
+        f"## Agreement against the rigid chart's physical margin (horizon {h})",
+        "",
+        "Bins of h1 / h1* - 1 of the design's worst flypast on the rigid chart (the stratification margin). "
+        "Each cell: agreement (missed losses / false alarms).",
+        "",
+    ]
+    for key, s in ks.items():
+        lines += [
+            f"### k = {key} N/m",
+            "",
+            "| rigid margin | designs | lost | " + " | ".join(_LABELS[p] for p in PREDICTORS) + " |",
+            "|---|---|---|" + "---|" * len(PREDICTORS),
+        ]
+        for b in s["by_rigid_margin"]:
+            lines.append(
+                f"| {_range(*b['margin_range'])} | {b['designs']} | {_pct(b['lost_fraction'])} | "
+                + " | ".join(
+                    f"{_pct(b['confusion'][p]['agreement'])} ({b['confusion'][p]['missed']} / "
+                    f"{b['confusion'][p]['false_alarm']})"
+                    for p in PREDICTORS
+                )
+                + " |"
+            )
+        lines.append("")
+    sm = {k: s["simulated_margin"] for k, s in ks.items() if "simulated_margin" in s}
+    if not sm:
+        return lines
+    lines += [
+        "## The simulated-flypast margin",
+        "",
+        "Per flypast the critical clearance scale s* at which the simulated flypast first reaches zero contact "
+        "force (bracketing from s = 1, then a secant / inverse-quadratic search; "
+        "clearance_env.haines.flypast_margin); margin s*^(1/3) - 1 = h1 / h1*_sim - 1, the design's the "
+        "smallest. Sign: how often margin < 0 coincides with the simulated flypast's verdict (a loss event). "
+        "Requirement 'margin >= M': a design is predicted lost when its margin is below M.",
+        "",
+        "| k [N/m] | sign = verdict | censored flypasts | windows a flypast (median / max) | largest margin "
+        "of a loss (kept designs above it) | "
+        + " | ".join(
+            f"margin >= {r}: agreement (missed / false alarms)"
+            for r in next(iter(sm.values()))["requirements"]
+        )
+        + " |",
+        "|---|---|---|---|---|" + "---|" * len(next(iter(sm.values()))["requirements"]),
+    ]
+    for key, v in sm.items():
+        cover = v["largest_margin_of_a_loss"]
+        lines.append(
+            f"| {key} | {v['sign_agrees_with_verdict']} of {v['designs']} | {v['censored_flypasts']} | "
+            f"{v['windows_per_flypast_median_max'][0]:g} / {v['windows_per_flypast_median_max'][1]} | "
+            + ("-" if cover is None else f"{cover:+.4f}")
+            + f" ({v['kept_designs_above_it']} of {v['kept_designs']}) | "
+            + " | ".join(
+                f"{_pct(c['agreement'])} ({c['missed']} / {c['false_alarm']})"
+                for c in v["requirements"].values()
+            )
+            + " |"
+        )
+    return lines
 
 
 def _columns(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -334,6 +443,11 @@ def _columns(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "compliant_physical_margin": [worst(r, "compliant_physical_margin") for r in ok],
         "conservative_physical_margin": [worst(r, "conservative_physical_margin") for r in ok],
         "simulated_min_force_ratio": [_simulated_min(r) for r in ok],
+        **(
+            {"simulated_margin": [round(r["simulated_margin"], 7) for r in ok]}
+            if ok and all("simulated_margin" in r for r in ok)
+            else {}
+        ),
     }
 
 
@@ -406,7 +520,7 @@ def write_validity_report(
     """Write ``validity_map.md``, ``.json`` and ``.png`` into ``out_dir`` (created if missing), atomically."""
     from .._io import ensure_dir
 
-    paths = report_paths(out_dir)
+    paths = report_paths(out_dir, str(meta.get("sample", "uniform")))
     ensure_dir(out_dir)
     cols = _columns(rows)
     with atomic_outputs(*paths) as (md, js, png):

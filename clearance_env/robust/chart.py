@@ -13,7 +13,15 @@ chart) and knows its gradient with respect to its chart coordinates ``q`` (:clas
   the contact groups ``Pi = sqrt(k / M0) T`` and local ``zeta = c / (2 sqrt(k M0))`` of the flypast
   (:func:`clearance_env.haines.compliant.contact_groups`) at the envelope point's contact (law, stiffness,
   damping ratio; ``c`` resolved with the design's cycle-mean M0). ``T ~ 1/omega`` and ``T ~ e^(1/3)``, so it
-  depends on the crank speed, the clearance and the stiffness: every corner of the envelope counts.
+  depends on the crank speed, the clearance and the stiffness: every corner of the envelope counts;
+* ``"simulated-flypast"`` (:class:`SimulatedFlypastChartMargin`): the simulated flypast's margin
+  ``s*^(1/3) - 1`` (:mod:`clearance_env.haines.flypast_margin`: ``s*`` the clearance scale at which the rigid
+  simulator round the flypast, started in quasi-static contact, first reaches zero contact force), in the
+  rigid chart's units ``h1 / h1*_sim - 1``, at each envelope point's speed, clearance, stiffness, contact law
+  and friction, with ``q = (margin,)`` and ``dmargin/dq = 1``: the chain rule below is then a forward
+  difference of the margin itself, with the larger step :attr:`SimulatedFlypastChartMargin.fd_step` (the
+  margin is resolved to about 2e-6). About 10 rigid windows a flypast (several ms each), so a margin over
+  the nine points of an envelope costs of order a second.
 
 Over an envelope (:class:`EnvelopeChartConstraint`) the constraint value is the smallest margin over the
 envelope's corners (:func:`clearance_env.robust.envelope.envelope_points`, reduced to the distinct values
@@ -51,6 +59,7 @@ __all__ = [
     "EnvelopeChartConstraint",
     "RigidPhysicalMargin",
     "RigidSeedMargin",
+    "SimulatedFlypastChartMargin",
     "chart_margin",
 ]
 
@@ -116,7 +125,7 @@ class RigidPhysicalMargin(_RigidChartMargin):
         return float(pm), np.asarray(grad, dtype=float).reshape(3)
 
 
-CHART_MARGINS = ("rigid-seed", "rigid-physical", "compliant")
+CHART_MARGINS = ("rigid-seed", "rigid-physical", "compliant", "simulated-flypast")
 """Names accepted by :func:`chart_margin`."""
 
 
@@ -151,6 +160,32 @@ class CompliantPhysicalMargin:
         return _compliant_margin_and_gradient(q, self.conservative)
 
 
+@dataclass(frozen=True)
+class SimulatedFlypastChartMargin:
+    """The simulated flypast's margin ``s*^(1/3) - 1`` of one flypast (module docstring), every contact law."""
+
+    name: ClassVar[str] = "simulated-flypast"
+    depends_on: ClassVar[tuple[str, ...]] = ("omega", "clearance", "stiffness")
+    angle_coordinates: ClassVar[tuple[int, ...]] = ()
+    fd_step: ClassVar[float] = 1e-4
+    """Forward-difference step of :class:`EnvelopeChartConstraint` as a fraction of each bound's width."""
+    default_ladder: ClassVar[tuple[float, ...]] = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
+    """Margins the multi-fidelity method tries (the margin is at most 1: ``CriticalScaleSettings.max_scale``)."""
+
+    def coordinates(self, flypast: Flypast, scenario: Scenario) -> FloatArray:
+        from ..haines.flypast_margin import critical_clearance_scale
+
+        if not math.isfinite(flypast.h1):
+            return np.full(1, math.nan)  # vanishing force rate: no flypast window
+        ha = haines_parameters(scenario)
+        angles = np.array([f.crank_angle for f in ha.flypasts])
+        k = int(np.argmin(np.abs(np.angle(np.exp(1j * (angles - flypast.crank_angle))))))
+        return np.array([critical_clearance_scale(scenario, k, analysis=ha).margin])
+
+    def margin_and_gradient(self, q: FloatArray) -> tuple[float, FloatArray]:
+        return float(q[0]), np.ones(1)
+
+
 def _compliant_chart_margin() -> ChartMargin:
     """The compliant chart's margin (the surface of :data:`clearance_env.design.COMPLIANT_SURFACE`)."""
     from ..design import COMPLIANT_SURFACE
@@ -166,6 +201,8 @@ def chart_margin(name: str) -> ChartMargin:
         return RigidPhysicalMargin()
     if name == "compliant":
         return _compliant_chart_margin()
+    if name == "simulated-flypast":
+        return SimulatedFlypastChartMargin()
     raise ValueError(f"chart = {name!r} must be one of {CHART_MARGINS}")
 
 
@@ -190,8 +227,9 @@ class EnvelopeChartConstraint:
         Where the margin is evaluated; default the envelope's corners and centre, reduced to the distinct
         values
         of ``margin.depends_on``.
-    step : float
-        Forward-difference step as a fraction of each bound's width (seed eq. 9), in (0, 0.1].
+    step : float, optional
+        Forward-difference step as a fraction of each bound's width (seed eq. 9), in (0, 0.1]; default the
+        margin's ``fd_step`` when it has one, else 1e-5.
     """
 
     def __init__(
@@ -201,7 +239,7 @@ class EnvelopeChartConstraint:
         margin: ChartMargin | str = "rigid-physical",
         *,
         points: list[EnvelopePoint] | None = None,
-        step: float = 1e-5,
+        step: float | None = None,
     ) -> None:
         if not isinstance(problem, CounterweightProblem):
             raise ValueError(f"problem = {problem!r} must be a CounterweightProblem")
@@ -210,6 +248,7 @@ class EnvelopeChartConstraint:
         self.problem = problem
         self.envelope = envelope
         self.margin = chart_margin(margin) if isinstance(margin, str) else margin
+        step = getattr(self.margin, "fd_step", 1e-5) if step is None else step
         if not (isinstance(step, float | int) and math.isfinite(step) and 0.0 < step <= 0.1):
             raise ValueError(f"step = {step!r} must lie in (0, 0.1]")
         self.step = float(step)
