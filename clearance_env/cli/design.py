@@ -66,9 +66,14 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
         "revolutions": study.verification_revolutions,
         "simulation_options": study.simulation_options("flexible"),
     }
+    chart = {} if study.chart is None else {"chart": study.chart}
     if method == "multi-fidelity":
-        return {"verify_options": verify_options, "simulation_options": study.simulation_options("flexible")}
-    return {}
+        return {
+            "verify_options": verify_options,
+            "simulation_options": study.simulation_options("flexible"),
+            **chart,
+        }
+    return chart if method.startswith("envelope-chart") else {}
 
 
 def run(args: argparse.Namespace) -> int:

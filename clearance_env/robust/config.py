@@ -16,7 +16,7 @@ sections and keys are refused. All values in SI units::
                      exponent ("ln"); pin_radius [m]
     [counterweight]  mass [kg], a [m], b [m]: [low, high] bounds of the design variables
     [requirement]    min_force_ratio (0, 1]; objective ("mass-and-inertia" | "seed"); reference_length [m]
-    [search]         method; budget (simulator calls); seed
+    [search]         method; budget (simulator calls); seed; chart (the chart stage's margin)
     [verification]   grid = [speeds, clearances]; revolutions
 
 ``[links]`` maps onto :class:`clearance_env.flexible.FlexibleLinks` (``structural_damping`` is its
@@ -37,6 +37,7 @@ from ..design import OBJECTIVES, CounterweightProblem, DesignBounds
 from ..flexible import FlexibleLinks
 from ..params import CONTACT_LAWS, SliderCrank, preset
 from ..params import Scenario as _Scenario
+from .chart import CHART_MARGINS
 from .envelope import OperatingEnvelope, RobustRequirement
 from .methods import METHODS
 
@@ -92,6 +93,8 @@ SCHEMA: dict[str, dict[str, str]] = {
         "method": f"design method, one of {', '.join(METHODS)}",
         "budget": "simulator calls of the search, an integer in [1, 100000]",
         "seed": "random seed, an integer in [0, 2**32)",
+        "chart": f"chart margin of the chart stage (multi-fidelity, envelope-chart methods), one of "
+        f"{', '.join(CHART_MARGINS)} (default: the method's)",
     },
     "verification": {
         "grid": "verification grid [speeds, clearances], integers in [1, 64]",
@@ -140,6 +143,8 @@ class DesignStudy:
     method: str = "multi-fidelity"
     budget: int | None = None
     seed: int = 0
+    chart: str | None = None
+    """Chart margin of the chart stage (None: the method's default)."""
     verification_grid: tuple[int, int] = (5, 4)
     verification_revolutions: float = 6.0
     source: str = "<string>"
@@ -333,6 +338,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         raise _fail(source, "[search] method", f"{method!r} must be one of {', '.join(METHODS)}")
     budget = _integer(source, "[search] budget", se["budget"], 1, 100_000) if "budget" in se else None
     seed = _integer(source, "[search] seed", se.get("seed", 0), 0, 2**32 - 1)
+    chart = se.get("chart")
+    if chart is not None and chart not in CHART_MARGINS:
+        raise _fail(source, "[search] chart", f"{chart!r} must be one of {', '.join(CHART_MARGINS)}")
     ve = sec["verification"]
     grid_value = ve.get("grid", [5, 4])
     if not isinstance(grid_value, list) or len(grid_value) != 2:
@@ -352,6 +360,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         method=str(method),
         budget=budget,
         seed=seed,
+        chart=None if chart is None else str(chart),
         verification_grid=grid,  # type: ignore[arg-type]
         verification_revolutions=revs,
         source=source,

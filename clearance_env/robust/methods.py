@@ -28,11 +28,14 @@ Methods (``robust_design(method=...)``):
 * ``"multi-fidelity"``: chart -> simulator -> verification. (1) The chart gives a one-parameter family of
   designs,
   ``x*(M)`` = the lightest design whose chart margin over the envelope (``options["chart"]``, default
-  ``"rigid-physical"``) is >= M (SLSQP, warm-started). (2) The simulator ``options["refine_fidelity"]``
+  ``"rigid-physical"``; ``"simulated-flypast"``: the simulated flypast's margin, see
+  :mod:`clearance_env.robust.chart`) is >= M (SLSQP, warm-started). (2) The simulator
+  ``options["refine_fidelity"]``
   (default
   ``"flexible"``) calibrates M: the first feasible design up the ladder ``options["ladder"]`` (0.25, 0.5,
   1, 2, 4,
-  8), then ``options["bisections"]`` (3) bisections. Feasibility is a binary test: at the onset of a dynamic
+  8; the simulated-flypast chart's own default ladder 0, 0.05, 0.1, 0.25, 0.5, 1), then
+  ``options["bisections"]`` (3) bisections. Feasibility is a binary test: at the onset of a dynamic
   (flypast) loss the margin jumps from about 0 to the quasi-static value, so a model-based local method
   (COBYLA,
   measured) stalls on the cliff, while bisection does not care. (3) A compass (pattern) search in the unit box
@@ -417,6 +420,8 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         },
         name,
     )
+    if "ladder" not in (options or {}):  # a chart may bring its own default (simulated-flypast: from 0)
+        opts["ladder"] = getattr(chart_margin(opts["chart"]), "default_ladder", opts["ladder"])
     ladder = [float(m) for m in opts["ladder"]]
     if not ladder or any(b <= a for a, b in itertools.pairwise(ladder)):
         raise ValueError(f"option ladder = {opts['ladder']!r} must be increasing chart margins")

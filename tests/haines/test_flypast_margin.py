@@ -82,7 +82,9 @@ def test_censored_when_no_loss_within_the_bracket(margins: dict) -> None:
     m = margins["margin-1.4"]
     assert all(f.censored == "above" for f in m.flypasts)
     assert m.margin == pytest.approx(1.0)  # the largest scale, 8
-    small = critical_clearance_scale(_scenario("margin-1.4"), 0, settings=CriticalScaleSettings(max_scale=1.5))
+    small = critical_clearance_scale(
+        _scenario("margin-1.4"), 0, settings=CriticalScaleSettings(max_scale=1.5)
+    )
     assert small.censored == "above" and small.margin == pytest.approx(1.5 ** (1.0 / 3.0) - 1.0)
 
 

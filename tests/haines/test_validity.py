@@ -13,9 +13,12 @@ from clearance_env.contact import cycle_mean_inertia, resolve_contact
 from clearance_env.haines.compliant import compliant_indicator, contact_groups
 from clearance_env.haines.hparams import haines_parameters
 from clearance_env.haines.validity import (
+    MARGIN_BIN_EDGES,
     PREDICTORS,
     confusion,
     random_designs,
+    rigid_design_margin,
+    stratified_designs,
     summarize,
     truth_at,
     validity_task,
@@ -151,3 +154,59 @@ def test_command_errors(
     code = main(["chart", "validity", "--executor", "local", "--quiet", *args])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and match in err[0]
+
+
+def test_stratified_designs_fill_their_strata() -> None:
+    """80 % of the designs within +-0.3 of the rigid chart's threshold, equally over six strata 0.1 wide;
+    the margins are the designs' own; seeded."""
+    d, m = stratified_designs(60, 3)
+    d2, m2 = stratified_designs(60, 3)
+    assert np.array_equal(d, d2) and np.array_equal(m, m2)
+    assert not np.array_equal(d, stratified_designs(60, 4)[0])
+    counts = np.histogram(m, bins=[-np.inf, *MARGIN_BIN_EDGES, np.inf])[0]
+    assert counts[1:-1].tolist() == [8] * 6 and counts[0] + counts[-1] == 12
+    assert m == pytest.approx([rigid_design_margin(x) for x in d], abs=0.0)
+    assert d[:, 0].min() >= 0.0 and d[:, 0].max() <= 0.3 and np.abs(d[:, 1]).max() <= 0.2
+    # the uniform sample is mostly elsewhere: this one is not
+    u = np.array([rigid_design_margin(x) for x in random_designs(60, 3)])
+    assert np.mean(np.abs(u) < 0.3) < np.mean(np.abs(m) < 0.3) == 0.8
+    for kwargs, match in [({"n": 0}, "designs"), ({"band": -0.1}, "band"), ({"strata": 0}, "strata")]:
+        with pytest.raises(ValueError, match=match):
+            stratified_designs(**{"n": 10, "seed": 1, **kwargs})
+
+
+@pytest.fixture(scope="module")
+def margin_rows() -> list[dict]:
+    return [validity_task(t) for t in validity_tasks(REF, [1e8], revolutions=4.0, flypast_margin=True)]
+
+
+def test_flypast_margin_rows_and_summary(margin_rows: list[dict], reference_rows: list[dict]) -> None:
+    """The margin adds to a row and changes none of its predictions; the design's margin is its smallest
+    flypast's and its sign is the simulated flypast's verdict; the requirement 'margin >= 0' is then the
+    simulated flypast's own confusion table."""
+    for r, ref in zip(margin_rows, reference_rows, strict=True):
+        assert r["predictions"] == ref["predictions"] and r["truth"] == ref["truth"]
+        assert r["simulated_margin"] == min(fp["simulated_margin"]["margin"] for fp in r["flypasts"])
+        assert (r["simulated_margin"] < 0.0) == r["predictions"]["simulated_flypast"]
+    s = summarize(margin_rows, 3)["by_stiffness"]["1e+08"]
+    sm = s["simulated_margin"]
+    assert sm["sign_agrees_with_verdict"] == sm["designs"] == 4
+    assert sm["requirements"]["0"] == s["confusion"]["simulated_flypast"]
+    assert sum(b["designs"] for b in s["by_rigid_margin"]) == 4
+    assert "simulated_margin" not in summarize(reference_rows, 3)["by_stiffness"]["1e+08"]
+
+
+def test_command_writes_the_stratified_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "report"
+    code = main(
+        ["chart", "validity", "--designs", "5", "--sample", "stratified", "--flypast-margin", "--stiffness",
+         "1e8", "--revolutions", "3", "--executor", "local", "--out", str(out), "--quiet"]
+    )  # fmt: skip
+    assert code == 0
+    md = (out / "validity_stratified.md").read_text()
+    data = json.loads((out / "validity_stratified.json").read_text())
+    assert (out / "validity_stratified.png").stat().st_size > 10_000 and not (
+        out / "validity_map.md"
+    ).exists()
+    assert "--sample stratified --flypast-margin" in md and "## The simulated-flypast margin" in md
+    assert data["meta"]["sample"] == "stratified" and len(data["rows"]["simulated_margin"]) == 5

@@ -103,3 +103,25 @@ def test_compliant_chart_refuses_other_laws_and_unknown_charts() -> None:
         )
     with pytest.raises(ValueError, match="chart"):
         chart_margin("soft")
+
+
+def test_simulated_flypast_margin_is_the_flypast_margin_with_its_gradient() -> None:
+    """One envelope point (the reference): the constraint is the simulated-flypast margin of
+    clearance_env.haines.flypast_margin, and its forward-difference gradient (step 1e-4 of the bounds)
+    matches that module's central differences; its ladder starts at 0 and stays below the margin's cap."""
+    from clearance_env.haines.flypast_margin import (
+        simulated_flypast_margin,
+        simulated_flypast_margin_gradient,
+    )
+
+    env = OperatingEnvelope(omega=100.0, clearance=5e-5, stiffness=1e8)
+    problem = CounterweightProblem(preset("paper"))
+    con = EnvelopeChartConstraint(problem, env, "simulated-flypast")
+    assert con.step == 1e-4 and len(con.points) == 1
+    x = np.array([0.15, -0.0873, -0.0197])  # the seed's margin-1.0 design
+    sc = env.scenario_at(problem.scenario_for(x), con.points[0])
+    ref, g_central = simulated_flypast_margin_gradient(sc)
+    assert con.value(x) == ref.margin == simulated_flypast_margin(sc).margin
+    np.testing.assert_allclose(con.gradient(x), g_central, rtol=3e-2)
+    ladder = chart_margin("simulated-flypast").default_ladder
+    assert ladder[0] == 0.0 and max(ladder) <= 1.0

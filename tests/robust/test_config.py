@@ -53,6 +53,7 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[requirement]\nmin_force_ratio = 0", "[requirement] min_force_ratio", "(0, 1]"),
         ("[requirement]\nobjective = 'cost'", "[requirement] objective", "mass-and-inertia"),
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
+        ("[search]\nchart = 'spline'", "[search] chart", "simulated-flypast"),
         ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 64]"),
         ("preset = 'lab'", "preset", "paper"),
         ("[clearance\nradius = 1", "", "not valid TOML"),
@@ -112,3 +113,14 @@ def test_cli_end_to_end_small_config(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["design.json", "design_chart.png", "worst_point_force.png", "min_force_vs_omega.png"]
     )
+
+
+def test_search_chart_reaches_the_chart_stage() -> None:
+    """``[search] chart`` is passed to the multi-fidelity and envelope-chart methods, to no other."""
+    from clearance_env.cli.design import _method_options
+
+    study = parse_study("[search]\nchart = 'simulated-flypast'\n", "my.toml")
+    assert study.chart == "simulated-flypast" and parse_study("", "my.toml").chart is None
+    assert _method_options(study, "multi-fidelity")["chart"] == "simulated-flypast"
+    assert _method_options(study, "envelope-chart-slsqp") == {"chart": "simulated-flypast"}
+    assert "chart" not in _method_options(study, "cma-es")
