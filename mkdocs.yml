@@ -114,6 +114,7 @@ nav:
       - clearance_env.haines.compliant: api/haines.compliant.md
       - clearance_env.haines.compliant_chart: api/haines.compliant_chart.md
       - clearance_env.haines.flypast_simulation: api/haines.flypast_simulation.md
+      - clearance_env.haines.flypast_margin: api/haines.flypast_margin.md
       - clearance_env.haines.validity: api/haines.validity.md
       - clearance_env.haines.validity_report: api/haines.validity_report.md
       - clearance_env.design: api/design.md

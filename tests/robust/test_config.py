@@ -20,6 +20,9 @@ def test_shipped_examples_parse() -> None:
     assert paper.envelope.stiffness == (5e7, 2e8)
     assert paper.scenario.mechanism.coupler_length == 0.152
     assert paper.requirement.min_force_ratio == 0.1
+    sf = load_study(ROOT / "examples" / "paper_simulated_flypast.toml")
+    assert sf.chart == "simulated-flypast" and paper.chart is None
+    assert (sf.envelope, sf.scenario, sf.requirement) == (paper.envelope, paper.scenario, paper.requirement)
     press = load_study(ROOT / "examples" / "press.toml")
     assert press.scenario.mechanism.coupler_length == 0.4
     assert press.links.depth == 0.02
