@@ -59,8 +59,8 @@ second flypast): the a-derivative is -53.4, -51.8, -51.6 and -51.7 /m at steps 1
 (curvature, then resolution), and the default step's gradient matches the margin's central change along a
 direction (step 1e-4) to 0.2 % (the tests check 1 %).
 
-Cost: one window is one rigid simulation of a few tens of ``T`` (about 6-8 ms at the reference). A flypast's
-margin takes 8-20 windows.
+Cost: one window is one rigid simulation of a few tens of ``T`` (about 6-8 ms at the reference on an idle
+core). A flypast's margin took 11-16 windows on the four reference designs (11 when censored above).
 """
 
 from __future__ import annotations

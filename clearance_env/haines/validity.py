@@ -32,13 +32,18 @@ design: that of its rigid-chart critical flypast (the smallest margin).
 
 Samples. ``uniform`` (:func:`random_designs`): counterweights uniform in the design box; most of them lie
 far from any threshold. ``stratified`` (:func:`stratified_designs`): the same seeded stream of uniform
-candidates, kept by the **stratification margin** until each stratum is full. That margin is the rigid chart's
-physical margin ``h1 / h1*(h3, h2) - 1`` of the design's worst flypast at the reference clearance (e = 50
-um), so it does not depend on the contact stiffness or the crank speed and the same designs serve at every
-stiffness. By default 80 % of the designs lie within +-0.3 of it (six strata 0.1 wide, equally full), the
-rest are the first candidates outside. Candidates without a flypast are skipped. Design constraints act at
-the threshold; this sample weighs the designs there. :func:`summarize` also tabulates the agreement in bins
-of that margin (``by_rigid_margin``) for either sample.
+candidates, kept by the **stratification margin** until each stratum is full. That margin
+(:func:`stratification_margin`) is the shipped raw compliant chart's physical margin
+``h1 / h1*(h3, h2; Pi, zeta) - 1`` of the design's worst flypast at the reference (preset 'paper': k = 1e8
+N/m, zeta 0.1, 100 rad/s, e = 50 um): of the cheap criteria the one whose threshold lies nearest to steady
+running's there (its covering margin in the uniform map is +0.10; the rigid chart's is +0.46, so a sample
+round the rigid chart's threshold is a sample of designs that lose contact). The same designs serve at every
+stiffness; at a stiffness far from the reference they are not at that stiffness's threshold. By default
+80 % of the designs lie within +-0.3 of it (six strata 0.1 wide, equally full), the rest are the first
+candidates outside. Candidates without a flypast, or with one outside the compliant table, are skipped.
+Design constraints act at the threshold; this sample weighs the designs there. :func:`summarize` tabulates
+the agreement in bins of the rigid chart's margin (``by_rigid_margin``) and of the raw compliant chart's at
+the row's stiffness (``by_compliant_margin``: at the reference, the stratification margin) for either sample.
 
 Optional simulated-flypast margin (``flypast_margin=True``): every flypast also gets the critical clearance
 scale of :mod:`clearance_env.haines.flypast_margin` and its margin ``s*^(1/3) - 1`` (bracket
@@ -69,8 +74,8 @@ __all__ = [
     "SAMPLES",
     "confusion",
     "random_designs",
-    "rigid_design_margin",
     "simulated_min_force_ratio",
+    "stratification_margin",
     "stratified_designs",
     "summarize",
     "validity_task",
@@ -106,21 +111,28 @@ tables need no more; design constraints use the default 1e-5)."""
 SAMPLES = ("uniform", "stratified")
 """Names of the design samples (module docstring)."""
 MARGIN_BIN_EDGES = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)
-"""Inner edges of the bins of the rigid chart's physical margin (``by_rigid_margin``; two open bins beyond)."""
+"""Inner edges of the bins of the physical margins (``by_rigid_margin``, ``by_compliant_margin``; two open
+bins beyond)."""
 
 
-def rigid_design_margin(design: Any) -> float:
-    """The stratification margin: the rigid chart's physical margin ``h1 / h1* - 1`` of the design's worst
-    flypast at the reference scenario (preset 'paper'; independent of the contact stiffness and the speed).
+def stratification_margin(design: Any) -> float:
+    """The stratification margin (module docstring): the raw compliant chart's physical margin of the
+    design's worst flypast at the reference scenario (preset 'paper').
 
-    Raises ``ValueError`` when the design has no flypast.
+    Raises ``ValueError`` when the design has no flypast or one outside the compliant chart's table.
     """
+    from .compliant import contact_groups
+    from .compliant_chart import shipped_compliant_surface
     from .hparams import haines_parameters
 
     m, a, b = (float(v) for v in np.asarray(design, dtype=float).reshape(3))
-    return float(
-        min(f.physical_margin for f in haines_parameters(preset("paper").with_design(m, a, b)).flypasts)
-    )
+    sc = preset("paper").with_design(m, a, b)
+    rc = resolve_contact(sc.joint.contact, sc.clearance, cycle_mean_inertia(sc), sc.joint.pin_radius)
+    surface = shipped_compliant_surface(False)
+    margins = [_compliant_margin(surface, f, contact_groups(f, rc)) for f in haines_parameters(sc).flypasts]
+    if any(v is None for v in margins):
+        raise ValueError(f"design {[m, a, b]} has a flypast outside the compliant chart's table")
+    return float(min(margins))  # type: ignore[type-var]
 
 
 def stratified_designs(
@@ -132,7 +144,7 @@ def stratified_designs(
     inside_fraction: float = 0.8,
     strata: int = 6,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` counterweights stratified by :func:`rigid_design_margin` (module docstring), and their margins.
+    """``n`` counterweights stratified by :func:`stratification_margin` (module docstring), and their margins.
 
     Uniform candidates from ``default_rng(seed)`` in ``bounds`` (default ``DesignBounds()``), kept in the order
     drawn: ``round(inside_fraction n)`` designs with the margin in ``[-band, band)``, split equally over
@@ -159,8 +171,8 @@ def stratified_designs(
             break
         x = b.from_unit(rng.uniform(-1.0, 1.0, 3))
         try:
-            m = rigid_design_margin(x)
-        except ValueError:  # no flypast: no margin
+            m = stratification_margin(x)
+        except ValueError:  # no flypast, or one outside the compliant table: no margin
             continue
         k = math.floor((m + band) / (2.0 * band) * strata) if -band <= m < band else strata
         if len(picked[k]) < quota[k]:
@@ -414,9 +426,10 @@ def _covering_margins(rows: Sequence[Mapping[str, Any]], truth: np.ndarray) -> d
     return out
 
 
-def _margin_bins(rows: Sequence[Mapping[str, Any]], truth: np.ndarray) -> list[dict[str, Any]]:
-    """Agreement in bins of the rigid chart's physical margin of the worst flypast (:data:`MARGIN_BIN_EDGES`)."""
-    m = np.array([_worst(r, "rigid_physical_margin") for r in rows])
+def _margin_bins(rows: Sequence[Mapping[str, Any]], truth: np.ndarray, key: str) -> list[dict[str, Any]]:
+    """Agreement in bins of a chart's physical margin of the worst flypast (:data:`MARGIN_BIN_EDGES`; -inf:
+    a flypast outside the table)."""
+    m = np.array([_worst(r, key) for r in rows])
     edges = (-math.inf, *MARGIN_BIN_EDGES, math.inf)
     out = []
     for lo, hi in itertools.pairwise(edges):
@@ -518,7 +531,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], horizon: int) -> dict[str, Any]
                 for h in horizons
             },
             "covering_margins": _covering_margins(rk, truth),
-            "by_rigid_margin": _margin_bins(rk, truth),
+            "by_rigid_margin": _margin_bins(rk, truth, "rigid_physical_margin"),
+            "by_compliant_margin": _margin_bins(rk, truth, "compliant_physical_margin"),
             **(
                 {"simulated_margin": _simulated_margin_summary(rk, truth)}
                 if all("simulated_margin" in r for r in rk)

@@ -187,8 +187,9 @@ def validity_markdown(summary: Mapping[str, Any], meta: Mapping[str, Any]) -> st
             f"Designs: {meta['designs']} random counterweights, uniform in {meta['bounds']} (seed "
             f"{meta['seed']}), "
             if meta.get("sample", "uniform") == "uniform"
-            else f"Designs: {meta['designs']} counterweights stratified by the rigid chart's physical margin "
-            "h1 / h1* - 1 of the design's worst flypast at e = 50 um (independent of k): uniform candidates in "
+            else f"Designs: {meta['designs']} counterweights stratified by the raw compliant chart's physical "
+            "margin h1 / h1*(h3, h2; Pi, zeta) - 1 of the design's worst flypast at the reference (k = 1e8 N/m, "
+            "zeta 0.1, 100 rad/s, e = 50 um): uniform candidates in "
             f"{meta['bounds']} (seed {meta['seed']}) kept until 80 % of the designs lie within +-0.3 of it "
             "(six strata 0.1 wide, equally full) and 20 % outside, "
         )
@@ -360,33 +361,40 @@ def _range(lo: float | None, hi: float | None) -> str:
 
 
 def _margin_sections(ks: Mapping[str, Any], h: int) -> list[str]:
-    """The tables by the rigid chart's margin and of the simulated-flypast margin."""
-    lines = [
-        "",
-        f"## Agreement against the rigid chart's physical margin (horizon {h})",
-        "",
-        "Bins of h1 / h1* - 1 of the design's worst flypast on the rigid chart (the stratification margin). "
-        "Each cell: agreement (missed losses / false alarms).",
-        "",
-    ]
-    for key, s in ks.items():
+    """The tables by the charts' margins and of the simulated-flypast margin."""
+    lines: list[str] = []
+    for key_bins, title, what in (
+        ("by_compliant_margin", "the raw compliant chart's physical margin", "h1 / h1*(h3, h2; Pi, zeta) - 1 "
+         "of the design's worst flypast on the raw compliant chart at the row's stiffness (at the reference "
+         "k = 1e8 N/m: the stratified sample's stratification margin)"),
+        ("by_rigid_margin", "the rigid chart's physical margin", "h1 / h1* - 1 of the design's worst flypast "
+         "on the rigid chart"),
+    ):  # fmt: skip
         lines += [
-            f"### k = {key} N/m",
             "",
-            "| rigid margin | designs | lost | " + " | ".join(_LABELS[p] for p in PREDICTORS) + " |",
-            "|---|---|---|" + "---|" * len(PREDICTORS),
+            f"## Agreement against {title} (horizon {h})",
+            "",
+            f"Bins of {what}. Each cell: agreement (missed losses / false alarms).",
+            "",
         ]
-        for b in s["by_rigid_margin"]:
-            lines.append(
-                f"| {_range(*b['margin_range'])} | {b['designs']} | {_pct(b['lost_fraction'])} | "
-                + " | ".join(
-                    f"{_pct(b['confusion'][p]['agreement'])} ({b['confusion'][p]['missed']} / "
-                    f"{b['confusion'][p]['false_alarm']})"
-                    for p in PREDICTORS
+        for key, s in ks.items():
+            lines += [
+                f"### k = {key} N/m",
+                "",
+                "| margin | designs | lost | " + " | ".join(_LABELS[p] for p in PREDICTORS) + " |",
+                "|---|---|---|" + "---|" * len(PREDICTORS),
+            ]
+            for b in s.get(key_bins, []):
+                lines.append(
+                    f"| {_range(*b['margin_range'])} | {b['designs']} | {_pct(b['lost_fraction'])} | "
+                    + " | ".join(
+                        f"{_pct(b['confusion'][p]['agreement'])} ({b['confusion'][p]['missed']} / "
+                        f"{b['confusion'][p]['false_alarm']})"
+                        for p in PREDICTORS
+                    )
+                    + " |"
                 )
-                + " |"
-            )
-        lines.append("")
+            lines.append("")
     sm = {k: s["simulated_margin"] for k, s in ks.items() if "simulated_margin" in s}
     if not sm:
         return lines

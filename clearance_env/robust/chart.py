@@ -20,7 +20,7 @@ chart) and knows its gradient with respect to its chart coordinates ``q`` (:clas
   rigid chart's units ``h1 / h1*_sim - 1``, at each envelope point's speed, clearance, stiffness, contact law
   and friction, with ``q = (margin,)`` and ``dmargin/dq = 1``: the chain rule below is then a forward
   difference of the margin itself, with the larger step :attr:`SimulatedFlypastChartMargin.fd_step` (the
-  margin is resolved to about 2e-6). About 10 rigid windows a flypast (several ms each), so a margin over
+  margin is resolved to about 2e-6). About 11-16 rigid windows a flypast (several ms each), so a margin over
   the nine points of an envelope costs of order a second.
 
 Over an envelope (:class:`EnvelopeChartConstraint`) the constraint value is the smallest margin over the

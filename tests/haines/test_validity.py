@@ -17,7 +17,7 @@ from clearance_env.haines.validity import (
     PREDICTORS,
     confusion,
     random_designs,
-    rigid_design_margin,
+    stratification_margin,
     stratified_designs,
     summarize,
     truth_at,
@@ -157,18 +157,18 @@ def test_command_errors(
 
 
 def test_stratified_designs_fill_their_strata() -> None:
-    """80 % of the designs within +-0.3 of the rigid chart's threshold, equally over six strata 0.1 wide;
-    the margins are the designs' own; seeded."""
+    """80 % of the designs within +-0.3 of the raw compliant chart's threshold at the reference, equally
+    over six strata 0.1 wide; the margins are the designs' own; seeded."""
     d, m = stratified_designs(60, 3)
     d2, m2 = stratified_designs(60, 3)
     assert np.array_equal(d, d2) and np.array_equal(m, m2)
     assert not np.array_equal(d, stratified_designs(60, 4)[0])
     counts = np.histogram(m, bins=[-np.inf, *MARGIN_BIN_EDGES, np.inf])[0]
     assert counts[1:-1].tolist() == [8] * 6 and counts[0] + counts[-1] == 12
-    assert m == pytest.approx([rigid_design_margin(x) for x in d], abs=0.0)
+    assert m == pytest.approx([stratification_margin(x) for x in d], abs=0.0)
     assert d[:, 0].min() >= 0.0 and d[:, 0].max() <= 0.3 and np.abs(d[:, 1]).max() <= 0.2
     # the uniform sample is mostly elsewhere: this one is not
-    u = np.array([rigid_design_margin(x) for x in random_designs(60, 3)])
+    u = np.array([stratification_margin(x) for x in random_designs(60, 3)])
     assert np.mean(np.abs(u) < 0.3) < np.mean(np.abs(m) < 0.3) == 0.8
     for kwargs, match in [({"n": 0}, "designs"), ({"band": -0.1}, "band"), ({"strata": 0}, "strata")]:
         with pytest.raises(ValueError, match=match):
@@ -193,6 +193,7 @@ def test_flypast_margin_rows_and_summary(margin_rows: list[dict], reference_rows
     assert sm["sign_agrees_with_verdict"] == sm["designs"] == 4
     assert sm["requirements"]["0"] == s["confusion"]["simulated_flypast"]
     assert sum(b["designs"] for b in s["by_rigid_margin"]) == 4
+    assert sum(b["designs"] for b in s["by_compliant_margin"]) == 4
     assert "simulated_margin" not in summarize(reference_rows, 3)["by_stiffness"]["1e+08"]
 
 
