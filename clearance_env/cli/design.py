@@ -63,9 +63,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _method_options(study: Any, method: str) -> dict[str, Any]:
     verify_options = study.verify_options()
+    chart = {} if study.chart is None else {"chart": study.chart}
     if method == "multi-fidelity":
-        return {"verify_options": verify_options, "simulation_options": study.simulation_options("flexible")}
-    return {}
+        return {
+            "verify_options": verify_options,
+            "simulation_options": study.simulation_options("flexible"),
+            **chart,
+        }
+    return chart if method.startswith("envelope-chart") else {}
 
 
 DEFAULT_BUDGET = 600

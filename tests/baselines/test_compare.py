@@ -67,7 +67,8 @@ def test_seeds_option_sets_the_seeds_of_part_b(tmp_path) -> None:
 
 
 def test_main_says_where_it_writes(tmp_path, monkeypatch, capsys) -> None:
-    """``python -m baselines.compare`` names every file it wrote at the end (the run itself replaced: its outputs are tested above)."""
+    """``python -m baselines.compare`` names every file it wrote at the end (the run itself replaced: its
+    outputs are tested above)."""
     import baselines.compare as compare
 
     seen = {}

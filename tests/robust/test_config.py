@@ -20,6 +20,9 @@ def test_shipped_examples_parse() -> None:
     assert paper.envelope.stiffness == (5e7, 2e8)
     assert paper.scenario.mechanism.coupler_length == 0.152
     assert paper.requirement.min_force_ratio == 0.1
+    sf = load_study(ROOT / "examples" / "paper_simulated_flypast.toml")
+    assert sf.chart == "simulated-flypast" and paper.chart is None
+    assert (sf.envelope, sf.scenario, sf.requirement) == (paper.envelope, paper.scenario, paper.requirement)
     press = load_study(ROOT / "examples" / "press.toml")
     assert press.scenario.mechanism.coupler_length == 0.4
     assert press.links.depth == 0.02
@@ -53,6 +56,7 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[requirement]\nmin_force_ratio = 0", "[requirement] min_force_ratio", "(0, 1]"),
         ("[requirement]\nobjective = 'cost'", "[requirement] objective", "mass-and-inertia"),
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
+        ("[search]\nchart = 'spline'", "[search] chart", "simulated-flypast"),
         ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 16]"),
         ("[verification]\nrevolutions = 4", "[verification] revolutions", "[5, 200]"),
         (
@@ -150,3 +154,14 @@ def test_a_small_mass_box_gets_a_start_point_inside_it() -> None:
         study.problem(), study.envelope, "envelope-chart-slsqp", requirement=study.requirement
     )
     assert study.bounds.contains(res.x)
+
+
+def test_search_chart_reaches_the_chart_stage() -> None:
+    """``[search] chart`` is passed to the multi-fidelity and envelope-chart methods, to no other."""
+    from clearance_env.cli.design import _method_options
+
+    study = parse_study("[search]\nchart = 'simulated-flypast'\n", "my.toml")
+    assert study.chart == "simulated-flypast" and parse_study("", "my.toml").chart is None
+    assert _method_options(study, "multi-fidelity")["chart"] == "simulated-flypast"
+    assert _method_options(study, "envelope-chart-slsqp") == {"chart": "simulated-flypast"}
+    assert "chart" not in _method_options(study, "cma-es")
