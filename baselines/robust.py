@@ -11,11 +11,12 @@ clearance and stiffness extremes, every dip refined, each point run to steady st
 seed)`` returns the Markdown lines and a JSON-ready dict; it writes nothing. ``rejudge(report)`` re-judges
 part D of a written comparison report and rewrites only that part of its files.
 
-Budgets: ``quick`` (the chart methods, black-box methods at 100 rigid calls, no multi-fidelity run - its chart
-family alone takes ~40 s -, a coarser verification: resolution factor 3, the clearance extremes at the
-centre stiffness, one dip refined per line, 6-12 revolutions) and ``full`` (every method; black-box methods at
-600 rigid calls and, at equal budget, at the flexible calls the multi-fidelity method used; the verification
-of the CLI: resolution 1, 2 x 2 extremes, 8-24 revolutions).
+Budgets: ``quick`` (the chart methods and black-box methods at 100 rigid calls, no multi-fidelity run, and
+**no verification**: the dense verification takes one to several minutes a design, and a coarser one passes
+designs that the dense one fails - the published margin-1.4 design passes at resolution factor 3 and fails at
+1 -, so the quick budget reports the designs and their search margins only) and ``full`` (every method;
+black-box methods at 600 rigid calls and, at equal budget, at the flexible calls the multi-fidelity method
+used; the verification of the CLI: resolution 1, 2 x 2 extremes, 8-24 revolutions).
 
     python -m baselines.robust --budget quick     # prints the section
     python -m baselines.robust --rejudge results/comparison_full.json   # part D of that report only
@@ -54,17 +55,10 @@ BUDGETS: dict[str, dict[str, Any]] = {
     "quick": {
         "black_box_calls": 100,
         "black_box_flexible": False,
-        "multi_fidelity": ("flexible",),
+        "multi_fidelity": (),
         "chart_methods": ("seed-chart", "envelope-chart-slsqp", "compliant-chart-slsqp"),
         "black_box": ("cma-es", "tpe", "random"),
-        "verify": {
-            "clearances": 2,
-            "stiffnesses": 1,
-            "resolution": 3.0,
-            "max_dips": 1,
-            "revolutions": 6,
-            "max_revolutions": 12,
-        },
+        "verify": None,
         "seed_chart_options": {"optimizer_options": {"maxiter": 60}},
     },
     "full": {
@@ -124,8 +118,10 @@ def robust_tasks(budget: str, seed: int) -> list[dict[str, Any]]:
     return tasks
 
 
-def verify_kwargs(cfg: dict[str, Any], flex: dict[str, Any]) -> dict[str, Any]:
-    """Keyword arguments of :func:`verify_design` of a budget (the dense verification)."""
+def verify_kwargs(cfg: dict[str, Any], flex: dict[str, Any]) -> dict[str, Any] | None:
+    """Keyword arguments of :func:`verify_design` of a budget (the dense verification; None: no verification)."""
+    if cfg["verify"] is None:
+        return None
     v = dict(cfg["verify"])
     crit = SteadyState(revolutions=v.pop("revolutions"), max_revolutions=v.pop("max_revolutions"))
     return {**v, "criterion": crit, "simulation_options": flex}
@@ -184,7 +180,9 @@ def robust_task(task: dict[str, Any]) -> dict[str, Any]:
         )
         label, x = f"{task['method']} (rigid, {cfg['black_box_calls']} calls)", res.x
     v = res.get("verification") if res is not None else None
-    if v is None or not np.array_equal(np.asarray(v.design), np.asarray(x)):
+    if verify_kw is None:
+        v = None
+    elif v is None or not np.array_equal(np.asarray(v.design), np.asarray(x)):
         v = verify_design(study.problem(), env, x, req, stop_at_failure=True, **verify_kw)
     entry = {
         "method": label,
@@ -198,16 +196,30 @@ def robust_task(task: dict[str, Any]) -> dict[str, Any]:
         "search_fidelity": None if res is None else res.get("search_fidelity"),
         "search_worst_margin": None if res is None else float(res.get("worst_margin", math.nan)),
     }
+    verdict = "not verified" if v is None else f"passed={v.passed} worst ratio={v.worst_min_force_ratio:.3f}"
     print(
-        f"robust  {label:40s} x={np.round(x, 4)} J={entry['J']:.3e} passed={v.passed} "
-        f"worst ratio={v.worst_min_force_ratio:.3f} calls={_calls(entry['simulator_calls'])}",
+        f"robust  {label:40s} x={np.round(x, 4)} J={entry['J']:.3e} {verdict} "
+        f"calls={_calls(entry['simulator_calls'])}",
         file=sys.stderr,
     )
     return entry
 
 
 def _verdict(v: Any) -> dict[str, Any]:
-    """The verification's verdict fields of a row."""
+    """The verification's verdict fields of a row (None: not verified, the quick budget)."""
+    if v is None:
+        return {
+            "passed": None,
+            "worst_min_force_ratio": None,
+            "worst_point": None,
+            "verification_wall_time_s": None,
+            "verification_points": 0,
+            "failing_points": None,
+            "refined": None,
+            "dense_speeds": 0,
+            "revolutions": None,
+            "dips": [],
+        }
     cov = v.coverage
     return {
         "passed": bool(v.passed),
@@ -227,6 +239,8 @@ def _verdict(v: Any) -> dict[str, Any]:
 
 
 def _verdict_text(e: dict[str, Any]) -> str:
+    if e["passed"] is None:
+        return "not verified (quick budget)"
     text = "pass" if e["passed"] else "FAIL"
     return text if e.get("rejudged", True) else f"{text} (old verification, not re-judged)"
 
@@ -242,7 +256,7 @@ def robust_report(
     ref_j = entries[0]["J"]
     verify_kw = cfg["verify"]
     k_lo, k_hi = env.stiffness  # type: ignore[misc]
-    lines = [
+    head = [
         "## D. Robust verified design",
         "",
         f"Envelope of `examples/paper.toml`: omega {env.omega[0]:g}-{env.omega[1]:g} rad/s, clearance "
@@ -250,20 +264,34 @@ def robust_report(
         f"{k_hi:g} N/m, damping ratio {env.damping_ratio:g}, friction {env.friction:g}. "
         f"Requirement: min contact force >= {req.min_force_ratio:g} x mean nominal bearing force at every "
         "point. "
-        "Objective J = Y0 + m (l3/2)^2. Verification (the same for every row, docs: robust-design, "
-        '"Dense verification"): flexible links; a dense pass over omega on a geometric grid whose step '
-        f"follows from the Campbell diagram (resolution factor {verify_kw['resolution']:g}), at "
-        f"{verify_kw['clearances']} clearance(s) x {verify_kw['stiffnesses']} stiffness(es) (extremes "
-        f"included); every local minimum of the steady min-force curve below requirement + 0.25 (at most "
-        f"{verify_kw['max_dips']} per line) refined by golden-section search to 0.1 of the local step, "
-        "interior clearances and stiffnesses at the worst speed, the worst point's neighbourhood. Each point "
-        f"runs {verify_kw['revolutions']} revolutions, doubled up to {verify_kw['max_revolutions']} until the "
-        "per-revolution min force varies by <= 1 % of the mean nominal bearing force over the last 3, "
-        "and is judged on those 3 (start-up neither passes nor fails). For a verdict, the dense pass runs "
-        "the largest clearance and smallest stiffness first and stops at the first failing chunk of points "
-        "(column 'refined' no: the worst point is the worst seen before that stop). The searches "
-        "evaluate at most 14 points with 4 revolutions. "
-        f"Budget `{budget}`, seed {seed}; {wall:.0f} s of tasks.",
+        "Objective J = Y0 + m (l3/2)^2.",
+    ]
+    if verify_kw is None:
+        verification = [  # one paragraph
+            "Budget `quick`: the designs are **not verified** (the dense flexible verification takes one to "
+            "several minutes a design; `--budget full` and `clearance-env design` run it, docs: robust-design). "
+            f"Seed {seed}; {wall:.0f} s of tasks.",
+        ]
+    else:
+        verification = [
+            "Verification (the same for every row, docs: robust-design, "
+            '"Dense verification"): flexible links; a dense pass over omega on a geometric grid whose step '
+            f"follows from the Campbell diagram (resolution factor {verify_kw['resolution']:g}), at "
+            f"{verify_kw['clearances']} clearance(s) x {verify_kw['stiffnesses']} stiffness(es) (extremes "
+            f"included); every local minimum of the steady min-force curve below requirement + 0.25 (at most "
+            f"{verify_kw['max_dips']} per line) refined by golden-section search to 0.1 of the local step, "
+            "interior clearances and stiffnesses at the worst speed, the worst point's neighbourhood. Each point "
+            f"runs {verify_kw['revolutions']} revolutions, doubled up to {verify_kw['max_revolutions']} until the "
+            "per-revolution min force varies by <= 1 % of the mean nominal bearing force over the last 3, "
+            "and is judged on those 3 (start-up neither passes nor fails). For a verdict, the dense pass runs "
+            "the largest clearance and smallest stiffness first and stops at the first failing chunk of points "
+            "(column 'refined' no: the worst point is the worst seen before that stop). The searches "
+            "evaluate at most 14 points with 4 revolutions. "
+            f"Budget `{budget}`, seed {seed}; {wall:.0f} s of tasks.",
+        ]
+    lines = [
+        *head[:-1],
+        head[-1] + " " + verification[0],
         "",
         "| method | m [kg] | a [m] | b [m] | J [kg m^2] | J / J(seed 1.4) | verification | worst min F ratio "
         "| worst point (omega, e, k) | failing points / points | refined | simulator calls (search) "
@@ -272,13 +300,14 @@ def robust_report(
     ]
     for e in entries:
         wp = e["worst_point"]
+        point = "-" if wp is None else f"({wp['omega']:.2f}, {wp['clearance']:.2e}, {wp['stiffness']:.1e})"
+        refined = "-" if e.get("refined", True) is None else ("yes" if e.get("refined", True) else "no")
+        failing = e.get("failing_points", "-")
         lines.append(
             f"| {e['method']} | {e['x'][0]:.4f} | {e['x'][1]:.4f} | {e['x'][2]:.4f} | {e['J']:.3e} | "
             f"{e['J'] / ref_j:.3f} | {_verdict_text(e)} | "
-            f"{e['worst_min_force_ratio']:.3f} | "
-            f"({wp['omega']:.2f}, {wp['clearance']:.2e}, {wp['stiffness']:.1e}) | "
-            f"{e.get('failing_points', '-')} / {e['verification_points']} | "
-            f"{'yes' if e.get('refined', True) else 'no'} | "
+            f"{_fmt(e['worst_min_force_ratio'], '.3f')} | {point} | "
+            f"{'-' if failing is None else failing} / {e['verification_points']} | {refined} | "
             f"{_calls(e['simulator_calls'])} | "
             f"{_fmt(e['wall_time_s'], '.1f')} |"
         )
@@ -299,7 +328,7 @@ def robust_report(
         "config": str(CONFIG.name),
         "envelope": env.as_dict(),
         "requirement": req.min_force_ratio,
-        "verification": dict(verify_kw),
+        "verification": None if verify_kw is None else dict(verify_kw),
         "rows": entries,
     }
     return lines, data

@@ -35,13 +35,14 @@ def test_quick_comparison(tmp_path) -> None:
         if res is not None and res["nfev_sim"]:
             assert res["nfev_sim"] <= item["budget_calls"] + 1  # the budget (an SB3 agent's final policy: +1)
             assert j["reward_rigid"] > original["reward_rigid"]  # every method beats doing nothing
-    # D: every row judged by the same flexible verification; the multi-fidelity design passes it and is
-    # lighter than the seed's published margin-1.4 design, which passes too; the rigid chart's optimum fails
+    # D: the quick budget designs without the dense verification (minutes a design: the full budget's and the
+    # design command's); the rigid chart's optimum is the lightest, 0.51 x the published design's J
+    # (docs/baselines.md), because it knows neither contact stiffness nor link flexibility
     d = {row["method"].split(" (")[0]: row for row in report["D"]["rows"]}
     seed = report["D"]["rows"][0]
-    assert seed["method"].startswith("seed Table 2") and seed["passed"]
-    assert d["multi-fidelity"]["passed"] and d["multi-fidelity"]["J"] < seed["J"]
-    assert not d["envelope-chart-slsqp"]["passed"]
+    assert seed["method"].startswith("seed Table 2") and all(r["passed"] is None for r in d.values())
+    assert report["D"]["verification"] is None
+    assert d["envelope-chart-slsqp"]["J"] == pytest.approx(0.51 * seed["J"], rel=0.01)
 
 
 def test_seeds_option_sets_the_seeds_of_part_b(tmp_path) -> None:
