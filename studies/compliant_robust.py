@@ -1,12 +1,12 @@
-"""The compliant-chart robust methods on the envelope of ``examples/paper.toml``, judged by the flexible
-verification of the comparison's quick budget (:mod:`baselines.robust`).
+"""The compliant-chart robust methods on the envelope of ``examples/paper.toml``, judged by the dense
+flexible verification of the comparison's full budget (:mod:`baselines.robust`).
 
     python -m studies.compliant_robust [--margin 0.25] [--out results/compliant_robust.json]
 
 Runs ``robust_design(method)`` for "compliant-chart" and "compliant-chart-slsqp" (and "envelope-chart-slsqp",
 the rigid chart's physical margin, for comparison) and verifies each design with
-:func:`clearance_env.robust.verify.verify_design` at the quick budget (the dense verification at resolution
-factor 3, the clearance extremes at the centre stiffness, 6-12 revolutions, flexible links).
+:func:`clearance_env.robust.verify.verify_design` at the full budget (the dense verification of the design
+command: resolution factor 1, 2 x 2 clearance and stiffness extremes, 8-24 revolutions, flexible links).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def main() -> None:
     args = ap.parse_args()
     study = load_study(CONFIG)
     env, req = study.envelope, study.requirement
-    verify_kw = verify_kwargs(BUDGETS["quick"], study.simulation_options("flexible"))
+    verify_kw = verify_kwargs(BUDGETS["full"], study.simulation_options("flexible"))
     rows = []
     for method in METHODS:
         t0 = time.perf_counter()

@@ -279,7 +279,6 @@ KERNEL_TESTS = (
 )
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("core", ["Sandybridge", "Haswell", "Zen"])
 def test_passes_under_every_openblas_kernel(core: str) -> None:
     """The key tests in a child process under OPENBLAS_CORETYPE = core (set for the child only); the corner
