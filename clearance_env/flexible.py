@@ -150,12 +150,8 @@ from .nominal import mean_bearing_force
 from .params import Scenario
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
-    EVENTS_PER_REVOLUTION,
-    MIN_EVENTS,
-    MIN_STEPS,
-    run_budget,
+    RunBudgets,
     run_grid,
-    steps_per_revolution,
 )
 from .simulation.result import SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
@@ -323,7 +319,7 @@ class FlexibleLinks:
 
 
 @dataclass(frozen=True)
-class FlexibleOptions:
+class FlexibleOptions(RunBudgets):
     """Settings of the generalized-alpha integrator."""
 
     rtol: float = 3e-5
@@ -346,20 +342,7 @@ class FlexibleOptions:
         _check(own, "rtol", self.rtol, 1e-10, 1e-1)
         _check(own, "spectral_radius", self.spectral_radius, 0.0, 1.0, low_open=False)
         _check(own, "max_step_fraction", self.max_step_fraction, 0.0, 0.25)
-        for name in ("max_steps", "max_events"):
-            value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
-                raise ValueError(f"{own}.{name} = {value!r} must be an integer >= 1 or None")
-
-    def step_budget(self, revolutions: float, contact_frequency: float = 0.0, omega: float = 1.0) -> int:
-        """Accepted-step budget of a run of ``revolutions`` crank revolutions at crank speed ``omega`` [rad/s]
-        with a contact of linearized frequency ``contact_frequency`` [rad/s] (:func:`steps_per_revolution`)."""
-        per_revolution = steps_per_revolution(contact_frequency, omega)
-        return run_budget(self.max_steps, per_revolution, MIN_STEPS, revolutions)
-
-    def event_capacity(self, revolutions: float) -> int:
-        """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
-        return run_budget(self.max_events, EVENTS_PER_REVOLUTION, MIN_EVENTS, revolutions)
+        self._check_budgets()
 
 
 @dataclass(frozen=True, eq=False)

@@ -78,14 +78,10 @@ from .nominal import (
 from .params import Scenario
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
-    EVENTS_PER_REVOLUTION,
     MAX_REVOLUTIONS,
-    MIN_EVENTS,
-    MIN_STEPS,
+    RunBudgets,
     check_run_arguments,
-    run_budget,
     run_grid,
-    steps_per_revolution,
 )
 from .simulation.result import Deferred, SimulationResult
 from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
@@ -119,7 +115,7 @@ _coupler_terms = njit(cache=True)(coupler_terms)
 
 
 @dataclass(frozen=True)
-class IntegratorOptions:
+class IntegratorOptions(RunBudgets):
     """Accuracy and safety settings of the compiled integrator."""
 
     rtol: float = 1e-7
@@ -143,20 +139,7 @@ class IntegratorOptions:
             raise ValueError(
                 f"IntegratorOptions.max_step_fraction = {self.max_step_fraction!r} must lie in (0, 0.25]"
             )
-        for name in ("max_steps", "max_events"):
-            value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
-                raise ValueError(f"IntegratorOptions.{name} = {value!r} must be an integer >= 1 or None")
-
-    def step_budget(self, revolutions: float, contact_frequency: float = 0.0, omega: float = 1.0) -> int:
-        """Accepted-step budget of a run of ``revolutions`` crank revolutions at crank speed ``omega`` [rad/s]
-        with a contact of linearized frequency ``contact_frequency`` [rad/s] (:func:`steps_per_revolution`)."""
-        per_revolution = steps_per_revolution(contact_frequency, omega)
-        return run_budget(self.max_steps, per_revolution, MIN_STEPS, revolutions)
-
-    def event_capacity(self, revolutions: float) -> int:
-        """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
-        return run_budget(self.max_events, EVENTS_PER_REVOLUTION, MIN_EVENTS, revolutions)
+        self._check_budgets()
 
 
 class MechanismParams(NamedTuple):

@@ -23,6 +23,7 @@ __all__ = [
     "MIN_STEPS",
     "STEPS_PER_CONTACT_RADIAN",
     "STEPS_PER_REVOLUTION",
+    "RunBudgets",
     "RunGrid",
     "check_run_arguments",
     "run_budget",
@@ -158,3 +159,29 @@ def run_grid(
         log_t=np.empty(int(max_events)),
         log_kind=np.empty(int(max_events), dtype=np.int64),
     )
+
+
+class RunBudgets:
+    """The step budget and event-log capacity of the integrators' options (a mixin of the frozen option
+    dataclasses with fields ``max_steps`` and ``max_events``, each an integer or None for a budget that scales
+    with the run)."""
+
+    max_steps: int | None
+    max_events: int | None
+
+    def _check_budgets(self) -> None:
+        own = type(self).__name__
+        for name in ("max_steps", "max_events"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or int(value) != value or int(value) < 1):
+                raise ValueError(f"{own}.{name} = {value!r} must be an integer >= 1 or None")
+
+    def step_budget(self, revolutions: float, contact_frequency: float = 0.0, omega: float = 1.0) -> int:
+        """Accepted-step budget of a run of ``revolutions`` crank revolutions at crank speed ``omega`` [rad/s]
+        with a contact of linearized frequency ``contact_frequency`` [rad/s] (:func:`steps_per_revolution`)."""
+        per_revolution = steps_per_revolution(contact_frequency, omega)
+        return run_budget(self.max_steps, per_revolution, MIN_STEPS, revolutions)
+
+    def event_capacity(self, revolutions: float) -> int:
+        """Transition-log capacity of a run of ``revolutions`` crank revolutions."""
+        return run_budget(self.max_events, EVENTS_PER_REVOLUTION, MIN_EVENTS, revolutions)
