@@ -18,7 +18,7 @@ from .harness import Case
 def _kernel(scenario, samples_per_revolution: int = 3600):  # type: ignore[no-untyped-def]
     """The compiled integrator of one ``simulate_rigid`` call, with the call's own inputs built once."""
     options = IntegratorOptions()
-    grid = run_grid(scenario.omega, 4, 1, samples_per_revolution, options.max_events)
+    grid = run_grid(scenario.omega, 4, 1, samples_per_revolution, options.event_capacity(4))
     pm, contact, run, _, _ = _setup(scenario, options, grid.period, grid.t_end, grid.t_start, None)
     return lambda: _integrate(pm, contact.params, run, grid.t_out, grid.log_t, grid.log_kind)
 
