@@ -635,6 +635,18 @@ def axial_force_coefficients(  # type: ignore[no-untyped-def]
 _axial_force_coefficients = njit(cache=True)(axial_force_coefficients)
 
 
+@njit(cache=True, inline="always")
+def _frame_rotation(g, gd, gdd):
+    """Entries of T = [[c, s], [-s, c]] (c, s of the link angle g), D1 = [[-s, c], [-c, -s]] (T' = gd D1) and
+    T'' = gdd D1 + gd^2 D2 with D2 = -T, row by row."""
+    c, s = math.cos(g), math.sin(g)
+    return (
+        c, s, -s, c,
+        -s, c, -c, -s,
+        gdd * -s - gd * gd * c, gdd * c - gd * gd * s, gdd * -c + gd * gd * s, gdd * -s - gd * gd * c,
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg):
     """Eq. (29) for one link into ``Mg, Cg, Kg, fg``: fixed-frame translations at the ``pairs`` nodes, link frame
@@ -659,16 +671,7 @@ def _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, 
         for q in range(Wv.shape[0]):
             y += pw[q] * Wv[q, e]
         Kg[Wij[e, 0], Wij[e, 1]] += y
-    c, s = math.cos(g), math.sin(g)
-    # T = [[c, s], [-s, c]], T' = gd D1, T'' = gdd D1 + gd^2 D2 with D1 = [[-s, c], [-c, -s]], D2 = -T
-    t00, t01, t10, t11 = c, s, -s, c
-    d00, d01, d10, d11 = -s, c, -c, -s
-    p00, p01, p10, p11 = (
-        gdd * d00 - gd * gd * c,
-        gdd * d01 - gd * gd * s,
-        gdd * d10 + gd * gd * s,
-        gdd * d11 - gd * gd * c,
-    )
+    t00, t01, t10, t11, d00, d01, d10, d11, p00, p01, p10, p11 = _frame_rotation(g, gd, gdd)
     for q in range(pairs.shape[0]):
         a, b = pairs[q, 0], pairs[q, 1]
         for i in range(n):
@@ -896,15 +899,7 @@ def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, 
             u[i], v[i], w[i] = U[r], V[r], A[r]
         else:
             u[i], v[i], w[i] = 0.0, 0.0, 0.0
-    c, s = math.cos(g), math.sin(g)
-    t00, t01, t10, t11 = c, s, -s, c
-    d00, d01, d10, d11 = -s, c, -c, -s
-    p00, p01, p10, p11 = (
-        gdd * d00 - gd * gd * c,
-        gdd * d01 - gd * gd * s,
-        gdd * d10 + gd * gd * s,
-        gdd * d11 - gd * gd * c,
-    )
+    t00, t01, t10, t11, d00, d01, d10, d11, p00, p01, p10, p11 = _frame_rotation(g, gd, gdd)
     ra, rb = row, -1
     for q in range(pairs.shape[0]):
         a, b = pairs[q, 0], pairs[q, 1]

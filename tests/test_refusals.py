@@ -15,26 +15,14 @@ import numpy as np
 import pytest
 
 import clearance_env  # noqa: F401  (registers the ids)
-from clearance_env.cli import build_parser, main
+from clearance_env.cli import build_parser
 from clearance_env.cli._common import contact_scenario
 from clearance_env.designs_file import read_designs_table
 from clearance_env.scan import read_designs_file
+from tests.test_hardening import cli, one_line_status_2
 
 ROOT = Path(__file__).resolve().parents[1]
 SAC_POLICY = ROOT / "results" / "policies" / "sac_contextual.zip"
-
-
-def cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = int(exc.code)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def one_line_status_2(code: int, err: str) -> bool:
-    return code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
 # -- contact-law options the law does not use --------------------------------------------------------

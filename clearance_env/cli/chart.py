@@ -377,12 +377,19 @@ def run_plot(args: argparse.Namespace) -> int:
         "chart's conservative contour at each design's own h3 (x: loss predicted, o: contact kept)",
         fontsize=9,
     )
+    return _save_chart_figure(fig, ax, args.path)
+
+
+def _save_chart_figure(fig: Any, ax: Any, path: Path) -> int:
+    """Legend beside the polar axes, then the figure written atomically to ``path`` (its suffix the format)."""
+    import matplotlib.pyplot as plt
+
     ax.legend(loc="center left", bbox_to_anchor=(1.08, 0.5), fontsize=7)
     fig.tight_layout()
-    with atomic_output(args.path) as tmp:
-        fig.savefig(tmp, dpi=150, format=args.path.suffix.lstrip(".").lower())
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=path.suffix.lstrip(".").lower())
     plt.close(fig)
-    print(f"wrote {args.path}", file=sys.stderr)
+    print(f"wrote {path}", file=sys.stderr)
     return 0
 
 
@@ -435,10 +442,4 @@ def _plot_compliant(args: argparse.Namespace, plt: Any) -> int:
         "surface:\ncontours h1*(h2) of constant h3 (contact lost inside a contour)",
         fontsize=9,
     )
-    ax.legend(loc="center left", bbox_to_anchor=(1.08, 0.5), fontsize=7)
-    fig.tight_layout()
-    with atomic_output(args.path) as tmp:
-        fig.savefig(tmp, dpi=150, format=args.path.suffix.lstrip(".").lower())
-    plt.close(fig)
-    print(f"wrote {args.path}", file=sys.stderr)
-    return 0
+    return _save_chart_figure(fig, ax, args.path)
