@@ -70,6 +70,7 @@ nav:
   - Reference scenario: reference-scenario.md
   - Models:
       - Nominal analysis: models/nominal.md
+      - Any planar linkage: models/linkage.md
       - Flypasts and h-parameters: models/haines.md
       - Haines' chart: models/chart.md
       - Contact laws: models/contact.md
@@ -78,8 +79,10 @@ nav:
   - Design problem: design-problem.md
   - Robust design: robust-design.md
   - Design command: design-cli.md
+  - Balancing against contact: balancing.md
   - Environments: environments.md
   - Baselines: baselines.md
+  - Evaluation protocol: evaluation-protocol.md
   - Distributed runs: distributed.md
   - Reading the outputs: outputs.md
   - Differences from the seed: seed-differences.md
@@ -88,7 +91,21 @@ nav:
   - API reference:
       - clearance_env.params: api/params.md
       - clearance_env.nominal: api/nominal.md
+      - clearance_env.mechanism.description: api/mechanism.description.md
+      - clearance_env.mechanism.factories: api/mechanism.factories.md
+      - clearance_env.mechanism.compiled: api/mechanism.compiled.md
+      - clearance_env.mechanism.general: api/mechanism.general.md
+      - clearance_env.mechanism.four_bar: api/mechanism.four_bar.md
+      - clearance_env.mechanism.analysis: api/mechanism.analysis.md
+      - clearance_env.mechanism.kinds: api/mechanism.kinds.md
+      - clearance_env.mechanism.kinds.slider_crank: api/mechanism.kinds.slider_crank.md
+      - clearance_env.mechanism.kinds.four_bar: api/mechanism.kinds.four_bar.md
+      - clearance_env.mechanism.kinds.inverted_slider_crank: api/mechanism.kinds.inverted_slider_crank.md
+      - clearance_env.balancing: api/balancing.md
+      - clearance_env.balance_design: api/balance_design.md
+      - clearance_env.balance_front: api/balance_front.md
       - clearance_env.contact: api/contact.md
+      - clearance_env.contact_laws: api/contact_laws.md
       - clearance_env.rewards: api/rewards.md
       - clearance_env.simulation.grid: api/simulation.grid.md
       - clearance_env.simulation.statistics: api/simulation.statistics.md
@@ -100,6 +117,7 @@ nav:
       - clearance_env.simulation.convergence: api/simulation.convergence.md
       - clearance_env.simulation.threads: api/simulation.threads.md
       - clearance_env.rigid: api/rigid.md
+      - clearance_env.rigid_multi: api/rigid_multi.md
       - clearance_env.scan: api/scan.md
       - clearance_env.designs_file: api/designs_file.md
       - clearance_env.fem.element: api/fem.element.md
@@ -118,6 +136,7 @@ nav:
       - clearance_env.haines.compliant: api/haines.compliant.md
       - clearance_env.haines.compliant_chart: api/haines.compliant_chart.md
       - clearance_env.haines.flypast_simulation: api/haines.flypast_simulation.md
+      - clearance_env.haines.direct_flypast: api/haines.direct_flypast.md
       - clearance_env.haines.flypast_margin: api/haines.flypast_margin.md
       - clearance_env.haines.validity: api/haines.validity.md
       - clearance_env.haines.validity_report: api/haines.validity_report.md
@@ -128,6 +147,7 @@ nav:
       - clearance_env.robust.campbell: api/robust.campbell.md
       - clearance_env.robust.config: api/robust.config.md
       - clearance_env.robust.envelope: api/robust.envelope.md
+      - clearance_env.robust.mechanism_file: api/robust.mechanism_file.md
       - clearance_env.robust.methods: api/robust.methods.md
       - clearance_env.robust.reward: api/robust.reward.md
       - clearance_env.robust.verify: api/robust.verify.md
@@ -137,6 +157,7 @@ nav:
       - clearance_env.envs.conditions: api/envs.conditions.md
       - clearance_env.envs.trials: api/envs.trials.md
       - clearance_env.envs.vector: api/envs.vector.md
+      - clearance_env.envs.sequential: api/envs.sequential.md
       - clearance_env.envs.sb3: api/envs.sb3.md
       - clearance_env.sweep: api/sweep.md
       - clearance_env.sweep.executors: api/sweep.executors.md

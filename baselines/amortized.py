@@ -1,6 +1,6 @@
 """Amortized design: a policy trained over operating conditions against fixed designs and per-condition optimization.
 
-The contextual environment (``SliderCrankClearanceContextual-v0``) draws the crank speed and the clearance per
+The contextual environment (``SliderCrankClearanceContextual-v1``) draws the crank speed and the clearance per
 episode and shows them to the agent, so a trained policy is a design rule: conditions in, counterweight out, in
 one forward pass. It is judged on the package's held-out condition set
 (:data:`clearance_env.envs.conditions.HELD_OUT_CONDITIONS`: 16 conditions inside the training envelope, 6 outside)
@@ -37,7 +37,7 @@ from .methods import RL_ALGOS, RewardFunction, cma_es, make_agent
 
 __all__ = ["ENV_ID", "evaluate_designs", "fixed_design_baselines", "per_condition_optimum", "train_policy"]
 
-ENV_ID = "SliderCrankClearanceContextual-v0"
+ENV_ID = "SliderCrankClearanceContextual-v1"
 REVOLUTIONS = 4.0
 
 

@@ -124,7 +124,10 @@ def judge(
         out[f"{tag}_max_force"] = None if st is None else st.max_contact_force
         out[f"{tag}_min_force_ratio"] = None if st is None else st.min_force_ratio
     # the env's reward with rigid links, on the problem's objective (from the same rigid run)
-    out["reward_rigid"] = reward_terms(problem_rigid.objective(x), rigid, reward.weights)["reward"]
+    ratio = reward.ratio(x)
+    out["reward_rigid"] = reward_terms(
+        problem_rigid.objective(x), rigid, reward.weights, shaking_force_ratio=ratio
+    )["reward"]
     return out
 
 
@@ -464,7 +467,7 @@ def _markdown(report: dict[str, Any], budget: str) -> list[str]:
         "",
         "## C. Amortized design: conditions in, design out (held-out conditions)",
         "",
-        f"Policies trained on `SliderCrankClearanceContextual-v0` (speed 80-120 rad/s, clearance 25-100 um; "
+        f"Policies trained on `SliderCrankClearanceContextual-v1` (speed 80-120 rad/s, clearance 25-100 um; "
         f"{cfg['amortized_steps']} steps, 4 batched environments, {cfg['amortized_seeds']} seeds) and scored by their "
         "deployable deterministic actions on the 22 held-out conditions of `clearance_env.envs.HELD_OUT_CONDITIONS` "
         "(16 inside the envelope, 6 outside). Fixed designs: the nominal optimum (CMA-ES at the reference, "

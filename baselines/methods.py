@@ -7,7 +7,7 @@ Two families, compared at equal budgets of their own currency:
   the reference) or SciPy's SLSQP; they cost h-parameter evaluations (``nfev_chart``), no simulation;
 * simulator-in-the-loop: maximize the environment's reward (measured losses and contact margin,
   (:mod:`clearance_env.rewards`) by random search, Nelder-Mead, or Stable-Baselines3 agents (PPO, SAC, TD3) on
-  ``SliderCrankClearance-v0``;
+  ``SliderCrankClearance-v1``;
   they cost simulator calls (``nfev_sim``).
 
 Every result carries ``x`` (the design m, a, b), ``fun``, ``nit``, ``nfev``, ``success``, ``status``,
@@ -28,7 +28,7 @@ from scipy.optimize import OptimizeResult, minimize
 
 from clearance_env.design import CounterweightProblem
 from clearance_env.params import Scenario
-from clearance_env.rewards import RewardWeights, reward_terms
+from clearance_env.rewards import RewardWeights, reward_terms, shaking_force_ratio
 
 __all__ = [
     "RL_ALGOS",
@@ -72,7 +72,15 @@ class RewardFunction:
             ev = self.problem.evaluate(x)
         except (ValueError, ArithmeticError, RuntimeError):
             ev = None
-        return reward_terms(self.problem.objective(x), ev, self.weights)
+        return reward_terms(self.problem.objective(x), ev, self.weights, shaking_force_ratio=self.ratio(x))
+
+    def ratio(self, x: np.ndarray, scenario: Scenario | None = None) -> float | None:
+        """F_rms / F_rms,0 of design ``x`` (at ``scenario``, default the problem's) when the reward has a balance
+        term (:func:`clearance_env.rewards.shaking_force_ratio`), else None."""
+        if self.weights.balance_weight <= 0.0:
+            return None
+        sc = self.problem.scenario if scenario is None else scenario
+        return shaking_force_ratio(sc.with_design(float(x[0]), float(x[1]), float(x[2])))
 
     def many(self, x: np.ndarray, scenarios: list[Scenario]) -> list[dict[str, Any]]:
         """The reward terms of design ``x`` at each scenario (one batched evaluation, not counted)."""
@@ -82,7 +90,10 @@ class RewardFunction:
             evs: list[Any] = self.problem.evaluate_batch(np.tile(x, (len(scenarios), 1)), scenarios)
         except (ValueError, ArithmeticError, RuntimeError):
             evs = [None] * len(scenarios)
-        return [reward_terms(j, ev, self.weights) for ev in evs]
+        return [
+            reward_terms(j, ev, self.weights, shaking_force_ratio=self.ratio(x, sc))
+            for ev, sc in zip(evs, scenarios, strict=True)
+        ]
 
     def __call__(self, x: np.ndarray) -> float:
         x = np.clip(np.asarray(x, dtype=float), self.problem.bounds.lower, self.problem.bounds.upper)
@@ -355,7 +366,7 @@ def sb3_agent(
     env_kwargs: dict[str, Any] | None = None,
     tensorboard_log: str | None = None,
 ) -> OptimizeResult:
-    """Train an SB3 agent for ``budget`` environment steps (= simulator calls) on ``SliderCrankClearance-v0``.
+    """Train an SB3 agent for ``budget`` environment steps (= simulator calls) on ``SliderCrankClearance-v1``.
 
     Reports both the best trial seen during training (``x``, ``fun``: what an optimizer would be credited with) and
     the DEPLOYABLE design, the deterministic policy's action after training, evaluated by the same reward
@@ -367,7 +378,7 @@ def sb3_agent(
 
     t0 = time.perf_counter()
     env = gym.make(
-        "SliderCrankClearance-v0",
+        "SliderCrankClearance-v1",
         scenario=problem.scenario,
         fidelity=problem.fidelity,
         objective=problem.objective_name,

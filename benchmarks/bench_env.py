@@ -17,7 +17,7 @@ def _stepper(fidelity: str, refine: bool = False, **options: object):  # type: i
 
     kw = {"simulation_options": options} if options else {}
     env = gym.make(
-        "SliderCrankClearanceRefine-v0" if refine else "SliderCrankClearance-v0", fidelity=fidelity, **kw
+        "SliderCrankClearanceRefine-v1" if refine else "SliderCrankClearance-v1", fidelity=fidelity, **kw
     )
     rng = np.random.default_rng(0)
     env.reset(seed=0)
@@ -37,7 +37,7 @@ def _vec_stepper(fidelity: str, n_envs: int):  # type: ignore[no-untyped-def]
     def make():  # type: ignore[no-untyped-def]
         import clearance_env  # noqa: F401
 
-        return gym.make("SliderCrankClearance-v0", fidelity=fidelity)
+        return gym.make("SliderCrankClearance-v1", fidelity=fidelity)
 
     vec = SubprocVecEnv([make] * n_envs)
     vec.reset()

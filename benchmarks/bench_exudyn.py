@@ -1,10 +1,13 @@
 """Exudyn ratios: the peer models of ``validation/`` timed in the same process as clearance_env's simulators.
 
-Two pairs, each the same physical run in both codes (original design, preset ``paper``: 100 rad/s,
-e = 50 um, k = 1e8 N/m, 4 revolutions from the centred start):
+Three pairs, each the same physical run in both codes, 4 revolutions from the centred start (the slider-crank
+pairs: original design, preset ``paper``, 100 rad/s, e = 50 um, k = 1e8 N/m):
 
 * rigid clearance: :func:`validation.exudyn_rigid.run_exudyn` (rigid bodies, Kelvin-Voigt connector,
   generalized-alpha, fixed step ``RIGID_STEP``) against :func:`clearance_env.rigid.simulate_rigid` (defaults);
+* four-bar rigid clearance (``examples/four_bar.toml``, 100 rad/s, e = 50 um, no counterweight, k = 1e8 N/m
+  with the same explicit c in both codes): :func:`validation.exudyn_four_bar.run_exudyn` (fixed step
+  ``RIGID_STEP``) against :func:`clearance_env.rigid.simulate_rigid` on ``Scenario(mechanism=FourBar(...))``;
 * flexible links + clearance: :func:`validation.exudyn_flexible.run_exudyn` (ANCF coupler, 8 elements, and
   ANCF crank, 4 elements; fixed step ``FLEXIBLE_STEP``) against
   :func:`clearance_env.flexible.simulate_flexible` (defaults: both links flexible, 2 + 4 quintic elements).
@@ -28,7 +31,7 @@ import sys
 import numpy as np
 
 from clearance_env.flexible import simulate_flexible
-from clearance_env.params import preset
+from clearance_env.params import Counterweight, preset
 from clearance_env.rigid import simulate_rigid
 
 from .harness import Case
@@ -57,7 +60,7 @@ def cases() -> list[Case]:
             file=sys.stderr,
         )
         return []
-    from validation import exudyn_flexible, exudyn_rigid
+    from validation import exudyn_flexible, exudyn_four_bar, exudyn_rigid
 
     sc = preset("paper")
     t_start = 1.0 * 2.0 * math.pi / sc.omega
@@ -69,6 +72,20 @@ def cases() -> list[Case]:
     pk = simulate_rigid(sc, revolutions=REVOLUTIONS, samples_per_revolution=period_samples)
     rigid_rel = _relative_rms(pk.t, pk.normal_force, ex.t, ex.normal_force, t_start)
 
+    # four-bar rigid pair
+    fb = exudyn_four_bar.default_cases(exudyn_four_bar.EXAMPLE, sc.omega, [5e-5], [Counterweight()])[0]
+    fb_scenario = exudyn_four_bar.package_scenario(fb)
+    fb_t_start = 1.0 * fb.period
+
+    def fb_exudyn() -> object:
+        return exudyn_four_bar.run_exudyn(
+            fb.data, fb.counterweight, fb.omega, fb.contact, rigid_settings, REVOLUTIONS, fb_t_start
+        )
+
+    fbx = fb_exudyn()
+    fbp = simulate_rigid(fb_scenario, revolutions=REVOLUTIONS, samples_per_revolution=period_samples)
+    fb_rel = _relative_rms(fbp.t, fbp.normal_force, fbx.t, fbx.normal_force, fb_t_start)
+
     # flexible pair
     beta, _ = exudyn_flexible.package_damping(sc, exudyn_flexible.STEEL_E, exudyn_flexible.DAMPING_RATIO)
     flex_settings = exudyn_flexible.FlexSettings(FLEXIBLE_STEP, elements=8, crank_elements=4, clearance=True)
@@ -77,6 +94,7 @@ def cases() -> list[Case]:
     flex_rel = _relative_rms(fp.t, fp.normal_force, fx.t, fx.normal_force, t_start)
 
     rigid_pkg = "simulate_rigid, 4 rev @100 rad/s, original (Exudyn pair)"
+    fb_pkg = "simulate_rigid, four-bar, 4 rev @100 rad/s, 50 um (Exudyn pair)"
     flex_pkg = "simulate_flexible, 4 rev @100 rad/s, original (Exudyn pair)"
     return [
         Case(
@@ -87,6 +105,14 @@ def cases() -> list[Case]:
             baseline=rigid_pkg,
         ),
         Case(rigid_pkg, lambda: simulate_rigid(sc, revolutions=REVOLUTIONS), repeat=20, unit="ms"),
+        Case(
+            f"Exudyn four-bar rigid peer, h = {RIGID_STEP:g} s, same run (RMS dF {100 * fb_rel:.2f} %)",
+            fb_exudyn,
+            repeat=3,
+            unit="s",
+            baseline=fb_pkg,
+        ),
+        Case(fb_pkg, lambda: simulate_rigid(fb_scenario, revolutions=REVOLUTIONS), repeat=20, unit="ms"),
         Case(
             f"Exudyn flexible peer (ANCF 8 + 4 el.), h = {FLEXIBLE_STEP:g} s, same run "
             f"(RMS dF {100 * flex_rel:.2f} %)",

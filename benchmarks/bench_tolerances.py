@@ -1,29 +1,22 @@
 """Cost of the current default tolerances against the previous ones, at a few envelope points.
 
-The previous defaults (errors measured against the clearance e) are re-created by
-``benchmarks.tolerance_study.legacy_defaults``; both rows of a pair use the same rtol number
+The previous defaults (errors measured against the clearance e) are the options' ``error_scale="clearance"``
+(:data:`clearance_env.simulation.grid.ERROR_SCALES`); both rows of a pair use the same rtol number
 (rigid 1e-7, flexible 3e-5). ``python -m benchmarks tolerances``; the ratio new / old of the medians
 is the cost of the accuracy (see ``results/tolerance_study.md``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-from clearance_env.flexible import FlexibleLinks, simulate_flexible
+from clearance_env.flexible import FlexibleLinks, FlexibleOptions, simulate_flexible
 from clearance_env.params import preset
-from clearance_env.rigid import simulate_rigid
+from clearance_env.rigid import IntegratorOptions, simulate_rigid
+from studies.tolerance_study import STIFF_E
 
 from .harness import Case
-from .tolerance_study import STIFF_E, legacy_defaults
 
-
-def _legacy(run: Callable[[], object]) -> Callable[[], object]:
-    def wrapped() -> object:
-        with legacy_defaults():
-            return run()
-
-    return wrapped
+OLD_RIGID = IntegratorOptions(error_scale="clearance")
+OLD_FLEXIBLE = FlexibleOptions(error_scale="clearance")
 
 
 def cases() -> list[Case]:
@@ -43,11 +36,13 @@ def cases() -> list[Case]:
     ]
     out: list[Case] = []
     for name, sc, repeat in points:
+        old = lambda sc=sc: simulate_rigid(sc, options=OLD_RIGID)  # noqa: E731
         run = lambda sc=sc: simulate_rigid(sc)  # noqa: E731
-        out.append(Case(f"rigid {name}, old defaults", _legacy(run), repeat=repeat))
+        out.append(Case(f"rigid {name}, old defaults", old, repeat=repeat))
         out.append(Case(f"rigid {name}, new defaults", run, repeat=repeat))
     for name, links in (("steel", FlexibleLinks()), ("E x 1e4", FlexibleLinks(youngs_modulus=STIFF_E))):
+        old = lambda links=links: simulate_flexible(paper, links=links, options=OLD_FLEXIBLE)  # noqa: E731
         run = lambda links=links: simulate_flexible(paper, links=links)  # noqa: E731
-        out.append(Case(f"flexible paper, {name}, old defaults", _legacy(run), repeat=3, unit="s"))
+        out.append(Case(f"flexible paper, {name}, old defaults", old, repeat=3, unit="s"))
         out.append(Case(f"flexible paper, {name}, new defaults", run, repeat=3, unit="s"))
     return out

@@ -24,7 +24,7 @@ def _vector(fidelity: str, mode: str):  # type: ignore[no-untyped-def]
 
     kw = {"vector_kwargs": {"autoreset_mode": AutoresetMode.SAME_STEP}} if mode == "sync" else {}
     venv = gym.make_vec(
-        "SliderCrankClearanceContextual-v0", num_envs=N_ENVS, vectorization_mode=mode, fidelity=fidelity, **kw
+        "SliderCrankClearanceContextual-v1", num_envs=N_ENVS, vectorization_mode=mode, fidelity=fidelity, **kw
     )
     venv.reset(seed=0)
     rng = np.random.default_rng(0)

@@ -7,21 +7,21 @@ plain modules that never import gymnasium; the Gymnasium environments are thin w
 Importing this package registers the environment ids with Gymnasium without importing Gymnasium itself: if
 Gymnasium is already imported the ids are registered at once, otherwise as soon as it is (a post-import hook), so
 ``import clearance_env.rigid`` stays free of Gymnasium and ``import clearance_env; gymnasium.make(...)`` works in
-either import order (also as ``gymnasium.make("clearance_env:SliderCrankClearance-v0")`` in subprocess workers).
+either import order (also as ``gymnasium.make("clearance_env:SliderCrankClearance-v1")`` in subprocess workers).
 """
 
 from ._registration import register_on_gymnasium_import
+from ._version import __version__
 from .params import (
     ClearanceJoint,
     ContactModel,
     Counterweight,
+    FourBar,
     OperatingConditions,
     Scenario,
     SliderCrank,
     preset,
 )
-
-__version__ = "0.2.0"
 
 register_on_gymnasium_import()
 
@@ -29,6 +29,7 @@ __all__ = [
     "ClearanceJoint",
     "ContactModel",
     "Counterweight",
+    "FourBar",
     "OperatingConditions",
     "Scenario",
     "SliderCrank",

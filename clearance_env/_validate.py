@@ -7,8 +7,39 @@ Each function returns the value as a float or raises ``ValueError`` naming it (`
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-__all__ = ["require_finite", "require_nonnegative", "require_positive"]
+__all__ = ["Interval", "require_finite", "require_nonnegative", "require_positive"]
+
+
+def _number(v: float) -> str:
+    """``1e6`` rather than ``1e+06``: numbers as the docs write them."""
+    if v == 0.0 or 0.1 <= abs(v) < 1e3:
+        return f"{v:g}"
+    mantissa, exponent = f"{v:.12e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+
+
+class Interval(NamedTuple):
+    """An allowed range of a parameter: the one statement of it that validation, help texts and docs use.
+
+    ``str(interval)`` is the range as written everywhere, e.g. ``[1e6, 1e17]`` or ``(0, 1]``.
+    """
+
+    low: float
+    high: float
+    low_open: bool = False
+    high_open: bool = False
+
+    def __str__(self) -> str:
+        left = "(" if self.low_open else "["
+        right = ")" if self.high_open else "]"
+        return f"{left}{_number(self.low)}, {_number(self.high)}{right}"
+
+    def contains(self, value: float) -> bool:
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return bool(above and below)
 
 
 def require_finite(label: str, value: float) -> float:

@@ -50,20 +50,33 @@ Switching function. All laws share ``psi`` with ``psi > 0`` exactly when the con
 locate its zeros as events (contact onset and loss): ``psi = min(delta, delta + (c/k) delta_dot) / e`` (KV),
 ``delta / e`` (eq. 32), ``min(delta / e, 1 + 3 (1 - c_r^2)/4 delta_dot / v_impact)`` (LN).
 
-Adding a law: one :class:`ContactLaw` entry in :data:`CONTACT_LAWS` and its branches in :func:`contact_force`,
-:func:`contact_switch` and :func:`contact_potential` (this module only); the simulators read every property they
-need (adhesive or not, linearized stiffness) from the table.
+Adding a law: one :class:`ContactLaw` entry in :data:`CONTACT_LAWS` (the table lives in the leaf module
+:mod:`clearance_env.contact_laws`, re-exported here, so that :mod:`clearance_env.params` can validate law names
+without importing this module) and its branches in :func:`contact_force`, :func:`contact_switch` and
+:func:`contact_potential` (this module only); the simulators read every property they need (adhesive or not,
+linearized stiffness) from the table. The compliant chart supports the laws it has a dimensionless form for and
+refuses any other law by name.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
+
+from .contact_laws import (
+    ADHESIVE,
+    CONTACT_LAWS,
+    KELVIN_VOIGT,
+    KELVIN_VOIGT_EQ32,
+    LANKARANI_NIKRAVESH,
+    V_IMPACT_FLOOR,
+    ContactLaw,
+    contact_law,
+)
 
 if TYPE_CHECKING:
     from .params import ContactModel, Scenario
@@ -89,95 +102,6 @@ __all__ = [
     "lankarani_nikravesh_normal_force",
     "resolve_contact",
 ]
-
-KELVIN_VOIGT = 0
-"""Compiled id of ``"kv"``."""
-KELVIN_VOIGT_EQ32 = 1
-"""Compiled id of ``"kv-eq32"``."""
-LANKARANI_NIKRAVESH = 2
-"""Compiled id of ``"ln"``."""
-
-V_IMPACT_FLOOR = 1e-4
-"""Lower bound of the impact speed in the Lankarani-Nikravesh damping term [m/s]."""
-
-
-def _linear(stiffness: float, exponent: float, force: float) -> float:
-    return float(stiffness)
-
-
-def _hertzian(stiffness: float, exponent: float, force: float) -> float:
-    # dF/d delta at the static penetration delta_s = (F / K)^(1/n) under ``force``
-    return float(exponent * stiffness ** (1.0 / exponent) * max(force, 0.0) ** (1.0 - 1.0 / exponent))
-
-
-@dataclass(frozen=True)
-class ContactLaw:
-    """One normal contact law: its compiled id and the properties the simulators and charts rely on."""
-
-    name: str
-    """Name used in :class:`clearance_env.params.ContactModel` and on the command line."""
-    law_id: int
-    """Id the compiled kernels branch on."""
-    title: str
-    adhesive: bool
-    """True when the normal force may pull (contact is then geometric, ``delta > 0``)."""
-    damps_tangential: bool
-    """True when the law's damper acts on the tangential relative velocity too."""
-    default_stiffness: float
-    """Default ``k`` [N/m] or ``K`` [N/m^n]."""
-    stiffness_unit: str
-    damping_from_ratio: bool
-    """True when the damping coefficient is ``c = 2 zeta sqrt(k m_eff)`` (Kelvin-Voigt laws)."""
-    linearize: Callable[[float, float, float], float]
-    """``(stiffness, exponent, force) -> dF_n/d delta`` [N/m] at the static penetration under ``force``."""
-
-    def linearized_stiffness(self, stiffness: float, exponent: float, force: float) -> float:
-        """Contact stiffness [N/m] seen by small motions about the static penetration under ``force`` [N]."""
-        return self.linearize(stiffness, exponent, force)
-
-
-CONTACT_LAWS: dict[str, ContactLaw] = {
-    law.name: law
-    for law in (
-        ContactLaw(
-            "kv", KELVIN_VOIGT, "Kelvin-Voigt, normal damping", False, False, 1e8, "N/m", True, _linear
-        ),
-        ContactLaw(
-            "kv-eq32",
-            KELVIN_VOIGT_EQ32,
-            "Kelvin-Voigt on the full relative velocity (seed eq. 32 literally)",
-            True,
-            True,
-            1e8,
-            "N/m",
-            True,
-            _linear,
-        ),
-        ContactLaw(
-            "ln",
-            LANKARANI_NIKRAVESH,
-            "Lankarani-Nikravesh (Hertz exponent, restitution damping)",
-            False,
-            False,
-            1e11,
-            "N/m^n",
-            False,
-            _hertzian,
-        ),
-    )
-}
-"""The contact-law table, by name."""
-
-ADHESIVE = tuple(law.adhesive for law in sorted(CONTACT_LAWS.values(), key=lambda c: c.law_id))
-"""``ADHESIVE[law_id]``: whether the law may pull (read by the compiled kernels as a constant tuple)."""
-
-
-def contact_law(name: str) -> ContactLaw:
-    """The table entry of ``name`` (ValueError listing the known laws otherwise)."""
-    try:
-        return CONTACT_LAWS[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"contact law {name!r} is not known; allowed: {tuple(CONTACT_LAWS)}") from None
 
 
 class ContactParams(NamedTuple):
@@ -334,11 +258,23 @@ def resolve_contact(
 
 
 def cycle_mean_inertia(scenario: Scenario, n_angles: int = 360) -> float:
-    """Mean over one revolution of Haines' M0 [kg]: the default effective mass of the contact damping."""
+    """Mean over one revolution of Haines' M0 [kg] at the scenario's clearance joint: the default effective mass
+    of the contact damping. The slider-crank at A with its one coupler counterweight keeps today's closed form
+    (:func:`clearance_env.nominal.generalized_inertia`); any other joint, mechanism or set of counterweights takes
+    :func:`clearance_env.mechanism.analysis.joint_inertia`."""
     from .nominal import generalized_inertia, mohr_circle
+    from .params import SliderCrank
 
     th = np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False)
-    return float(np.mean(mohr_circle(generalized_inertia(scenario, th)).centre))
+    joint = getattr(scenario.joint, "name", "A")
+    extra = getattr(scenario, "extra_counterweights", ())
+    if isinstance(scenario.mechanism, SliderCrank) and joint == "A" and not extra:
+        if getattr(scenario.counterweight, "body", "coupler") == "coupler":
+            return float(np.mean(mohr_circle(generalized_inertia(scenario, th)).centre))
+    from .mechanism.analysis import joint_inertia
+
+    m = joint_inertia(scenario.mechanism, scenario.counterweights, joint, th)
+    return float(np.mean(mohr_circle(m).centre))
 
 
 @njit(cache=True)

@@ -202,8 +202,8 @@ class DesignBounds:
 class DesignEvaluation:
     """Everything known about one design at one fidelity (no wall-clock values: deterministic)."""
 
-    design: tuple[float, float, float]
-    """(m [kg], a [m], b [m])."""
+    design: tuple[float, ...]
+    """(m [kg], a [m], b [m]), or the problem's design vector (:attr:`CounterweightProblem.names`)."""
     fidelity: str
     objective: float
     """J of the problem's objective [kg m^2]."""
@@ -253,6 +253,12 @@ class CounterweightProblem:
     fidelity : default fidelity of :meth:`evaluate`: ``"chart"`` or a registered simulator.
     revolutions : simulated revolutions (the first is discarded as transient), in [2, 10000].
     simulation_options : keyword arguments passed to the simulator (checked against its signature and types).
+    space : :class:`clearance_env.robust.mechanism_file.CounterweightSpace`, optional
+        The design vector of a list of counterweights (n variables ``body.field``, its own bounds; ``bounds``
+        must then be None). None (default): today's ``x = (m, a, b)`` of the coupler's counterweight in
+        ``bounds``. With a space, ``x`` maps onto the scenario by ``space.scenario_for`` and J is
+        ``space.objective`` (summed over the designed counterweights); the chart constraint, whose gradient is
+        the coupler's, is refused unless the space is the coupler's (m, a, b).
     """
 
     def __init__(
@@ -265,17 +271,27 @@ class CounterweightProblem:
         fidelity: Fidelity = "rigid",
         revolutions: float = 4.0,
         simulation_options: dict[str, Any] | None = None,
+        space: Any = None,
     ) -> None:
         self.scenario = scenario if scenario is not None else preset("paper")
         if not isinstance(self.scenario, Scenario):
             raise ValueError(f"scenario = {scenario!r} must be a Scenario")
-        self.bounds = bounds if bounds is not None else DesignBounds()
-        if not isinstance(self.bounds, DesignBounds):
+        if space is not None:
+            from .robust.mechanism_file import CounterweightSpace
+
+            if not isinstance(space, CounterweightSpace) or space.size < 1:
+                raise ValueError(f"space = {space!r} must be a CounterweightSpace with design variables")
+            if bounds is not None:
+                raise ValueError("give bounds or space, not both (a space holds its own bounds)")
+        self.space = space
+        """The design space (None: the coupler's (m, a, b) in :attr:`bounds`)."""
+        self.bounds = (bounds if bounds is not None else DesignBounds()) if space is None else space
+        if space is None and not isinstance(self.bounds, DesignBounds):
             raise ValueError(f"bounds = {bounds!r} must be a DesignBounds")
         if objective not in OBJECTIVES:
             raise ValueError(f"objective = {objective!r} must be one of {OBJECTIVES}")
         self.objective_name = objective
-        l_ref = 0.5 * self.scenario.mechanism.coupler_length if reference_length is None else reference_length
+        l_ref = _half_design_body_length(self.scenario) if reference_length is None else reference_length
         if not (math.isfinite(l_ref) and l_ref > 0):
             raise ValueError(f"reference_length = {reference_length!r} must be finite and > 0 [m]")
         self.reference_length = float(l_ref)
@@ -299,9 +315,38 @@ class CounterweightProblem:
             raise ValueError(f"fidelity = {fidelity!r} must be one of {FIDELITIES}")
         return fidelity
 
+    @property
+    def size(self) -> int:
+        """Number of design variables (3 for the coupler's (m, a, b))."""
+        return 3 if self.space is None else int(self.space.size)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the design variables: ``("m", "a", "b")`` or the space's ``body.field``."""
+        return ("m", "a", "b") if self.space is None else tuple(self.space.names)
+
+    def require_coupler_design(self, method: str) -> None:
+        """ValueError (one line naming ``method``) unless the design vector is the coupler's (m, a, b)."""
+        if self.space is None or self.space.names == ("coupler.mass", "coupler.a", "coupler.b"):
+            return
+        raise ValueError(
+            f"method {method!r} needs the design vector (coupler.mass, coupler.a, coupler.b): its Haines-chart "
+            f"margin and gradient are the coupler counterweight's; this design vector is "
+            f"({', '.join(self.space.names)}); use a simulator-based method (cma-es, tpe, random)"
+        )
+
     # -- objective ------------------------------------------------------------------------------------
     def _design(self, x: ArrayLike) -> FloatArray:
         x = np.asarray(x, dtype=float).reshape(-1)
+        if self.space is not None:
+            if x.shape != (self.size,) or not np.all(np.isfinite(x)):
+                raise ValueError(
+                    f"design {x.tolist()} must be {self.size} finite values ({', '.join(self.names)})"
+                )
+            for v, value in zip(self.space.variables, x, strict=True):
+                if v.field == "mass" and value < 0.0:
+                    raise ValueError(f"design {v.name} = {float(value)!r} must be >= 0 [kg]")
+            return x
         if x.shape != (3,):
             raise ValueError(f"design must have 3 components (m, a, b), got shape {x.shape}")
         if not np.all(np.isfinite(x)):
@@ -312,6 +357,8 @@ class CounterweightProblem:
 
     def objective(self, x: ArrayLike) -> float:
         """J(x) [kg m^2]."""
+        if self.space is not None:
+            return self.space.objective(self._design(x), self.objective_name, self.reference_length)
         m, a, b = self._design(x)
         y0 = m * (a * a + b * b)
         if self.objective_name == "seed":
@@ -320,13 +367,30 @@ class CounterweightProblem:
 
     def objective_gradient(self, x: ArrayLike) -> FloatArray:
         """dJ/dx (seed eq. 6 for ``"seed"``)."""
+        if self.space is not None:
+            return self._space_objective_gradient(self._design(x))
         m, a, b = self._design(x)
         g = np.array([a * a + b * b, 2 * m * a, 2 * m * b])
         if self.objective_name == "mass-and-inertia":
             g[0] += self.reference_length**2
         return g
 
+    def _space_objective_gradient(self, x: FloatArray) -> FloatArray:
+        """dJ/dx of the space's objective: per designed counterweight, d[m (a^2 + b^2) (+ m l_ref^2)]."""
+        cws = self.space.counterweights(x)
+        g = np.zeros(self.size)
+        for i, v in enumerate(self.space.variables):
+            c = cws[v.entry]
+            if v.field == "mass":
+                g[i] = c.a * c.a + c.b * c.b
+                g[i] += self.reference_length**2 if self.objective_name == "mass-and-inertia" else 0.0
+            else:
+                g[i] = 2.0 * c.mass * getattr(c, v.field)
+        return g
+
     def scenario_for(self, x: ArrayLike) -> Scenario:
+        if self.space is not None:
+            return self.space.scenario_for(self.scenario, self._design(x))
         m, a, b = self._design(x)
         return self.scenario.with_design(m, a, b)
 
@@ -334,12 +398,13 @@ class CounterweightProblem:
         """The same problem at another operating point (counts are not shared)."""
         new = CounterweightProblem(
             scenario,
-            bounds=self.bounds,
+            bounds=self.bounds if self.space is None else None,
             objective=self.objective_name,  # type: ignore[arg-type]
             reference_length=self.reference_length,
             fidelity=self.fidelity,  # type: ignore[arg-type]
             revolutions=self.revolutions,
             simulation_options=self.simulation_options,
+            space=self.space,
         )
         return new
 
@@ -364,7 +429,7 @@ class CounterweightProblem:
         sc = self.scenario_for(x)
         ha = haines_parameters(sc)
         chart = self._chart_quantities(ha)
-        design = (float(x[0]), float(x[1]), float(x[2]))
+        design = tuple(float(v) for v in x)
         base = dict(
             design=design,
             fidelity=fid,
@@ -401,24 +466,29 @@ class CounterweightProblem:
     ) -> list[DesignEvaluation]:
         """Evaluate many designs at once; each at its own scenario (default: the problem's), counted.
 
-        The h-parameters of all designs are found in one compiled call; the rigid simulations run as one batched,
-        multi-threaded compiled call (:func:`clearance_env.rigid.simulate_rigid_batch`); other simulators one by
-        one. The statistics are those :meth:`evaluate` gives (identical numbers); no time histories are kept
-        (``result`` is None).
+        The h-parameters of all designs are found in one compiled call; the simulations run as one batched,
+        multi-threaded compiled call where the simulator offers one (:attr:`~clearance_env.simulation.registry.
+        Simulator.batch`: the rigid simulator's :func:`clearance_env.rigid.simulate_rigid_batch`) and the
+        simulation options allow it, otherwise one by one. The statistics are those :meth:`evaluate` gives
+        (identical numbers); no time histories are kept (``result`` is None).
         """
         from .haines.hparams import haines_parameters_batch
 
         fid = self._check_fidelity(fidelity or self.fidelity)
-        xs = np.asarray(designs, dtype=float).reshape(-1, 3)
-        xs = np.array([self._design(x) for x in xs]).reshape(-1, 3)
+        n = self.size
+        xs = np.asarray(designs, dtype=float).reshape(-1, n)
+        xs = np.array([self._design(x) for x in xs]).reshape(-1, n)
         base = [self.scenario] * len(xs) if scenarios is None else list(scenarios)
         if len(base) != len(xs):
             raise ValueError(f"{len(xs)} designs but {len(base)} scenarios")
-        scs = [sc.with_design(*x) for sc, x in zip(base, xs, strict=True)]
+        if self.space is None:
+            scs = [sc.with_design(*x) for sc, x in zip(base, xs, strict=True)]
+        else:
+            scs = [self.space.scenario_for(sc, x) for sc, x in zip(base, xs, strict=True)]
         analyses = haines_parameters_batch(scs)
         common = [
             dict(
-                design=(float(x[0]), float(x[1]), float(x[2])),
+                design=tuple(float(v) for v in x),
                 fidelity=fid,
                 objective=self.objective(x),
                 balancing_inertia=sc.counterweight.balancing_inertia,
@@ -432,13 +502,11 @@ class CounterweightProblem:
             return [
                 DesignEvaluation(contact_lost=bool(c["chart"]["physical_margin"] < 0.0), **c) for c in common
             ]
-        if fid == "rigid":
-            from .rigid import simulate_rigid_batch
-
-            kw = {
-                k: v for k, v in self.simulation_options.items() if k in ("options", "transient_revolutions")
-            }
-            runs = simulate_rigid_batch(scs, revolutions=self.revolutions, threads=self.thread_policy, **kw)
+        sim = get_simulator(fid)
+        kw = sim.batch_arguments(self.simulation_options)
+        batch = sim.batch_function_object()
+        if kw is not None and batch is not None:
+            runs = batch(scs, revolutions=self.revolutions, threads=self.thread_policy, **kw)
             return [
                 DesignEvaluation(
                     contact_lost=True if not r.success else r.statistics.contact_lost,
@@ -449,7 +517,6 @@ class CounterweightProblem:
                 )
                 for r, c in zip(runs, common, strict=True)
             ]
-        sim = get_simulator(fid)
         out = []
         for sc, c in zip(scs, common, strict=True):
             res = sim.simulate(sc, revolutions=self.revolutions, **self.simulation_options)
@@ -542,6 +609,7 @@ class CounterweightProblem:
         :meth:`default_chart`); ``surface``: the compliant surface, ``"conservative"`` or ``"raw"`` (default
         :data:`COMPLIANT_SURFACE`).
         """
+        self.require_coupler_design("chart_margin")
         ch, surf = self._resolve(kind, chart, surface)
         x = self._design(x)
         ha = self._chart_haines(x)
@@ -571,6 +639,7 @@ class CounterweightProblem:
         """
         from .haines.surface import shipped_surface
 
+        self.require_coupler_design("chart_margin_gradient")
         ch, surf = self._resolve(kind, chart, surface)
         x = self._design(x)
         ha = self._chart_haines(x)
@@ -627,6 +696,7 @@ class CounterweightProblem:
         m = float(design_margin)
         if not math.isfinite(m):
             raise ValueError(f"design_margin = {design_margin!r} must be finite")
+        self.require_coupler_design("chart_constraint")
         self._resolve(kind, chart, surface)
         return {
             "type": "ineq",
@@ -686,3 +756,15 @@ class CounterweightProblem:
 
     def reset_counts(self) -> None:
         self.evaluation_counts.clear()
+
+
+def _half_design_body_length(scenario: Scenario) -> float:
+    """Default l_ref [m]: half the coupler's length (``l3 / 2``), or for a mechanism without a coupler half the
+    length of the body carrying the design counterweight (the body lengths of :class:`Scenario`'s check)."""
+    mechanism = scenario.mechanism
+    if hasattr(mechanism, "coupler_length"):
+        return 0.5 * float(mechanism.coupler_length)
+    from .params import _mechanism_info
+
+    info = _mechanism_info(mechanism)
+    return 0.5 * float(info.bodies[scenario.counterweight.body]) if info is not None else math.nan

@@ -133,6 +133,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ._validate import Interval
 from .contact import (
     ADHESIVE,
     ResolvedContact,
@@ -147,14 +148,21 @@ from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matr
 from .fem.mesh import LineMesh
 from .fem.reduction import CraigBampton, craig_bampton
 from .nominal import mean_bearing_force
-from .params import Scenario
+from .params import Scenario, SliderCrank
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
     RunBudgets,
+    check_error_scale,
     run_grid,
 )
 from .simulation.result import SimulationResult
-from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
+from .simulation.rootfind import (
+    EVENT_XTOL,
+    event_bracket,
+    event_bracket_open,
+    event_bracket_point,
+    event_bracket_update,
+)
 from .simulation.statistics import (
     IMPACT,
     LOSS,
@@ -167,15 +175,21 @@ from .simulation.statistics import (
     reset_force_samples,
     statistics_from_trace,
 )
-from .simulation.status import status_message
+from .simulation.status import END, EVENT_LOG_FULL, NON_FINITE, STEP_BUDGET, STEP_UNDERFLOW, status_message
 
 __all__ = [
+    "DENSITY_RANGE",
+    "ELEMENTS_RANGE",
+    "MODES_RANGE",
+    "SECTION_DEPTH_RANGE",
+    "STRUCTURAL_DAMPING_RANGE",
     "YOUNGS_MODULUS_RANGE",
     "FlexibleLinks",
     "FlexibleModel",
     "FlexibleOptions",
     "FlexibleState",
     "build_flexible_model",
+    "require_flexible_scenario",
     "simulate_flexible",
     "simulate_flexible_sweep",
 ]
@@ -200,10 +214,20 @@ def _cli(flag: str, help: str, metavar: str | None = None, action: str | None = 
     return {"cli": flag, "help": help, "metavar": metavar, "action": action}
 
 
-YOUNGS_MODULUS_RANGE = (1e6, 1e17)
+YOUNGS_MODULUS_RANGE = Interval(1e6, 1e17)
 """Accepted Young's moduli [Pa]: from soft polymers to about 5e5 x steel (a practically rigid link: at 1e4 x steel
 the rigid-link results are reproduced). Beyond, the stiffness matrix spans too many orders of magnitude for the error
 control and the linear solves (at 1e20 Pa the original mechanism reports thousands of losses a revolution)."""
+DENSITY_RANGE = Interval(100.0, 1e5)
+"""FlexibleLinks.density [kg/m^3]."""
+SECTION_DEPTH_RANGE = Interval(0.0, 0.5, low_open=True)
+"""FlexibleLinks.depth [m]."""
+ELEMENTS_RANGE = Interval(1, 64)
+"""FlexibleLinks.elements_crank, elements_coupler (integers)."""
+STRUCTURAL_DAMPING_RANGE = Interval(0.0, 1.0)
+"""FlexibleLinks.damping_ratio [-] (the TOML file's ``structural_damping``)."""
+MODES_RANGE = Interval(0, 256)
+"""FlexibleLinks.modes (an integer, or None)."""
 
 
 @dataclass(frozen=True)
@@ -280,7 +304,7 @@ class FlexibleLinks:
 
     def __post_init__(self) -> None:
         own = type(self).__name__
-        lo, hi = YOUNGS_MODULUS_RANGE
+        lo, hi = YOUNGS_MODULUS_RANGE.low, YOUNGS_MODULUS_RANGE.high
         object.__setattr__(
             self, "youngs_modulus", _check(own, "youngs_modulus", self.youngs_modulus, lo, hi, False)
         )
@@ -291,15 +315,21 @@ class FlexibleLinks:
             "crank_youngs_modulus",
             _check(own, "crank_youngs_modulus", self.crank_youngs_modulus, lo, hi, False),
         )
-        object.__setattr__(self, "density", _check(own, "density", self.density, 100.0, 1e5, False))
-        object.__setattr__(self, "depth", _check(own, "depth", self.depth, 0.0, 0.5))
+        d_lo, d_hi = DENSITY_RANGE.low, DENSITY_RANGE.high
+        object.__setattr__(self, "density", _check(own, "density", self.density, d_lo, d_hi, False))
         object.__setattr__(
-            self, "damping_ratio", _check(own, "damping_ratio", self.damping_ratio, 0.0, 1.0, low_open=False)
+            self, "depth", _check(own, "depth", self.depth, SECTION_DEPTH_RANGE.low, SECTION_DEPTH_RANGE.high)
+        )
+        z_lo, z_hi = STRUCTURAL_DAMPING_RANGE.low, STRUCTURAL_DAMPING_RANGE.high
+        object.__setattr__(
+            self,
+            "damping_ratio",
+            _check(own, "damping_ratio", self.damping_ratio, z_lo, z_hi, low_open=False),
         )
         for name in ("elements_crank", "elements_coupler"):
             v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or not 1 <= int(v) <= 64:
-                raise ValueError(f"{own}.{name} = {v!r} must be an integer in [1, 64]")
+            if isinstance(v, bool) or int(v) != v or not ELEMENTS_RANGE.contains(int(v)):
+                raise ValueError(f"{own}.{name} = {v!r} must be an integer in {ELEMENTS_RANGE}")
             object.__setattr__(self, name, int(v))
         if self.modes is not None:
             v = self.modes
@@ -308,9 +338,9 @@ class FlexibleLinks:
                 or not isinstance(v, int | float | np.integer | np.floating)
                 or int(v) != v
             ):
-                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
-            if not 0 <= int(v) <= 256:
-                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in [0, 256]")
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in {MODES_RANGE}")
+            if not MODES_RANGE.contains(int(v)):
+                raise ValueError(f"{own}.modes = {v!r} must be None or an integer in {MODES_RANGE}")
             object.__setattr__(self, "modes", int(v))
         for name in ("rotary_inertia", "clearance", "geometric_stiffening"):
             if not isinstance(getattr(self, name), bool | np.bool_):
@@ -336,9 +366,13 @@ class FlexibleOptions(RunBudgets):
     max_events: int | None = None
     """Capacity of the transition log (status -1 beyond it). None: it scales with the run,
     :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
+    error_scale: str = "contact"
+    """What the joint offset error is measured against: ``"contact"`` (default, ``d_ref`` as ``rtol`` says) or
+    ``"clearance"`` (the earlier control: ``e``; :data:`~clearance_env.simulation.grid.ERROR_SCALES`)."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
+        check_error_scale(f"{own}.error_scale", self.error_scale)
         _check(own, "rtol", self.rtol, 1e-10, 1e-1)
         _check(own, "spectral_radius", self.spectral_radius, 0.0, 1.0, low_open=False)
         _check(own, "max_step_fraction", self.max_step_fraction, 0.0, 0.25)
@@ -409,8 +443,38 @@ def _sparse_stack(matrices: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return ij, np.ascontiguousarray(w[:, ij[:, 0], ij[:, 1]])
 
 
+def require_flexible_scenario(scenario: Scenario) -> None:
+    """Refuse, in one line, what the flexible model does not carry: a mechanism other than the slider-crank, a
+    clearance joint other than A, or a counterweight on a body other than the coupler."""
+    if not isinstance(scenario.mechanism, SliderCrank):
+        raise ValueError(
+            f"the flexible model is the slider-crank's; mechanism = {type(scenario.mechanism).__name__} needs the "
+            "rigid model"
+        )
+    joint = getattr(scenario.joint, "name", "A")
+    if joint != "A":
+        raise ValueError(
+            f"the flexible model has its clearance at A; joint = {joint!r} needs the rigid model"
+        )
+    for cw in scenario.counterweights:
+        if cw.mass > 0.0 and getattr(cw, "body", "coupler") != "coupler":
+            raise ValueError(
+                f"the flexible model carries a counterweight on the coupler only; the one on {cw.body!r} "
+                f"(mass {cw.mass:g} kg) would be left out: use the rigid model, or drop it explicitly"
+            )
+    if sum(1 for cw in scenario.counterweights if cw.mass > 0.0) > 1:
+        raise ValueError(
+            "the flexible model carries one counterweight (on the coupler); this scenario has several"
+        )
+
+
 def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None) -> FlexibleModel:
-    """Meshes, link matrices (counterweight included), DOF maps and damping of the flexible model."""
+    """Meshes, link matrices (counterweight included), DOF maps and damping of the flexible model.
+
+    The model is the seed's slider-crank with its clearance at A and one counterweight, on the coupler; any other
+    scenario is refused with a ``ValueError`` (it would otherwise be simulated as something else).
+    """
+    require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
     mech, cw = scenario.mechanism, scenario.counterweight
     kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
@@ -1330,9 +1394,9 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
     t, h, v_imp, phid = scalars[0], scalars[1], scalars[2], scalars[3]
     nsol, nacc, nrej, status, j_out = counts[0], counts[1], counts[2], counts[3], counts[4]
     active = counts[5] != 0
-    while t < t1 and status == 0:
+    while t < t1 and status == END:
         if nacc >= run.max_steps:
-            status = 1
+            status = STEP_BUDGET
             break
         if nacc >= pause_at:
             break
@@ -1341,7 +1405,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
         if t + h > t1:
             h = t1 - t
         if h < 1e-15 * max(1.0, t):
-            status = 2
+            status = STEP_UNDERFLOW
             break
         phid_new = _assemble(t + h, model, wk, *mats)
         ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn, ws)
@@ -1361,7 +1425,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
             ey = h * h * errc * ((An[jd[1]] - An[jd[3]]) - (Acc[jd[1]] - Acc[jd[3]])) / joint_tol
             err = max(err, math.sqrt(ex * ex + ey * ey))
         if not math.isfinite(err):
-            status = 3
+            status = NON_FINITE
             break
         if err > 1.0:
             h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
@@ -1390,18 +1454,14 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
                 g_lo = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
                 y0, y1, yd0, yd1 = _joint_at(th_hi, h, j0, j1)
                 g_hi = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                side = 0.0
-                for _it in range(ILLINOIS_MAX_ITER):
-                    if th_hi - th_lo <= EVENT_XTOL:
-                        break
-                    th_m = illinois_point_jit(th_lo, g_lo, th_hi, g_hi)
+                br = event_bracket(th_lo, g_lo, th_hi, g_hi)
+                while event_bracket_open(br, EVENT_XTOL):
+                    th_m = event_bracket_point(br)
                     y0, y1, yd0, yd1 = _joint_at(th_m, h, j0, j1)
                     g_m = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
                     new_side = (active and g_m <= 0.0) or ((not active) and g_m > 0.0)
-                    th_lo, g_lo, th_hi, g_hi, side = illinois_update_jit(
-                        th_lo, g_lo, th_hi, g_hi, th_m, g_m, new_side, side
-                    )
-                th_end = th_hi
+                    br = event_bracket_update(br, th_m, g_m, new_side)
+                th_end = br.hi
         # accepted part [t, t + th_end h] of the step, in the current mode: samples and statistics
         t_end = t + th_end * h
         f_lo, f_hi = np.inf, -np.inf
@@ -1450,7 +1510,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
                 d = math.sqrt(j1[0] ** 2 + j1[1] ** 2)
                 v_imp = (j1[0] * j1[2] + j1[1] * j1[3]) / d if d > 0 else 0.0
             if not record_transition(acc, log_t, log_kind, t, t_start, IMPACT if active else LOSS):
-                status = 4
+                status = EVENT_LOG_FULL
                 break
             phid = _assemble(t, model, wk, *mats)
             _loads_at_switch(model, cp, U, V, phid, v_imp, active, F)
@@ -1519,10 +1579,16 @@ def _integrate_flexible(model, cp, run, t_out, log_t, log_kind, state, acc):
 
 
 def _joint_error_scale(
-    scenario: Scenario, contact: ResolvedContact, effective_mass: float, reference_force: float | None = None
+    scenario: Scenario,
+    contact: ResolvedContact,
+    effective_mass: float,
+    reference_force: float | None = None,
+    error_scale: str = "contact",
 ) -> float:
     """Length [m] against which the joint offset error is measured: d_ref = min(e, static penetration under the mean
-    nominal bearing force) (:func:`clearance_env.contact.contact_scales`)."""
+    nominal bearing force) (:func:`clearance_env.contact.contact_scales`), or ``e`` for ``error_scale="clearance"``."""
+    if error_scale == "clearance":
+        return float(scenario.clearance)
     return contact_scales(scenario, contact, effective_mass, reference_force).offset
 
 
@@ -1605,7 +1671,7 @@ def simulate_flexible(
         t_start=grid.t_start,
         h0=1e-6 * grid.period,
         rtol=float(options.rtol),
-        joint_scale=_joint_error_scale(scenario, contact, m_eff, reference_force),
+        joint_scale=_joint_error_scale(scenario, contact, m_eff, reference_force, options.error_scale),
         max_step=options.max_step_fraction * grid.period,
         max_steps=options.step_budget(
             revolutions, contact_scales(scenario, contact, m_eff, reference_force).frequency, omega
@@ -1673,7 +1739,7 @@ def simulate_flexible(
     deflection = _midspan_deflection(scenario, model, t, u)
     return SimulationResult(
         model="flexible",
-        status=0 if status == 0 else -1,
+        status=0 if status == END else -1,
         message=status_message(status, "FlexibleOptions"),
         nfev=int(nsol),
         nsteps=int(nacc),

@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
 from ._io import atomic_outputs, check_output_dir, ensure_dir
+from ._version import __version__
 from .flexible import simulate_flexible
 from .haines.hparams import haines_parameters
 from .params import REFERENCE_DESIGNS, Scenario, preset

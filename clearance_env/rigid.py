@@ -1,4 +1,5 @@
-r"""Rigid-link slider-crank with a clearance revolute joint between crank and coupler (docs: models/rigid).
+r"""Rigid-link mechanism with one clearance revolute joint (docs: models/rigid, "Any mechanism"); the equations are
+written out below for the slider-crank's joint A, every other case has the same structure with its own terms.
 
 Model
 -----
@@ -40,6 +41,18 @@ relative part would loosen it back to ``rtol e``): the local error of the contac
 (:func:`clearance_env.contact.contact_scales`). Measuring offsets against ``e`` instead lets the force error grow to
 ``rtol k e`` (spurious chattering at k = 1e11 N/m, e = 5e-4 m: ``results/tolerance_study.md``).
 
+Mechanisms. The kernel sees the mechanism only through :func:`_joint_terms`, a dispatcher on
+``CompiledMechanism.kind`` returning ``(ok, M11, M12, M22, h_x, h_y, g_x, g_y, slip_rate, a_x, a_y, power)`` of
+``M_x x'' + h_x = F_c + r_p F_t g``, then ``x'' -= a`` (:mod:`clearance_env.mechanism.compiled`): kind 1 is the
+slider-crank above (``g = (0, j)``, ``a = p''``, the same arithmetic as before the dispatcher), kind 2 the four-bar
+at A (:func:`clearance_env.mechanism.four_bar.four_bar_terms`, ``g`` the coupler's rate per unit journal rate),
+kind 0 any linkage at any revolute joint (:func:`clearance_env.mechanism.general.joint_terms`: Newton on the loop
+constraints with the clearance rows ``P_second - P_first = x``, so the offset stays the integrated state and the
+error control keeps the clearance scale; ``a = 0``; ``W'`` the motor's power from
+:func:`~clearance_env.mechanism.general.joint_power`, less the friction moment's share along the crank's
+rotation). The general kind's Newton warm-starts from the run's work arrays (part of the resumable state),
+restored from the last accepted step after a rejected one.
+
 Initial state: journal centred on the pin with the nominal velocities (``x = x' = 0``) at ``t = 0``; the first
 ``transient_revolutions`` are excluded from the statistics. :func:`simulate_rigid_window` starts instead from a
 given state at a given time (the kernel's ``RunSettings.t0`` and ``RunSettings.y0``), e.g. quasi-static contact
@@ -59,6 +72,7 @@ from numba import njit, prange
 
 from .contact import (
     ADHESIVE,
+    LANKARANI_NIKRAVESH,
     ContactParams,
     contact_force,
     contact_potential,
@@ -67,24 +81,42 @@ from .contact import (
     cycle_mean_inertia,
     resolve_contact,
 )
+from .mechanism import general
+from .mechanism.analysis import joint_inertia, joint_load_and_rate
+from .mechanism.compiled import (
+    KIND_FOUR_BAR,
+    KIND_GENERAL,
+    KIND_SLIDER_CRANK,
+    CompiledMechanism,
+    compile_mechanism,
+)
+from .mechanism.four_bar import four_bar_closed, four_bar_terms
 from .nominal import (
     PointMotion,
     coupler_body,
     coupler_motion,
     coupler_terms,
+    crank_angles,
     mean_bearing_force,
     slider_joint_forces,
 )
-from .params import Scenario
+from .params import FourBar, Scenario, SliderCrank
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
     MAX_REVOLUTIONS,
     RunBudgets,
+    check_error_scale,
     check_run_arguments,
     run_grid,
 )
 from .simulation.result import Deferred, SimulationResult
-from .simulation.rootfind import EVENT_XTOL, ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
+from .simulation.rootfind import (
+    EVENT_XTOL,
+    event_bracket,
+    event_bracket_open,
+    event_bracket_point,
+    event_bracket_update,
+)
 from .simulation.statistics import (
     IMPACT,
     LOSS,
@@ -101,10 +133,8 @@ from .simulation.threads import ThreadPolicy, threads_for_batch
 
 __all__ = [
     "IntegratorOptions",
-    "MechanismParams",
     "RigidSummary",
     "RunSettings",
-    "mechanism_params",
     "simulate_rigid",
     "simulate_rigid_batch",
     "simulate_rigid_window",
@@ -112,6 +142,8 @@ __all__ = [
 ]
 
 _coupler_terms = njit(cache=True)(coupler_terms)
+# error_model="numpy": a division by zero where the dyad cannot close gives inf/NaN (a rejected step), not a raise
+_four_bar_terms = njit(cache=True, error_model="numpy")(four_bar_terms)
 
 
 @dataclass(frozen=True)
@@ -131,8 +163,13 @@ class IntegratorOptions(RunBudgets):
     max_events: int | None = None
     """Capacity of the transition log; beyond it the run stops with status -1. None: it scales with the run,
     :data:`~clearance_env.simulation.grid.EVENTS_PER_REVOLUTION` per simulated revolution (at least 2e5)."""
+    error_scale: str = "contact"
+    """What the offset error is measured against: ``"contact"`` (default, as ``rtol`` says) or ``"clearance"``
+    (the earlier control: ``rtol`` relative plus ``rtol e`` (offsets), ``rtol e w`` (rates), LN linearized at
+    0.1 e; :data:`~clearance_env.simulation.grid.ERROR_SCALES`)."""
 
     def __post_init__(self) -> None:
+        check_error_scale("IntegratorOptions.error_scale", self.error_scale)
         if not (math.isfinite(self.rtol) and 1e-12 <= self.rtol <= 1e-2):
             raise ValueError(f"IntegratorOptions.rtol = {self.rtol!r} must lie in [1e-12, 1e-2]")
         if not (math.isfinite(self.max_step_fraction) and 0.0 < self.max_step_fraction <= 0.25):
@@ -140,20 +177,6 @@ class IntegratorOptions(RunBudgets):
                 f"IntegratorOptions.max_step_fraction = {self.max_step_fraction!r} must lie in (0, 0.25]"
             )
         self._check_budgets()
-
-
-class MechanismParams(NamedTuple):
-    """The mechanism as the compiled kernel takes it (crank, then the arguments of ``coupler_terms``)."""
-
-    crank_length: float
-    omega: float
-    length: float
-    offset: float
-    mass: float
-    com_x: float
-    com_y: float
-    inertia_a: float
-    slider_mass: float
 
 
 class RunSettings(NamedTuple):
@@ -173,6 +196,10 @@ class RunSettings(NamedTuple):
     max_steps: int
     y0: np.ndarray
     """State ``(x0, x1, xd0, xd1, W)`` at ``t0`` (zeros: the centred start)."""
+    omega: float
+    """Crank speed [rad/s] (an operating condition, not part of the mechanism)."""
+    ws0: np.ndarray
+    """(3, n) the mechanism's work arrays at ``t0`` (:func:`_work_arrays`; n = 0 for the closed-form kinds)."""
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -203,53 +230,154 @@ _D5, _D6, _D7 = 701980252875.0 / 199316789632.0, -1453857185.0 / 822651844.0, 69
 _NY = 5
 
 
-@njit(cache=True)
-def _pin(t, pm):
-    w = pm.omega
-    c, s = math.cos(w * t), math.sin(w * t)
-    px, py = pm.crank_length * c, pm.crank_length * s
-    return px, py, -w * py, w * px, -w * w * px, -w * w * py
-
-
-@njit(cache=True)
-def _coupler_rate_factor(qy, pm):
-    """j = dphi/dq_y = -1 / (l3 cos phi) at journal height ``qy``; NaN where the coupler cannot reach (|sin phi|
-    >= 1: a trial stage of a step flung far from the pin), which makes the integrator reject the step."""
-    sphi = (pm.offset - qy) / pm.length
+@njit(cache=True, inline="always")
+def _slider_crank_terms(closed, t, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
+    """Kind 1, the slider-crank with its clearance at A: ``joint_terms`` (module docstring of
+    :mod:`clearance_env.mechanism.compiled`) from :func:`clearance_env.nominal.coupler_terms`, which works in the
+    absolute journal coordinates ``q = p + x``; hence ``(a_x, a_y) = p''``, the crank pin's acceleration.
+    ``closed = (l2, l3, s, m_c, com_x, com_y, I_A, m4)``. ``j = dphi/dq_y = -1 / (l3 cos phi)``; where the coupler
+    cannot reach the journal (``|sin phi| >= 1``: a trial stage of a step flung far from the pin) ``ok`` is False
+    and every term NaN, which makes the integrator reject the step. ``power`` is NaN: the crank's work rate
+    ``F . p' + omega r_p F_t`` needs the contact force (:func:`_work_rate`)."""
+    nan = math.nan
+    length, offset = closed[1], closed[2]
+    c, s = math.cos(omega * t), math.sin(omega * t)
+    px, py = closed[0] * c, closed[0] * s
+    pvy = omega * px
+    pax, pay = -omega * omega * px, -omega * omega * py
+    qy = py + x1
+    sphi = (offset - qy) / length
     c2 = 1.0 - sphi * sphi
     if not c2 > 0.0:
-        return math.nan
-    return -1.0 / (pm.length * math.sqrt(c2))
+        return False, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan
+    j = -1.0 / (length * math.sqrt(c2))
+    vy = pvy + xd1
+    m11, m12, m22, hx, hy = _coupler_terms(
+        qy, vy, length, offset, closed[3], closed[4], closed[5], closed[6], closed[7]
+    )
+    return True, m11, m12, m22, hx, hy, 0.0, j, j * vy - omega, pax, pay, nan
 
 
 @njit(cache=True)
-def _force(t, y, pm, cp, active, v_imp):
-    """Contact force on the coupler (F_x, F_y, F_n, F_t) and the rate factor j at state ``y``."""
-    _px, py, _pvx, pvy, _pax, _pay = _pin(t, pm)
-    j = _coupler_rate_factor(py + y[1], pm)
-    slip = cp.pin_radius * (j * (pvy + y[3]) - pm.omega)
-    fx, fy, fn, ft = contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, slip)
-    return fx, fy, fn, ft, j
+def _four_bar_a_terms(t, omega, x0, x1, xd0, xd1, l2, l3, l4, l1, sigma, m_c, com_x, com_y, i_a, i_o4):  # type: ignore[no-untyped-def]
+    """Kind 2, the four-bar with its clearance at A: ``joint_terms`` from
+    :func:`clearance_env.mechanism.four_bar.four_bar_terms` (absolute journal coordinates ``q = p + x``, hence
+    ``(a_x, a_y) = p''``); ``g`` is the coupler's rate per unit journal velocity, so the relative rotation rate of
+    coupler and crank is ``g . q' - omega``. The parameters are ``four_bar_closed(...)`` (scalars: no array
+    crosses this call, which is not inlined, so that the slider-crank's path stays lean). ``ok`` is False
+    (every term NaN) where the coupler and the rocker cannot close on the journal. ``power`` is NaN, as for
+    kind 1."""
+    nan = math.nan
+    c, s = math.cos(omega * t), math.sin(omega * t)
+    px, py = l2 * c, l2 * s
+    vx, vy = -omega * py + xd0, omega * px + xd1
+    pax, pay = -omega * omega * px, -omega * omega * py
+    m11, m12, m22, hx, hy, gx, gy = _four_bar_terms(
+        px + x0, py + x1, vx, vy, l3, l4, l1, sigma, m_c, com_x, com_y, i_a, i_o4
+    )
+    if not math.isfinite(m11 + m12 + m22 + hx + hy + gx + gy):
+        return False, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan
+    return True, m11, m12, m22, hx, hy, gx, gy, gx * vx + gy * vy - omega, pax, pay, nan
 
 
-@njit(cache=True)
-def _rhs(t, y, pm, cp, active, v_imp, dy):
-    _px, py, pvx, pvy, pax, pay = _pin(t, pm)
-    fx, fy, _fn, ft, j = _force(t, y, pm, cp, active, v_imp)
-    if not math.isfinite(j):  # outside the mechanism's reach: no derivative (the step is rejected)
+@njit(cache=True, inline="always")
+def _closed_terms(kind, closed, t, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
+    """``joint_terms`` of the closed-form kinds (1, 2) from ``kind`` and ``closed`` alone."""
+    if kind == KIND_SLIDER_CRANK:
+        return _slider_crank_terms(closed, t, omega, x0, x1, xd0, xd1)
+    if kind == KIND_FOUR_BAR:
+        c = closed
+        return _four_bar_a_terms(
+            t, omega, x0, x1, xd0, xd1, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
+        )
+    nan = math.nan
+    return False, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan
+
+
+@njit(cache=True, inline="always")
+def _joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws):  # type: ignore[no-untyped-def]
+    """The one place where the mechanism enters the kernel: ``joint_terms`` of the clearance joint, dispatched on
+    ``cm.kind`` (the contract of :mod:`clearance_env.mechanism.compiled`)::
+
+        M_x x'' + h_x = F_c + r_p F_t (g_x, g_y),   then x'' -= (a_x, a_y)
+
+    Returns ``(ok, M11, M12, M22, h_x, h_y, g_x, g_y, slip_rate, a_x, a_y, power)``; ``ok`` False where the
+    mechanism cannot assemble at this offset. ``ws`` is the run's work array (the general kind's warm start).
+    The closed-form kinds need ``kind`` and ``closed`` only (:func:`_closed_terms`), and the stages of a step
+    pass only those (:func:`_rhs`): a compiled call that takes the whole CompiledMechanism (its nine arrays
+    flattened into some eighty arguments) made the slider-crank's run twice as slow."""
+    if cm.kind == KIND_GENERAL:
+        return general.joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws)
+    return _closed_terms(cm.kind, cm.closed, t, omega, x0, x1, xd0, xd1)
+
+
+@njit(cache=True, inline="always")
+def _work_rate(kind, closed, t, omega, fx, fy, ft, pin_radius, power):  # type: ignore[no-untyped-def]
+    """Rate of the energy-check quadrature ``W``. Kinds 1 and 2 (clearance at the crank pin A): the work rate of
+    the crank through the pin on the coupler side, ``F_c . p' + omega r_p F_t``, which is also the motor's power
+    ``tau omega`` (``tau = p x F_c + r_p F_t``); the general kind: the driver's power from ``joint_terms``."""
+    if kind == KIND_SLIDER_CRANK or kind == KIND_FOUR_BAR:
+        l2 = closed[0]
+        px, py = l2 * math.cos(omega * t), l2 * math.sin(omega * t)
+        return fx * (-omega * py) + fy * (omega * px) + omega * pin_radius * ft
+    return power
+
+
+@njit(cache=True, inline="always")
+def _force(t, y, cm, omega, cp, active, v_imp, ws):  # type: ignore[no-untyped-def]
+    """Contact force on the clearance joint's second body ``(F_x, F_y, F_n, F_t)`` at state ``y``."""
+    slip_rate = _joint_terms(cm, t, omega, y[0], y[1], y[2], y[3], ws)[8]
+    return contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
+
+
+@njit(cache=True, inline="always")
+def _derivatives(terms, t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
+    """``dy`` from the joint's terms: the contact force, the 2x2 solve, the work rate."""
+    ok, m11, m12, m22, hx, hy, gx, gy, slip_rate, ax, ay, power = terms
+    if not ok:  # outside the mechanism's reach: no derivative (the step is rejected)
         for i in range(dy.size):
             dy[i] = math.nan
-        return
-    m11, m12, m22, hx, hy = _coupler_terms(
-        py + y[1], pvy + y[3], pm.length, pm.offset, pm.mass, pm.com_x, pm.com_y, pm.inertia_a, pm.slider_mass
-    )
+        return 0.0
+    fx, fy, _fn, ft = contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
     det = m11 * m22 - m12 * m12
-    rx, ry = fx - hx, fy + j * cp.pin_radius * ft - hy
+    rx, ry = fx - hx, fy + gy * cp.pin_radius * ft - hy
+    if gx != 0.0:  # (kind 1 has g_x = 0: its arithmetic stays today's)
+        rx = rx + gx * cp.pin_radius * ft
     dy[0] = y[2]
     dy[1] = y[3]
-    dy[2] = (m22 * rx - m12 * ry) / det - pax
-    dy[3] = (m11 * ry - m12 * rx) / det - pay
-    dy[4] = fx * pvx + fy * pvy + pm.omega * cp.pin_radius * ft
+    dy[2] = (m22 * rx - m12 * ry) / det - ax
+    dy[3] = (m11 * ry - m12 * rx) / det - ay
+    dy[4] = _work_rate(kind, closed, t, omega, fx, fy, ft, cp.pin_radius, power)
+    return ft
+
+
+@njit(cache=True)
+def _rhs_general(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no-untyped-def]
+    """The state's derivative for the general kind. ``W'`` is the motor's power ``omega tau``: the general path
+    gives ``omega w^T M q''`` (:func:`clearance_env.mechanism.general.joint_power`, ``w = dq/dtheta``), from which
+    the friction moment's share along ``w`` is taken, ``r_p F_t (slip - g . x')`` (the relative rotation rate
+    that the crank's own rotation causes), so that ``tau`` is the torque the motor applies."""
+    terms = general.joint_terms(cm, t, omega, y[0], y[1], y[2], y[3], ws)
+    ft = _derivatives(terms, t, y, cm.kind, cm.closed, omega, cp, active, v_imp, dy)
+    if terms[0]:
+        drift = terms[8] - terms[6] * y[2] - terms[7] * y[3]
+        dy[4] = general.joint_power(cm, omega, dy[2], dy[3], ws) - cp.pin_radius * ft * drift
+
+
+@njit(cache=True)
+def _rhs_closed(t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
+    """The state's derivative for the closed-form kinds (a compiled call with few arguments)."""
+    terms = _closed_terms(kind, closed, t, omega, y[0], y[1], y[2], y[3])
+    _derivatives(terms, t, y, kind, closed, omega, cp, active, v_imp, dy)
+
+
+@njit(cache=True, inline="always")
+def _rhs(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no-untyped-def]
+    """The state's derivative ``dy`` at ``(t, y)`` in the current contact mode (eq. 4.1 and the W quadrature)."""
+    if cm.kind == KIND_GENERAL:
+        _rhs_general(t, y, cm, omega, cp, active, v_imp, ws, dy)
+    else:
+        _rhs_closed(t, y, cm.kind, cm.closed, omega, cp, active, v_imp, dy)
 
 
 @njit(cache=True)
@@ -268,8 +396,9 @@ def _psi(y, cp, v_imp):
 
 
 @njit(cache=True)
-def _normal_force(t, y, pm, cp, active, v_imp):
-    return _force(t, y, pm, cp, active, v_imp)[2]
+def _normal_force(y, cp, active, v_imp):  # type: ignore[no-untyped-def]
+    """F_n at state ``y`` (it does not depend on the rotation slip, which enters the friction force only)."""
+    return contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, 0.0)[2]
 
 
 @njit(cache=True)
@@ -279,11 +408,23 @@ def _dense(theta, r1, r2, r3, r4, r5, out):
         out[i] = r1[i] + theta * (r2[i] + t1 * (r3[i] + theta * (r4[i] + t1 * r5[i])))
 
 
+@njit(cache=True, inline="always")
+def _copy(src, dst):  # type: ignore[no-untyped-def]
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
 @njit(cache=True)
-def _integrate_start(pm, cp, run, t_out):
+def _integrate_start(cm, cp, run, t_out):
     """The state of a run at ``run.t0`` (``run.y0``) with its output buffers: what :func:`_integrate_resume`
     advances. ``(scalars (t, h, v_imp), counts (nfev, nacc, nrej, status, j_out, active), y, k1, fbuf, out_y,
-    out_f, out_mode, acc)``; every array is updated in place by each resumed chunk."""
+    out_f, out_mode, acc, ws)``; every array is updated in place by each resumed chunk. ``ws`` holds the
+    mechanism's work arrays (``run.ws0``, copied): row 0 for the integration's stages, row 1 for the output
+    samples, so that the samples taken cannot change the trajectory's arithmetic, row 2 the stages' array at the
+    last accepted step."""
+    omega = run.omega
+    ws = run.ws0.copy()
+    ws_int, ws_out = ws[0], ws[1]
     y = run.y0.copy()
     k1 = np.zeros(_NY)
     n_out = t_out.size
@@ -296,26 +437,27 @@ def _integrate_start(pm, cp, run, t_out):
     v_imp = 0.0
     active = _psi(y, cp, v_imp) > 0.0
     t = run.t0
-    _rhs(t, y, pm, cp, active, v_imp, k1)
+    _rhs(t, y, cm, omega, cp, active, v_imp, ws_int, k1)
+    ws[2, :] = ws_int
     # record samples at t0
     while j_out < n_out and t_out[j_out] <= t:
         out_y[j_out, :] = y
-        fx, fy, fn, ft, _j = _force(t, y, pm, cp, active, v_imp)
+        fx, fy, fn, ft = _force(t, y, cm, omega, cp, active, v_imp, ws_out)
         out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2], out_f[j_out, 3] = fx, fy, fn, ft
         out_mode[j_out] = active
         j_out += 1
-    push_force_sample(fbuf, t, _normal_force(t, y, pm, cp, active, v_imp))
+    push_force_sample(fbuf, t, _normal_force(y, cp, active, v_imp))
     scalars = np.array([t, run.h0, v_imp])
     counts = np.array([1, 0, 0, 0, j_out, 1 if active else 0], dtype=np.int64)
-    return scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc
+    return scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc, ws
 
 
 @njit(cache=True)
-def _integrate(pm, cp, run, t_out, log_t, log_kind):
+def _integrate(cm, cp, run, t_out, log_t, log_kind):
     """One run to its end (or failure) in one call."""
-    state = _integrate_start(pm, cp, run, t_out)
-    _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, run.max_steps)
-    scalars, counts, y, _k1, _fbuf, out_y, out_f, out_mode, acc = state
+    state = _integrate_start(cm, cp, run, t_out)
+    _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, run.max_steps)
+    scalars, counts, y, _k1, _fbuf, out_y, out_f, out_mode, acc, _ws = state
     return (
         counts[3],
         scalars[0],
@@ -333,11 +475,39 @@ def _integrate(pm, cp, run, t_out, log_t, log_kind):
 
 
 @njit(cache=True)
-def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
+def _stages_general(t, h, y, k1, k2, k3, k4, k5, k6, k7, ytmp, ynew, cm, omega, cp, active, v_imp, ws):  # type: ignore[no-untyped-def]
+    """The six new stages of a Dormand-Prince step on the general kind (the same formulas as in
+    :func:`_integrate_resume`, which runs them inline for the closed-form kinds)."""
+    for i in range(_NY):
+        ytmp[i] = y[i] + h * _A21 * k1[i]
+    _rhs_general(t + 0.2 * h, ytmp, cm, omega, cp, active, v_imp, ws, k2)
+    for i in range(_NY):
+        ytmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
+    _rhs_general(t + 0.3 * h, ytmp, cm, omega, cp, active, v_imp, ws, k3)
+    for i in range(_NY):
+        ytmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+    _rhs_general(t + 0.8 * h, ytmp, cm, omega, cp, active, v_imp, ws, k4)
+    for i in range(_NY):
+        ytmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+    _rhs_general(t + 8.0 / 9.0 * h, ytmp, cm, omega, cp, active, v_imp, ws, k5)
+    for i in range(_NY):
+        ytmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+    _rhs_general(t + h, ytmp, cm, omega, cp, active, v_imp, ws, k6)
+    for i in range(_NY):
+        ynew[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
+    _rhs_general(t + h, ynew, cm, omega, cp, active, v_imp, ws, k7)
+
+
+@njit(cache=True)
+def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
     """Advance the run ``state`` (:func:`_integrate_start`) until ``run.t1``, a failure, or ``pause_at``
     accepted steps in all (status 0 with ``t < run.t1``: call again to go on). The state carries everything a
     step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
-    scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc = state
+    scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc, ws = state
+    ws_int, ws_out, ws_acc = ws[0], ws[1], ws[2]
+    general_kind = cm.kind == KIND_GENERAL
+    kind, closed = cm.kind, cm.closed
+    omega = run.omega
     adhesive = ADHESIVE[cp.law]
     t1, rtol, atol, max_step, t_start = run.t1, run.rtol, run.atol, run.max_step, run.t_start
     ynew = np.zeros(_NY)
@@ -363,24 +533,33 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
         if h < 1e-14 * max(1.0, abs(t)):
             status = 2
             break
-        for i in range(_NY):
-            ytmp[i] = y[i] + h * _A21 * k1[i]
-        _rhs(t + 0.2 * h, ytmp, pm, cp, active, v_imp, k2)
-        for i in range(_NY):
-            ytmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
-        _rhs(t + 0.3 * h, ytmp, pm, cp, active, v_imp, k3)
-        for i in range(_NY):
-            ytmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-        _rhs(t + 0.8 * h, ytmp, pm, cp, active, v_imp, k4)
-        for i in range(_NY):
-            ytmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-        _rhs(t + 8.0 / 9.0 * h, ytmp, pm, cp, active, v_imp, k5)
-        for i in range(_NY):
-            ytmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-        _rhs(t + h, ytmp, pm, cp, active, v_imp, k6)
-        for i in range(_NY):
-            ynew[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
-        _rhs(t + h, ynew, pm, cp, active, v_imp, k7)
+        if general_kind:  # one compiled call a step: the general path's arguments stay out of the closed path
+            _stages_general(
+                t, h, y, k1, k2, k3, k4, k5, k6, k7, ytmp, ynew, cm, omega, cp, active, v_imp, ws_int
+            )
+        else:
+            for i in range(_NY):
+                ytmp[i] = y[i] + h * _A21 * k1[i]
+            _rhs_closed(t + 0.2 * h, ytmp, kind, closed, omega, cp, active, v_imp, k2)
+            for i in range(_NY):
+                ytmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
+            _rhs_closed(t + 0.3 * h, ytmp, kind, closed, omega, cp, active, v_imp, k3)
+            for i in range(_NY):
+                ytmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+            _rhs_closed(t + 0.8 * h, ytmp, kind, closed, omega, cp, active, v_imp, k4)
+            for i in range(_NY):
+                ytmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+            _rhs_closed(t + 8.0 / 9.0 * h, ytmp, kind, closed, omega, cp, active, v_imp, k5)
+            for i in range(_NY):
+                ytmp[i] = y[i] + h * (
+                    _A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i]
+                )
+            _rhs_closed(t + h, ytmp, kind, closed, omega, cp, active, v_imp, k6)
+            for i in range(_NY):
+                ynew[i] = y[i] + h * (
+                    _A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i]
+                )
+            _rhs_closed(t + h, ynew, kind, closed, omega, cp, active, v_imp, k7)
         nfev += 6
         err = 0.0
         for i in range(4):
@@ -394,10 +573,14 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
                 break
             h *= 0.1
             nrej += 1
+            if general_kind:  # the next attempt warm-starts from the accepted state, not from a wild stage
+                _copy(ws_acc, ws_int)
             continue
         if err > 1.0:
             h *= max(0.2, 0.9 * err**-0.2)
             nrej += 1
+            if general_kind:
+                _copy(ws_acc, ws_int)
             continue
         # accepted: dense-output coefficients
         for i in range(_NY):
@@ -425,18 +608,14 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
             g_lo = _psi(yd, cp, v_imp)
             _dense(th_hi, r1, r2, r3, r4, r5, yd)
             g_hi = _psi(yd, cp, v_imp)
-            side = 0.0
-            for _it in range(ILLINOIS_MAX_ITER):
-                if th_hi - th_lo <= EVENT_XTOL:
-                    break
-                th_m = illinois_point_jit(th_lo, g_lo, th_hi, g_hi)
+            br = event_bracket(th_lo, g_lo, th_hi, g_hi)
+            while event_bracket_open(br, EVENT_XTOL):
+                th_m = event_bracket_point(br)
                 _dense(th_m, r1, r2, r3, r4, r5, yd)
                 g_m = _psi(yd, cp, v_imp)
                 new_side = (active and g_m <= 0.0) or ((not active) and g_m > 0.0)
-                th_lo, g_lo, th_hi, g_hi, side = illinois_update_jit(
-                    th_lo, g_lo, th_hi, g_hi, th_m, g_m, new_side, side
-                )
-            th_end = th_hi
+                br = event_bracket_update(br, th_m, g_m, new_side)
+            th_end = br.hi
         else:
             th_end = 1.0
         t_end = t + th_end * h
@@ -446,14 +625,14 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
         for q in range(1, 5):
             th_q = 0.25 * q * th_end
             _dense(th_q, r1, r2, r3, r4, r5, yd)
-            fq = _normal_force(t + th_q * h, yd, pm, cp, active, v_imp)
+            fq = _normal_force(yd, cp, active, v_imp)
             lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
             f_lo = min(f_lo, lo_q)
             f_hi = max(f_hi, hi_q)
         while j_out < n_out and t_out[j_out] <= t_end:
             _dense((t_out[j_out] - t) / h, r1, r2, r3, r4, r5, yd)
             out_y[j_out, :] = yd
-            fx, fy, fn, ft, _j = _force(t_out[j_out], yd, pm, cp, active, v_imp)
+            fx, fy, fn, ft = _force(t_out[j_out], yd, cm, omega, cp, active, v_imp, ws_out)
             out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2], out_f[j_out, 3] = fx, fy, fn, ft
             out_mode[j_out] = active
             j_out += 1
@@ -471,10 +650,10 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
             if not record_transition(acc, log_t, log_kind, t, t_start, IMPACT if active else LOSS):
                 status = 4
                 break
-            _rhs(t, y, pm, cp, active, v_imp, k1)
+            _rhs(t, y, cm, omega, cp, active, v_imp, ws_int, k1)
             nfev += 1
             reset_force_samples(fbuf)
-            push_force_sample(fbuf, t, _normal_force(t, y, pm, cp, active, v_imp))
+            push_force_sample(fbuf, t, _normal_force(y, cp, active, v_imp))
             h = max(h * th_end, 1e-3 * h)
         else:
             for i in range(_NY):
@@ -483,14 +662,80 @@ def _integrate_resume(pm, cp, run, t_out, log_t, log_kind, state, pause_at):
             t = t + h
             fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
             h *= fac
+        if general_kind:
+            _copy(ws_int, ws_acc)
     scalars[0], scalars[1], scalars[2] = t, h, v_imp
     counts[0], counts[1], counts[2], counts[3], counts[4] = nfev, nacc, nrej, status, j_out
     counts[5] = 1 if active else 0
 
 
-def _integrate_many_body(pms, cps, runs, rtols, atols, y0s, t_out, max_events):  # type: ignore[no-untyped-def]
-    """``_integrate`` for many runs; the rows of the arrays are the runs' NamedTuples (compiled twice below)."""
-    n = pms.shape[0]
+def _pack_mechanisms(cms: list[CompiledMechanism]) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """Many compiled mechanisms as padded arrays for the batch kernel: ``mi`` (n, 7) int64 rows ``(kind,
+    driver_body, driver_joint, clearance_joint, n_closed, n_bodies, n_joints)`` and the array fields of
+    :class:`~clearance_env.mechanism.compiled.CompiledMechanism`, each stacked with zero padding."""
+    nc = max(cm.closed.size for cm in cms)
+    nb = max(cm.body_mass.size for cm in cms)
+    nj = max(cm.joint_type.size for cm in cms)
+    n = len(cms)
+    mi = np.zeros((n, 7), dtype=np.int64)
+    closed, mass, inertia = np.zeros((n, nc)), np.zeros((n, nb)), np.zeros((n, nb))
+    com, q_guess = np.zeros((n, nb, 2)), np.zeros((n, 3 * nb))
+    jtype, jbodies = np.zeros((n, nj), dtype=np.int64), np.zeros((n, nj, 2), dtype=np.int64)
+    jpoints, jaxis = np.zeros((n, nj, 2, 2)), np.zeros((n, nj, 2))
+    for i, cm in enumerate(cms):
+        b, j = cm.body_mass.size, cm.joint_type.size
+        mi[i] = (cm.kind, cm.driver_body, cm.driver_joint, cm.clearance_joint, cm.closed.size, b, j)
+        closed[i, : cm.closed.size] = cm.closed
+        mass[i, :b], inertia[i, :b], com[i, :b], q_guess[i, : 3 * b] = (
+            cm.body_mass,
+            cm.body_inertia,
+            cm.body_com,
+            cm.q_guess,
+        )
+        jtype[i, :j], jbodies[i, :j], jpoints[i, :j], jaxis[i, :j] = (
+            cm.joint_type,
+            cm.joint_bodies,
+            cm.joint_points,
+            cm.joint_axis,
+        )
+    return mi, (closed, mass, inertia, com, jtype, jbodies, jpoints, jaxis, q_guess)
+
+
+@njit(cache=True)
+def _unpack_mechanism(mi, mech, i):  # type: ignore[no-untyped-def]
+    """Row ``i`` of :func:`_pack_mechanisms` as a CompiledMechanism (contiguous copies, as a single run has)."""
+    closed, mass, inertia, com, jtype, jbodies, jpoints, jaxis, q_guess = mech
+    kind, driver_body, driver_joint, clearance_joint, nc, nb, nj = (
+        mi[i, 0],
+        mi[i, 1],
+        mi[i, 2],
+        mi[i, 3],
+        mi[i, 4],
+        mi[i, 5],
+        mi[i, 6],
+    )
+    return CompiledMechanism(
+        kind,
+        closed[i, :nc].copy(),
+        mass[i, :nb].copy(),
+        inertia[i, :nb].copy(),
+        com[i, :nb].copy(),
+        jtype[i, :nj].copy(),
+        jbodies[i, :nj].copy(),
+        jpoints[i, :nj].copy(),
+        jaxis[i, :nj].copy(),
+        driver_body,
+        driver_joint,
+        clearance_joint,
+        q_guess[i, : 3 * nb].copy(),
+        np.full(1, clearance_joint, dtype=np.int64),
+    )
+
+
+def _integrate_many_body(mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, t_out, max_events):  # type: ignore[no-untyped-def]
+    """``_integrate`` for many runs; the rows of the arrays are the runs' NamedTuples (compiled twice below):
+    ``mi`` and ``mech`` are the mechanisms packed by :func:`_pack_mechanisms`."""
+    n = mi.shape[0]
     accs = np.zeros((n, new_accumulator().size))
     logs_t = np.zeros((n, max_events))
     logs_kind = np.zeros((n, max_events), dtype=np.int64)
@@ -498,14 +743,14 @@ def _integrate_many_body(pms, cps, runs, rtols, atols, y0s, t_out, max_events): 
     t_reached = np.zeros(n)
     counts = np.zeros((n, 3), dtype=np.int64)
     for i in prange(n):
-        p = pms[i]
-        pm = MechanismParams(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8])
+        cm = _unpack_mechanism(mi, mech, i)
         c = cps[i]
         cp = ContactParams(int(c[0]), c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8])
         r = runs[i]
-        run = RunSettings(r[0], r[1], r[2], rtols[i], atols[i], r[3], r[4], int(r[5]), y0s[i])
+        ws0 = ws0s[i, :, : nws[i]].copy()
+        run = RunSettings(r[0], r[1], r[2], rtols[i], atols[i], r[3], r[4], int(r[5]), y0s[i], r[6], ws0)
         st, t, _y, nfev, nacc, nrej, _oy, _of, _om, acc, _v, _a = _integrate(
-            pm, cp, run, t_out, logs_t[i], logs_kind[i]
+            cm, cp, run, t_out, logs_t[i], logs_kind[i]
         )
         accs[i] = acc
         status[i] = st
@@ -530,20 +775,20 @@ _integrate_parallel = njit(cache=True, parallel=True)(
 )
 
 
-def _integrate_many(pms, cps, runs, rtols, atols, y0s, t_out, max_events, threads=1):  # type: ignore[no-untyped-def]
+def _integrate_many(mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, t_out, max_events, threads=1):  # type: ignore[no-untyped-def]
     """Serial with ``threads`` < 2 (always for one run: a thread team costs more than it saves there);
     otherwise ``threads`` numba threads over the runs in numba's default static chunks
     (``numba.parallel_chunksize(1)``, one run at a time, measured slower than the serial loop with the OpenMP
     layer: 74 ms against 59 ms serial and 34 ms static for 8 runs on 2 cores). The count is chosen by
     :mod:`clearance_env.simulation.threads`."""
-    if pms.shape[0] == 1 or threads < 2:
-        return _integrate_serial(pms, cps, runs, rtols, atols, y0s, t_out, max_events)
+    if mi.shape[0] == 1 or threads < 2:
+        return _integrate_serial(mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, t_out, max_events)
     import numba
 
     previous = numba.get_num_threads()
     numba.set_num_threads(min(int(threads), int(numba.config.NUMBA_NUM_THREADS)))
     try:
-        return _integrate_parallel(pms, cps, runs, rtols, atols, y0s, t_out, max_events)
+        return _integrate_parallel(mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, t_out, max_events)
     finally:
         numba.set_num_threads(previous)
 
@@ -565,13 +810,28 @@ class RigidSummary:
 
 
 def _tolerances(
-    scenario: Scenario, contact: Any, effective_mass: float, rtol: float, reference_force: float | None = None
+    scenario: Scenario,
+    contact: Any,
+    effective_mass: float,
+    rtol: float,
+    reference_force: float | None = None,
+    error_scale: str = "contact",
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Relative and absolute tolerances of the state ``(x0, x1, x0', x1')`` and the contact frequency.
 
-    Offsets: absolute only, ``rtol * d_ref`` (near contact ``|x| ~ e``, so a relative part would loosen it back to
-    ``rtol * e``). Rates: ``rtol * d_ref * w_c`` plus the relative part ``rtol * |x'|`` (module docstring).
+    ``error_scale="contact"``: offsets absolute only, ``rtol * d_ref`` (near contact ``|x| ~ e``, so a relative
+    part would loosen it back to ``rtol * e``); rates ``rtol * d_ref * w_c`` plus the relative part ``rtol * |x'|``
+    (module docstring). ``"clearance"``: the earlier control, ``rtol`` relative on every component plus ``rtol e``
+    (offsets) and ``rtol e w`` (rates), ``w`` from the stiffness (LN linearized at ``delta = 0.1 e``).
     """
+    if error_scale == "clearance":
+        e = scenario.clearance
+        if contact.law_id == LANKARANI_NIKRAVESH:
+            k_lin = contact.stiffness * (0.1 * e) ** (contact.exponent - 1.0)
+        else:
+            k_lin = contact.stiffness
+        w = max(math.sqrt(k_lin / effective_mass), scenario.omega)
+        return np.full(4, rtol), np.array([rtol * e, rtol * e, rtol * e * w, rtol * e * w]), w
     sc = contact_scales(scenario, contact, effective_mass, reference_force)
     tol_x = rtol * sc.offset
     return (
@@ -582,15 +842,25 @@ def _tolerances(
 
 
 def _setup(
-    scenario: Scenario, options: IntegratorOptions, grid_period: float, t_end: float, t_start: float, e_mass
+    scenario: Scenario,
+    options: IntegratorOptions,
+    grid_period: float,
+    t_end: float,
+    t_start: float,
+    e_mass,
+    t0: float = 0.0,
+    closed_form: bool = True,
 ):  # type: ignore[no-untyped-def]
     """Everything a run needs besides the grid: kernel parameters, reference force, effective mass, contact."""
-    m_eff = cycle_mean_inertia(scenario) if e_mass is None else float(e_mass)
+    cm = _compiled_mechanism(scenario, closed_form)
+    reference_force, m0 = _nominal_scales(scenario)
+    m_eff = m0 if e_mass is None else float(e_mass)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff, scenario.joint.pin_radius)
-    reference_force = mean_bearing_force(scenario)
-    rtol, atol, w_contact = _tolerances(scenario, contact, m_eff, float(options.rtol), reference_force)
+    rtol, atol, w_contact = _tolerances(
+        scenario, contact, m_eff, float(options.rtol), reference_force, options.error_scale
+    )
     run = RunSettings(
-        t0=0.0,
+        t0=float(t0),
         t1=t_end,
         h0=0.01 / w_contact,
         rtol=rtol,
@@ -599,8 +869,20 @@ def _setup(
         t_start=t_start,
         max_steps=options.step_budget(t_end / grid_period, w_contact, float(scenario.omega)),
         y0=np.zeros(_NY),
+        omega=float(scenario.omega),
+        ws0=_work_arrays(cm, float(scenario.omega), float(t0)),
     )
-    return mechanism_params(scenario), contact, run, reference_force, m_eff
+    return cm, contact, run, reference_force, m_eff
+
+
+def _work_arrays(cm: CompiledMechanism, omega: float, t0: float) -> np.ndarray:
+    """(3, n): the general kind's work array warm-started at ``t0`` (row 0 for the stages, row 1 for the
+    samples, row 2 the stages' array at the last accepted step, restored after a rejected one so that a wild
+    trial stage cannot poison the next attempt's warm start); the closed-form kinds need none."""
+    if cm.kind != KIND_GENERAL:
+        return np.zeros((3, 0))
+    ws = general.new_workspace(cm, omega, t0)
+    return np.stack([ws, ws, ws])
 
 
 def simulate_rigid_batch(
@@ -645,12 +927,18 @@ def simulate_rigid_batch(
         _setup(sc, options, g.period, g.t_end, g.t_start, None)
         for sc, g in zip(scenarios, grids, strict=True)
     ]
-    pms = np.array([s[0] for s in setups], dtype=float)
+    mi, mech = _pack_mechanisms([s[0] for s in setups])
     cps = np.array([s[1].params for s in setups], dtype=float)
-    runs = np.array([[r.t0, r.t1, r.h0, r.max_step, r.t_start, r.max_steps] for r in (s[2] for s in setups)])
+    runs = np.array(
+        [[r.t0, r.t1, r.h0, r.max_step, r.t_start, r.max_steps, r.omega] for r in (s[2] for s in setups)]
+    )
     rtols = np.array([s[2].rtol for s in setups])
     atols = np.array([s[2].atol for s in setups])
     y0s = np.array([s[2].y0 for s in setups])
+    nws = np.array([s[2].ws0.shape[1] for s in setups], dtype=np.int64)
+    ws0s = np.zeros((len(setups), 3, int(nws.max())))
+    for i, s in enumerate(setups):
+        ws0s[i, :, : nws[i]] = s[2].ws0
     if isinstance(threads, ThreadPolicy):
         n_threads = threads.choose(len(scenarios))
     elif threads is None:
@@ -661,7 +949,7 @@ def simulate_rigid_batch(
         n_threads = int(threads)
     wall = time.perf_counter()
     status, t_reached, counts, accs, logs_t, logs_kind = _integrate_many(
-        pms, cps, runs, rtols, atols, y0s, np.zeros(0), max_events, n_threads
+        mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, np.zeros(0), max_events, n_threads
     )
     if isinstance(threads, ThreadPolicy):
         threads.record(n_threads, len(scenarios), time.perf_counter() - wall)
@@ -683,10 +971,45 @@ def simulate_rigid_batch(
     return out
 
 
-def mechanism_params(scenario: Scenario) -> MechanismParams:
-    """The scenario's mechanism and counterweight in the kernel's form."""
-    body = coupler_body(scenario.mechanism, scenario.counterweight)
-    return MechanismParams(scenario.mechanism.crank_length, float(scenario.omega), *body.as_tuple())
+def mechanism_type(mechanism: object) -> str:
+    """The ``[mechanism] type`` of a mechanism object (:func:`clearance_env.mechanism.kinds.type_name`:
+    ``"slider-crank"``, ``"four-bar"``, ... or ``"linkage"``)."""
+    from .mechanism.kinds import type_name
+
+    return type_name(mechanism)
+
+
+def _clearance_joint(scenario: Scenario) -> str:
+    return str(getattr(scenario.joint, "name", "A"))
+
+
+def _nominal_scales(scenario: Scenario) -> tuple[float, float]:
+    """The contact's scales from the nominal mechanism: the cycle mean of the nominal reaction's magnitude at the
+    clearance joint (the reference force) and the cycle mean of Haines' M0 there (the default effective mass)."""
+    mech, joint = scenario.mechanism, _clearance_joint(scenario)
+    if isinstance(mech, SliderCrank) and joint == "A":  # today's functions (the same numbers)
+        return mean_bearing_force(scenario), cycle_mean_inertia(scenario)
+    th = crank_angles(360)
+    force, _ = joint_load_and_rate(mech, scenario.counterweights, joint, scenario.omega, th)
+    inertia = joint_inertia(mech, scenario.counterweights, joint, th)
+    m0 = 0.5 * (inertia[:, 0, 0] + inertia[:, 1, 1])
+    return float(np.mean(np.hypot(force[:, 0], force[:, 1]))), float(np.mean(m0))
+
+
+def _compiled_mechanism(scenario: Scenario, closed_form: bool = True) -> CompiledMechanism:
+    """The scenario's mechanism, counterweights and clearance joint as the kernel takes them
+    (:func:`~clearance_env.mechanism.compiled.compile_mechanism`: a closed form where one exists, else the general
+    kind); ``closed_form=False`` forces the general kind (a cross-check of the closed forms)."""
+    mech = scenario.mechanism
+    if isinstance(mech, SliderCrank) and scenario.counterweight.body != "coupler":
+        raise ValueError(
+            f"Counterweight.body = {scenario.counterweight.body!r}: the slider-crank's design counterweight "
+            "sits on the coupler"
+        )
+    cm = compile_mechanism(mech, scenario.counterweights, _clearance_joint(scenario))
+    if not closed_form and cm.kind != KIND_GENERAL:
+        cm = cm._replace(kind=KIND_GENERAL, closed=np.zeros(0))
+    return cm
 
 
 def simulate_rigid(
@@ -698,6 +1021,7 @@ def simulate_rigid(
     options: IntegratorOptions | None = None,
     effective_mass: float | None = None,
     progress: bool = False,
+    closed_form: bool = True,
 ) -> SimulationResult:
     """Simulate the rigid-link mechanism with the clearance joint (eq. 4.1) from the centred start.
 
@@ -719,6 +1043,9 @@ def simulate_rigid(
         Show a progress bar (crank revolutions, stderr) when the run takes longer than a few seconds. Long runs
         are advanced in chunks of a fraction of a second either way, so Ctrl-C stops them at once; the chunks
         do not change a number (:mod:`clearance_env.simulation.chunked`).
+    closed_form : bool
+        Use the mechanism's closed form (kinds 1 and 2) where one exists; False runs the general kernel (kind 0)
+        on any mechanism, a cross-check of the closed forms.
 
     Returns
     -------
@@ -739,11 +1066,11 @@ def simulate_rigid(
         samples_per_revolution,
         options.event_capacity(revolutions),
     )
-    pm, contact, run, reference_force, m_eff = _setup(
-        scenario, options, grid.period, grid.t_end, grid.t_start, effective_mass
+    cm, contact, run, reference_force, m_eff = _setup(
+        scenario, options, grid.period, grid.t_end, grid.t_start, effective_mass, closed_form=closed_form
     )
     return _run(
-        scenario, pm, contact, run, reference_force, m_eff, grid.t_out, grid.log_t, grid.log_kind, progress
+        scenario, cm, contact, run, reference_force, m_eff, grid.t_out, grid.log_t, grid.log_kind, progress
     )
 
 
@@ -757,6 +1084,7 @@ def simulate_rigid_window(
     options: IntegratorOptions | None = None,
     effective_mass: float | None = None,
     progress: bool = False,
+    closed_form: bool = True,
 ) -> SimulationResult:
     """Simulate eq. (4.1) on ``[start_time, end_time]`` from a given state (e.g. contact before one flypast).
 
@@ -775,7 +1103,7 @@ def simulate_rigid_window(
     initial_state : array_like
         ``(x0, x1, xd0, xd1)`` [m, m/s] (journal offset from the pin and its rate) or with the crank-work
         quadrature ``W`` [J] as a fifth entry (default 0).
-    samples_per_revolution, options, effective_mass, progress
+    samples_per_revolution, options, effective_mass, progress, closed_form
         As for :func:`simulate_rigid` (at least 2 output samples are taken).
 
     Returns
@@ -806,24 +1134,26 @@ def simulate_rigid_window(
             "lower samples_per_revolution"
         )
     t_out = np.linspace(t0, t1, max(2, round(revs * n_per) + 1))
-    pm, contact, run, reference_force, m_eff = _setup(scenario, options, period, t1, t0, effective_mass)
+    cm, contact, run, reference_force, m_eff = _setup(
+        scenario, options, period, t1, t0, effective_mass, t0=t0, closed_form=closed_form
+    )
     w_contact = contact_scales(scenario, contact, m_eff, reference_force).frequency
     run = run._replace(t0=t0, y0=y0, max_steps=options.step_budget(revs, w_contact, float(scenario.omega)))
     n_ev = options.event_capacity(revs)
     log_t, log_kind = np.empty(n_ev), np.empty(n_ev, dtype=np.int64)
-    return _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress)
+    return _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress)
 
 
-def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress=False):  # type: ignore[no-untyped-def]
+def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_kind, progress=False):  # type: ignore[no-untyped-def]
     """Integrate one run (output samples ``t_out``) in chunks (:mod:`clearance_env.simulation.chunked`) and
     assemble its result (statistics from run.t_start)."""
     omega = scenario.omega
     wall = time.perf_counter()
-    state = _integrate_start(pm, contact.params, run, t_out)
-    scalars, counts, _y, _k1, _fbuf, out_y, out_f, out_mode, acc = state
+    state = _integrate_start(cm, contact.params, run, t_out)
+    scalars, counts, _y, _k1, _fbuf, out_y, out_f, out_mode, acc, _ws = state
 
     def advance(pause_at: int) -> tuple[float, int, int]:
-        _integrate_resume(pm, contact.params, run, t_out, log_t, log_kind, state, pause_at)
+        _integrate_resume(cm, contact.params, run, t_out, log_t, log_kind, state, pause_at)
         return float(scalars[0]), int(counts[1]), int(counts[3])
 
     period = 2.0 * math.pi / omega
@@ -839,6 +1169,7 @@ def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_k
     n_log = int(acc[N_LOG])
     return _assemble_result(
         scenario,
+        cm,
         status,
         nfev,
         nacc,
@@ -858,12 +1189,14 @@ def _run(scenario, pm, contact, run, reference_force, m_eff, t_out, log_t, log_k
             "work_by_crank": out_y[:n_done, 4],  # views of the kernel's output, as the other arrays are
             "journal_offset_rate": out_y[:n_done, 2:4],
             "tangential_force": out_f[:n_done, 3],
+            "compiled_mechanism": cm,
         },
     )
 
 
 def _assemble_result(
     scenario: Scenario,
+    cm: CompiledMechanism,
     status: int,
     nfev: int,
     nacc: int,
@@ -896,13 +1229,23 @@ def _assemble_result(
         penetration=Deferred(_penetration, (x, scenario.clearance)),
         in_contact=out_mode,
         journal_offset=x,
-        driving_torque=Deferred(_driving_torque, (scenario, th, out_f)),
-        slider_force=Deferred(_slider_guide_force, (scenario, th, out_y, out_f)),
+        driving_torque=(
+            Deferred(_driving_torque, (scenario, th, out_f))
+            if cm.kind != KIND_GENERAL
+            else Deferred(_general_torque, (scenario, cm, t, out_y, out_f))
+        ),
+        slider_force=(
+            Deferred(_slider_guide_force, (scenario, th, out_y, out_f))
+            if cm.kind == KIND_SLIDER_CRANK
+            else None
+        ),
         statistics=stats,
         steady_start=t_start,
         event_times=event_t,
         event_kinds=event_kind,
         extras=extras,
+        mechanism=mechanism_type(scenario.mechanism),
+        joint=scenario.joint.name if hasattr(scenario.joint, "name") else "A",
     )
 
 
@@ -917,6 +1260,55 @@ def _driving_torque(scenario: Scenario, th: np.ndarray, out_f: np.ndarray) -> np
     p = l2 * np.stack([np.cos(th), np.sin(th)], -1)
     force, ft = out_f[:, 0:2], out_f[:, 3]
     return p[:, 0] * force[:, 1] - p[:, 1] * force[:, 0] + r_p * ft
+
+
+@njit(cache=True)
+def _general_sampled(cm, omega, t, out_y, out_f, pin_radius, ws):  # type: ignore[no-untyped-def]
+    """The general kind at the output samples: the motor torque (as the kernel's ``W'`` / omega) and the total
+    kinetic energy of the moving bodies, from the sampled state and contact force (``ws`` warm-started at
+    ``t[0]``, followed sample to sample)."""
+    n = t.size
+    nq = 3 * cm.body_mass.size
+    tau = np.full(n, math.nan)
+    kinetic = np.full(n, math.nan)
+    for k in range(n):
+        y = out_y[k]
+        ok, m11, m12, m22, hx, hy, gx, gy, slip, _ax, _ay, _p = general.joint_terms(
+            cm, t[k], omega, y[0], y[1], y[2], y[3], ws
+        )
+        if not ok:
+            continue
+        fx, fy, ft = out_f[k, 0], out_f[k, 1], out_f[k, 3]
+        rx = fx - hx + gx * pin_radius * ft
+        ry = fy + gy * pin_radius * ft - hy
+        det = m11 * m22 - m12 * m12
+        xdd0, xdd1 = (m22 * rx - m12 * ry) / det, (m11 * ry - m12 * rx) / det
+        drift = slip - gx * y[2] - gy * y[3]
+        tau[k] = (general.joint_power(cm, omega, xdd0, xdd1, ws) - pin_radius * ft * drift) / omega
+        energy = 0.0
+        for b in range(cm.body_mass.size):
+            vx, vy, w = ws[nq + 3 * b], ws[nq + 3 * b + 1], ws[nq + 3 * b + 2]
+            energy += 0.5 * (cm.body_mass[b] * (vx * vx + vy * vy) + cm.body_inertia[b] * w * w)
+        kinetic[k] = energy
+    return tau, kinetic
+
+
+def _general_samples(
+    scenario: Scenario, cm: CompiledMechanism, t: np.ndarray, out_y: np.ndarray, out_f: np.ndarray
+):  # type: ignore[no-untyped-def]
+    omega = float(scenario.omega)
+    if t.size == 0:
+        return np.zeros(0), np.zeros(0)
+    ws = general.new_workspace(cm, omega, float(t[0]))
+    return _general_sampled(
+        cm, omega, np.ascontiguousarray(t), np.ascontiguousarray(out_y), np.ascontiguousarray(out_f),
+        float(scenario.joint.pin_radius), ws,
+    )  # fmt: skip
+
+
+def _general_torque(scenario: Scenario, cm: CompiledMechanism, t, out_y, out_f) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """Motor torque on the crank [N m] at the samples, general kind."""
+    return _general_samples(scenario, cm, t, out_y, out_f)[0]
 
 
 def _slider_guide_force(
@@ -944,18 +1336,36 @@ def _slider_guide_force(
 
 
 def subsystem_energy(scenario: Scenario, result: SimulationResult) -> np.ndarray:
-    """Kinetic energy of coupler + counterweight + slider plus the contact's elastic energy [J].
+    """Kinetic energy of the bodies beyond the clearance joint plus the contact's elastic energy [J] (the general
+    kind: the kinetic energy of every moving body).
 
-    With an undamped contact law, its change equals the work done through the crank pin
-    (``result.extras["work_by_crank"]``): the energy balance of eq. (4.1).
+    Clearance at A: the coupler + counterweights + slider (slider-crank) or rocker (four-bar), whose kinetic energy
+    is ``1/2 q'^T M_A(q) q'`` at the journal centre ``q = p + x``. With an undamped contact law, its change equals
+    the work done through the crank pin (``result.extras["work_by_crank"]``, also the motor's work; the crank's own
+    kinetic energy is constant): the energy balance of eq. (4.1).
     """
     mech, cw, omega = scenario.mechanism, scenario.counterweight, scenario.omega
-    th = result.crank_angle
-    l2 = mech.crank_length
-    qy = l2 * np.sin(th) + result.journal_offset[:, 1]
-    qd = omega * l2 * np.stack([-np.sin(th), np.cos(th)], -1) + result.extras["journal_offset_rate"]
-    m11, m12, m22, _, _ = coupler_terms(qy, qd[:, 1], *coupler_body(mech, cw).as_tuple())
-    kinetic = 0.5 * (m11 * qd[:, 0] ** 2 + 2.0 * m12 * qd[:, 0] * qd[:, 1] + m22 * qd[:, 1] ** 2)
+    cm = result.extras.get("compiled_mechanism")
     cp = result.extras["contact"].params
     potential = np.array([contact_potential(d, cp) for d in result.penetration])
-    return kinetic + np.where(result.in_contact, potential, 0.0)
+    potential = np.where(result.in_contact, potential, 0.0)
+    if cm is not None and cm.kind == KIND_GENERAL:
+        out_y = np.concatenate([result.journal_offset, result.extras["journal_offset_rate"]], axis=1)
+        out_f = np.concatenate(
+            [result.contact_force, result.normal_force[:, None], result.extras["tangential_force"][:, None]],
+            axis=1,
+        )
+        return _general_samples(scenario, cm, result.t, out_y, out_f)[1] + potential
+    th = result.crank_angle
+    l2 = mech.crank_length
+    x = result.journal_offset
+    qd = omega * l2 * np.stack([-np.sin(th), np.cos(th)], -1) + result.extras["journal_offset_rate"]
+    if isinstance(mech, FourBar):
+        closed = four_bar_closed(mech, scenario.counterweights)
+        q = l2 * np.stack([np.cos(th), np.sin(th)], -1) + x
+        m11, m12, m22, *_ = four_bar_terms(q[:, 0], q[:, 1], qd[:, 0], qd[:, 1], *closed[1:])
+    else:
+        qy = l2 * np.sin(th) + x[:, 1]
+        m11, m12, m22, _, _ = coupler_terms(qy, qd[:, 1], *coupler_body(mech, cw).as_tuple())
+    kinetic = 0.5 * (m11 * qd[:, 0] ** 2 + 2.0 * m12 * qd[:, 0] * qd[:, 1] + m22 * qd[:, 1] ** 2)
+    return kinetic + potential

@@ -35,6 +35,7 @@ CSV with a header naming the columns ``m``, ``a``, ``b`` and optionally ``name``
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import os
 import time
@@ -132,13 +133,27 @@ def scan_conditions(**lists: Sequence[float] | None) -> list[dict[str, float]]:
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*values)]
 
 
-def scan_scenario(design: Mapping[str, Any] | Sequence[float], condition: Mapping[str, float]) -> Scenario:
-    """The preset scenario with ``design`` (``{"m", "a", "b"}`` or ``(m, a, b)``) and ``condition``."""
+@functools.lru_cache(maxsize=8)
+def _config_scenario(text: str, source: str) -> Scenario:
+    from .robust.config import parse_study
+
+    return parse_study(text, source).scenario
+
+
+def scan_scenario(
+    design: Mapping[str, Any] | Sequence[float],
+    condition: Mapping[str, float],
+    config: Mapping[str, str] | None = None,
+) -> Scenario:
+    """The preset scenario (or that of the mechanism file ``config = {"source", "text"}``, at its envelope's
+    centre) with ``design`` (the coupler's counterweight ``{"m", "a", "b"}`` or ``(m, a, b)``) and
+    ``condition``."""
     unknown = sorted(set(condition) - set(CONDITION_KEYS))
     if unknown:
         raise ValueError(f"unknown condition key(s) {unknown}; allowed: {CONDITION_KEYS}")
     m, a, b = (design["m"], design["a"], design["b"]) if isinstance(design, Mapping) else design
-    sc = preset("paper").with_design(float(m), float(a), float(b))
+    base = preset("paper") if config is None else _config_scenario(config["text"], config["source"])
+    sc = base.with_design(float(m), float(a), float(b))
     if "omega" in condition:
         sc = sc.with_omega(float(condition["omega"]))
     if "clearance" in condition:
@@ -209,8 +224,12 @@ def scan_tasks(
     transient_revolutions: float = 1.0,
     options: Any = None,
     settings: Any = None,
+    config: Mapping[str, str] | None = None,
 ) -> list[dict[str, Any]]:
     """The tasks of a scan (designs x conditions, the conditions varying fastest), validated.
+
+    ``config``: a mechanism file ``{"source": name, "text": TOML}`` whose scenario replaces the preset (the
+    task holds the text, so a results file cannot be resumed with another file).
 
     Every (design, condition) is turned into a scenario here, so a bad value fails before any work, and
     each task records the full condition. ``options``: the simulator's integrator options (dataclass or dict
@@ -233,12 +252,17 @@ def scan_tasks(
         }
     if len(designs) == 0 or len(conditions) == 0:
         raise ValueError(f"a scan needs designs and conditions (got {len(designs)} and {len(conditions)})")
+    extra = (
+        {} if config is None else {"config": {"source": str(config["source"]), "text": str(config["text"])}}
+    )
     tasks = []
     for d in designs:
         dd = _design_dict(d)
         for c in conditions:
-            sc = scan_scenario(dd, c)
-            tasks.append({"design": dd, "condition": _full_condition(sc), "fidelity": fidelity, **run})
+            sc = scan_scenario(dd, c, extra.get("config"))
+            tasks.append(
+                {"design": dd, "condition": _full_condition(sc), "fidelity": fidelity, **run, **extra}
+            )
     return tasks
 
 
@@ -261,7 +285,7 @@ def _chart_row(sc: Scenario) -> dict[str, Any]:
 def scan_task(task: Mapping[str, Any]) -> dict[str, Any]:
     """One row of a scan (the sweep function; module docstring for the row)."""
     t0 = time.perf_counter()
-    sc = scan_scenario(task["design"], task["condition"])
+    sc = scan_scenario(task["design"], task["condition"], task.get("config"))
     row: dict[str, Any] = {
         "design": task["design"],
         "condition": task["condition"],
@@ -312,6 +336,7 @@ def run_scan(
     out: str | os.PathLike[str] | None = None,
     progress: bool = True,
     retries: int = 2,
+    config: Mapping[str, str] | None = None,
 ) -> list[dict[str, Any]]:
     """Scan ``designs`` x ``conditions`` at ``fidelity`` through :func:`clearance_env.sweep.run_sweep`.
 
@@ -330,6 +355,9 @@ def run_scan(
     executor, workers, address, chunk_size, out, progress, retries
         As for :func:`clearance_env.sweep.run_sweep`; ``out`` (JSONL) is checked before any work and makes
         the scan resumable.
+    config : dict, optional
+        A mechanism file ``{"source", "text"}`` (:mod:`clearance_env.robust.config`): its scenario at the
+        envelope's centre replaces the preset (:func:`scan_tasks`).
 
     Returns
     -------
@@ -353,6 +381,7 @@ def run_scan(
         transient_revolutions=transient_revolutions,
         options=options,
         settings=settings,
+        config=config,
     )
     if out is not None:
         check_output_path(out)

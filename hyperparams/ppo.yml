@@ -1,6 +1,6 @@
 # RL Baselines3 Zoo hyperparameters for the clearance-env design environments (PPO).
 # Episodes are one step long, so the advantage is the reward minus the value (gae_lambda and gamma do not matter).
-SliderCrankClearance-v0: &ppo-design
+SliderCrankClearance-v1: &ppo-design
   n_timesteps: 2000
   policy: "MlpPolicy"
   n_envs: 1
@@ -11,6 +11,16 @@ SliderCrankClearance-v0: &ppo-design
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-SliderCrankClearanceContextual-v0:
+SliderCrankClearanceContextual-v1: &ppo-contextual
   <<: *ppo-design
   n_timesteps: 5000
+
+SliderCrankClearanceContextualAll-v1:
+  <<: *ppo-contextual
+
+# deprecated v0 ids (same hyperparameters)
+SliderCrankClearance-v0:
+  <<: *ppo-design
+
+SliderCrankClearanceContextual-v0:
+  <<: *ppo-contextual

@@ -1,8 +1,8 @@
 # RL Baselines3 Zoo hyperparameters for the clearance-env design environments (SAC).
 # One design trial per episode (terminated after one step): gamma does not matter, every transition is terminal.
-# Train:  python -m rl_zoo3.train --algo sac --env SliderCrankClearanceContextual-v0 --gym-packages clearance_env \
+# Train:  python -m rl_zoo3.train --algo sac --env SliderCrankClearanceContextual-v1 --gym-packages clearance_env \
 #           --conf-file hyperparams/sac.yml --num-threads 1 -f logs
-SliderCrankClearance-v0: &sac-design
+SliderCrankClearance-v1: &sac-design
   n_timesteps: 2000
   policy: "MlpPolicy"
   learning_starts: 100
@@ -13,6 +13,16 @@ SliderCrankClearance-v0: &sac-design
   gradient_steps: 1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-SliderCrankClearanceContextual-v0:
+SliderCrankClearanceContextual-v1: &sac-contextual
   <<: *sac-design
   n_timesteps: 5000
+
+SliderCrankClearanceContextualAll-v1:
+  <<: *sac-contextual
+
+# deprecated v0 ids (same hyperparameters)
+SliderCrankClearance-v0:
+  <<: *sac-design
+
+SliderCrankClearanceContextual-v0:
+  <<: *sac-contextual

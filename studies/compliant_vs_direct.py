@@ -5,7 +5,7 @@
 Random counterweights in the default design bounds at the reference scenario (k = 1e8 N/m, zeta = 0.1,
 omega = 100 rad/s, e = 50 um). For every flypast of the revolution: the direct simulation of the exact
 2-DOF mechanism over tau in [-15, 25] (cut half way to the neighbouring flypasts) from quasi-static
-contact (SciPy, ``mechanism_flypast_loss`` of the compliant tests), the rigid chart's prediction
+contact (SciPy, :func:`clearance_env.haines.direct_flypast.mechanism_flypast_loss`), the rigid chart's prediction
 (physical margin < 0), the compliant flypast problem solved directly (indicator <= 0) and the shipped
 compliant chart (surface physical margin < 0). A design loses contact if any flypast does.
 Prints agreement rates, the confusion counts and the disagreements.
@@ -23,9 +23,9 @@ from clearance_env.contact import cycle_mean_inertia, resolve_contact
 from clearance_env.design import DesignBounds
 from clearance_env.haines.compliant import compliant_indicator, contact_groups
 from clearance_env.haines.compliant_chart import shipped_compliant_surface
+from clearance_env.haines.direct_flypast import mechanism_flypast_loss
 from clearance_env.haines.hparams import haines_parameters
 from clearance_env.params import preset
-from tests.haines.test_compliant import mechanism_flypast_loss
 
 
 def main() -> None:

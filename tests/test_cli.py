@@ -29,6 +29,7 @@ def test_hparams_json(capsys: pytest.CaptureFixture[str]) -> None:
     crit = data["flypasts"][data["critical"]]
     assert set(crit) >= {"crank_angle_deg", "Ru", "Rdot_v", "M0", "h1", "h2", "h3"}
     assert crit["h1"] == pytest.approx(2.37, rel=0.02) and crit["h3"] == pytest.approx(0.588, abs=0.005)
+    assert data["joint"] == "A"
 
 
 def test_hparams_table(capsys: pytest.CaptureFixture[str]) -> None:
@@ -81,6 +82,11 @@ def test_simulate_rigid_json(capsys: pytest.CaptureFixture[str]) -> None:
         assert key in data
     assert data["loss_events_per_rev"] == pytest.approx(5.0)
     assert all(300 < a < 330 for a in data["loss_crank_angles_deg"])
+    assert (data["mechanism"], data["joint"], data["counterweights"]) == ("slider-crank", "A", [])
+    # the contact-force scale is the mean nominal bearing force |R_A| the nominal command reports
+    code, out, _ = run_cli(capsys, "nominal", "--json")
+    mags = [s["joints"]["A"]["magnitude"] for s in json.loads(out)["samples"]]
+    assert code == 0 and data["reference_force"] == pytest.approx(sum(mags) / len(mags), rel=1e-12)
 
 
 def test_simulate_flexible_json(capsys: pytest.CaptureFixture[str], tmp_path) -> None:

@@ -182,3 +182,45 @@ def test_batch_evaluation_equals_single_evaluation(fidelity: str, rng: np.random
         assert b.haines.critical_flypast.h1 == single.haines.critical_flypast.h1
     with pytest.raises(ValueError, match="scenarios"):
         p.evaluate_batch(xs, scenarios[:2])
+
+
+def test_batch_evaluation_goes_through_the_simulator_registry(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The batched path is the registry entry's batch function; a simulate argument it does not take and that
+    changes the numbers (here the contact damping's effective mass) sends the runs one by one, with evaluate's
+    numbers, instead of being dropped."""
+    from dataclasses import replace
+
+    from clearance_env.simulation import registry
+
+    calls: list[int] = []
+    entry = registry.SIMULATORS["rigid"]
+    real = entry.batch_function_object()
+
+    def counting_batch(scenarios, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(len(scenarios))
+        return real(scenarios, **kwargs)
+
+    import importlib
+
+    def fake_load(target: str):  # type: ignore[no-untyped-def]
+        if target == entry.batch:
+            return counting_batch
+        module, _, attribute = target.partition(":")
+        return getattr(importlib.import_module(module), attribute)
+
+    monkeypatch.setattr(registry, "_load", fake_load)
+    xs = np.array([[0.0, 0.0, 0.0], [0.1, -0.05, 0.0]])
+    p = CounterweightProblem(fidelity="rigid", revolutions=2.0)
+    default = p.evaluate_batch(xs)
+    assert calls == [2]
+    heavy = CounterweightProblem(
+        fidelity="rigid", revolutions=2.0, simulation_options={"effective_mass": 5.0}
+    )
+    batch = heavy.evaluate_batch(xs)
+    assert calls == [2], "effective_mass is not an argument of the batch: the runs must go one by one"
+    for x, b, d in zip(xs, batch, default, strict=True):
+        assert b.statistics == heavy.evaluate(x).statistics
+        assert b.statistics != d.statistics  # the argument changes the numbers: dropping it would be wrong
+    monkeypatch.setitem(registry.SIMULATORS, "rigid", replace(entry, batch=None))
+    single = p.evaluate_batch(xs)
+    assert calls == [2] and [s.statistics for s in single] == [d.statistics for d in default]

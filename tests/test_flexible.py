@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from clearance_env.flexible import FlexibleLinks, FlexibleOptions, build_flexible_model, simulate_flexible
 from clearance_env.nominal import nominal_analysis
-from clearance_env.params import Scenario
+from clearance_env.params import ClearanceJoint, Counterweight, FourBar, Scenario
 from clearance_env.rigid import simulate_rigid
 
 STIFF = 207e9 * 1e4  # "E -> infinity"
@@ -170,3 +172,22 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
         for got, ref in ((mg, m_ref), (cg, c_ref), (kg, k_ref)):
             np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
         np.testing.assert_allclose(fg, f_ref, rtol=1e-12, atol=1e-12 * np.abs(f_ref).max())
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"mechanism": FourBar()}, "slider-crank's"),
+        ({"joint": ClearanceJoint(name="B")}, "clearance at A"),
+        ({"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="crank"),)}, "coupler only"),
+        ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="crank")}, "coupler only"),
+    ],
+    ids=["four-bar", "joint-B", "crank-counterweight", "design-counterweight-on-crank"],
+)
+def test_flexible_model_refuses_what_it_does_not_carry(changes: dict, match: str) -> None:
+    """A scenario the flexible model would simulate as something else (the slider-crank at A, one coupler
+    counterweight) is refused in one line before any work."""
+    sc = replace(Scenario(), **changes)
+    with pytest.raises(ValueError, match=match) as err:
+        simulate_flexible(sc, revolutions=1.0, transient_revolutions=0.0)
+    assert "\n" not in str(err.value)

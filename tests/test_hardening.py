@@ -160,11 +160,11 @@ def test_singular_mechanisms_are_refused() -> None:
 )
 def test_env_refuses_bad_arguments_at_make(kwargs: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
-        gym.make("SliderCrankClearance-v0", **kwargs)
+        gym.make("SliderCrankClearance-v1", **kwargs)
 
 
 def test_env_refuses_complex_actions() -> None:
-    env = gym.make("SliderCrankClearance-v0", fidelity="chart")
+    env = gym.make("SliderCrankClearance-v1", fidelity="chart")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="real"):
         env.unwrapped.step(np.array([1j, 0, 0]))
@@ -180,7 +180,7 @@ def test_env_fails_at_make_when_the_chart_is_broken(monkeypatch, tmp_path) -> No
     surface.shipped_surface.cache_clear()
     try:
         with pytest.raises(ValueError, match=r"chart\.npz"):
-            gym.make("SliderCrankClearance-v0", fidelity="rigid")
+            gym.make("SliderCrankClearance-v1", fidelity="rigid")
     finally:
         chart_data.shipped_chart.cache_clear()
         surface.shipped_surface.cache_clear()

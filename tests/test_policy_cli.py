@@ -20,12 +20,12 @@ def test_policy_prints_the_design_of_its_deterministic_action(tmp_path, capsys) 
     import clearance_env  # noqa: F401
 
     torch.set_num_threads(1)
-    env = gym.make("SliderCrankClearanceContextual-v0", fidelity="chart")
+    env = gym.make("SliderCrankClearanceContextual-v1", fidelity="chart")
     model = TD3("MlpPolicy", env, learning_starts=8, batch_size=8, seed=0, device="cpu").learn(16)
     path = tmp_path / "td3.zip"
     model.save(path)
     (tmp_path / "td3.json").write_text(
-        json.dumps({"algo": "TD3", "env_id": "SliderCrankClearanceContextual-v0"})
+        json.dumps({"algo": "TD3", "env_id": "SliderCrankClearanceContextual-v1"})
     )
     code = main(
         ["policy", "--policy", str(path), "--omega", "90", "--clearance", "7e-5", "--json", "--evaluate"]
@@ -43,3 +43,15 @@ def test_policy_prints_the_design_of_its_deterministic_action(tmp_path, capsys) 
     ):
         assert main(argv) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    # a condition the policy never observed (stiffness fixed at 1e8 in training) is refused, not answered
+    assert main(["policy", "--policy", str(path), "--stiffness", "1e10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--stiffness" in err[0] and "never saw" in err[0] and "fixed at 1e+08" in err[0]
+    # outside the envelope but observable: one warning line on stderr (the environment's own warning is not
+    # repeated), and the design
+    assert main(["policy", "--policy", str(path), "--omega", "130", "--json"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "outside the training envelope [80, 120]" in err[0]
+    # the reference value itself is not an override
+    assert main(["policy", "--policy", str(path), "--stiffness", "1e8", "--json"]) == 0
+    capsys.readouterr()

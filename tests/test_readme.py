@@ -29,6 +29,14 @@ def test_readme_physics_example_runs_and_says_what_it_prints(capsys) -> None:
     assert lines[1].startswith("5.0 (308.9") and lines[2] == "False"
 
 
+def test_readme_linkage_example_runs_and_says_what_it_prints(capsys) -> None:
+    """The four-bar block: its printed lines are the ones written under it as comments."""
+    code = next(b for b in _python_blocks() if "FourBar()" in b)
+    expected = [ln[2:] for ln in code.splitlines() if ln.startswith("# ")]
+    exec(compile(code, "README.md", "exec"), {})
+    assert capsys.readouterr().out.splitlines() == expected
+
+
 def test_readme_training_example_runs_and_says_what_it_prints(capsys) -> None:
     """The "train an agent" block: SAC on the contextual environment, then one deterministic design."""
     code = next(b for b in _python_blocks() if "SAC(" in b)

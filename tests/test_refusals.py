@@ -199,7 +199,7 @@ def test_policy_fills_the_conditions_not_given_with_the_reference(
         "length_scale": 1.0,
         "mass_scale": 1.0,
     }
-    env = gym.make("SliderCrankClearanceContextual-v0", envelope=meta["envelope"])
+    env = gym.make("SliderCrankClearanceContextual-v1", envelope=meta["envelope"])
     obs, _ = env.reset(seed=123, options={"conditions": {"omega": 110.0, "clearance": 5e-5}})
     assert data["observation"] == pytest.approx(obs.tolist(), abs=0.0)
     expected = env.unwrapped.problem.bounds.from_unit(model.predict(obs, deterministic=True)[0])
@@ -220,7 +220,7 @@ def test_envelope_check_refuses_exactly_where_the_env_clips_the_observation() ->
     from clearance_env.envs.conditions import OBS_LIMIT
     from clearance_env.envs.sb3 import envelope_check
 
-    env = gym.make("SliderCrankClearanceContextual-v0")
+    env = gym.make("SliderCrankClearanceContextual-v1")
     space = env.unwrapped.conditions_space
     ref = {"omega": 100.0, "clearance": 5e-5, "stiffness": 1e8, "length_scale": 1.0, "mass_scale": 1.0}
     for name, values in (
@@ -266,12 +266,13 @@ def test_policy_sidecar_of_another_kind_is_one_line(
 
 @pytest.mark.parametrize("vector", [False, True])
 def test_reset_refuses_unknown_option_keys(vector: bool) -> None:
+    kw = {"fidelity": "chart", "randomize": {"omega": (80.0, 120.0)}}  # v1: only an observed condition is set
     if vector:
         env = gym.make_vec(
-            "SliderCrankClearance-v0", num_envs=2, vectorization_mode="vector_entry_point", fidelity="chart"
+            "SliderCrankClearance-v1", num_envs=2, vectorization_mode="vector_entry_point", **kw
         )
     else:
-        env = gym.make("SliderCrankClearance-v0", fidelity="chart")
+        env = gym.make("SliderCrankClearance-v1", **kw)
     with pytest.raises(ValueError, match=r"unknown key 'condition'; allowed keys: \('conditions',\)"):
         env.reset(seed=0, options={"condition": {"omega": 90.0}})
     _, info = env.reset(seed=0, options={"conditions": {"omega": 90.0}})
@@ -283,7 +284,7 @@ def test_human_render_without_a_window_warns_naming_the_backend(monkeypatch: pyt
     from clearance_env import render
 
     monkeypatch.setattr(mpl, "get_backend", lambda: "agg")
-    env = gym.make("SliderCrankClearance-v0", fidelity="chart", render_mode="human")
+    env = gym.make("SliderCrankClearance-v1", fidelity="chart", render_mode="human")
     env.reset(seed=0)
     env.step(np.zeros(3, dtype=np.float32))
     with warnings.catch_warnings(record=True) as caught:

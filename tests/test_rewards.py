@@ -25,7 +25,7 @@ def test_env_baselines_and_comparison_agree() -> None:
     rigid = CounterweightProblem(fidelity="rigid", **kw)  # type: ignore[arg-type]
     flexible = CounterweightProblem(fidelity="flexible", **kw)  # type: ignore[arg-type]
     fn = RewardFunction(rigid)
-    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", **kw)
+    env = gym.make("SliderCrankClearance-v1", fidelity="rigid", **kw)
     for x in DESIGNS:
         env.reset(seed=0)
         _, r_env, _, _, info = env.step(rigid.bounds.to_unit(x).astype(np.float32))
@@ -88,3 +88,21 @@ def test_failures_are_bounded_and_named() -> None:
 def test_bad_weights(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         RewardWeights(**{field: value})  # type: ignore[arg-type]
+
+
+def test_robust_reward_carries_the_balance_term() -> None:
+    """The envelope reward charges the same shaking-force ratio (speed-independent) as the single-point reward."""
+    from clearance_env.robust.envelope import OperatingEnvelope
+    from clearance_env.robust.reward import robust_reward
+
+    problem = CounterweightProblem(objective="mass-and-inertia")
+    x = (0.16, -0.12, -0.05)
+    env = OperatingEnvelope(omega=(150.0, 200.0), clearance=(5e-5, 1e-4))
+    w0, w = RewardWeights(), RewardWeights(balance_weight=0.4)
+    plain = robust_reward(problem, env, x, weights=w0, omega_samples=1)
+    weighted = robust_reward(problem, env, x, weights=w, omega_samples=1)
+    single = RewardFunction(problem, w).terms(np.array(x))
+    assert plain["reward_balance"] == 0.0 and plain["shaking_force_ratio"] is None
+    assert weighted["shaking_force_ratio"] == pytest.approx(single["shaking_force_ratio"], rel=1e-12)
+    assert weighted["reward"] == plain["reward"] + weighted["reward_balance"]
+    assert weighted["reward_balance"] == -0.4 * weighted["shaking_force_ratio"]

@@ -3,7 +3,7 @@
 The reference of every comparison is a run of the same simulator at a much tighter tolerance computed
 here. Where the motion is chaotic (two tight tolerances disagree about the loss count) single-run counts
 cannot be compared; there the long-run mean of the losses per revolution is compared instead, within its
-standard error. ``benchmarks/tolerance_study.py`` runs the whole grid.
+standard error. ``studies/tolerance_study.py`` runs the whole grid.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ def test_zoo_trains_200_steps_and_saves_a_usable_policy(tmp_path: Path) -> None:
         "--algo",
         "td3",
         "--env",
-        "SliderCrankClearanceContextual-v0",
+        "SliderCrankClearanceContextual-v1",
         "--gym-packages",
         "clearance_env",
         "--conf-file",
@@ -42,7 +42,7 @@ def test_zoo_trains_200_steps_and_saves_a_usable_policy(tmp_path: Path) -> None:
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    run = tmp_path / "td3" / "SliderCrankClearanceContextual-v0_1"
+    run = tmp_path / "td3" / "SliderCrankClearanceContextual-v1_1"
     with (run / "0.monitor.csv").open() as fh:
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     # one design trial per episode: 200 episodes of length 1, every reward a finite design score
@@ -51,7 +51,7 @@ def test_zoo_trains_200_steps_and_saves_a_usable_policy(tmp_path: Path) -> None:
     assert np.all(np.isfinite(rewards)) and rewards.max() <= 0.0 and rewards.min() > -100.0
     from stable_baselines3 import TD3
 
-    model = TD3.load(run / "SliderCrankClearanceContextual-v0.zip", device="cpu")
+    model = TD3.load(run / "SliderCrankClearanceContextual-v1.zip", device="cpu")
     action, _ = model.predict(np.zeros(5, dtype=np.float32), deterministic=True)
     assert action.shape == (3,) and np.all(np.abs(action) <= 1.0)
 
@@ -61,6 +61,26 @@ def test_hyperparameter_files_cover_both_design_ids(algo: str) -> None:
     import yaml
 
     conf = yaml.safe_load((ROOT / "hyperparams" / f"{algo}.yml").read_text())
-    assert {"SliderCrankClearance-v0", "SliderCrankClearanceContextual-v0"} <= set(conf)
+    assert {"SliderCrankClearance-v1", "SliderCrankClearanceContextual-v1"} <= set(conf)
     for params in conf.values():
         assert params["policy"] == "MlpPolicy" and params["n_timesteps"] >= 1000
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
+def test_zoo_search_fixes_gamma_for_the_one_step_tiers(algo: str) -> None:
+    optuna = pytest.importorskip("optuna")
+    from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
+
+    from baselines.zoo_search import FIXED, fixed_gamma_sampler
+
+    sampler = fixed_gamma_sampler(HYPERPARAMS_SAMPLER[algo])
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    for _ in range(3):
+        trial = study.ask()
+        params = sampler(trial, 3, 1, {"using_her_replay_buffer": False})
+        assert params["gamma"] == pytest.approx(1.0 - FIXED["one_minus_gamma"])
+        assert (
+            "one_minus_gamma" not in trial.params and "learning_rate" in trial.params
+        )  # fixed, not searched
+        if algo == "ppo":
+            assert params["gae_lambda"] == pytest.approx(1.0 - FIXED["one_minus_gae_lambda"])

@@ -19,6 +19,12 @@ statistics) and, for the flexible model, the coupler's midspan deflection:
   ``examples/paper.toml``, the seed's margin-1.4 design) at their worst operating points, the flexible model
   of :mod:`validation.exudyn_flexible` with both links flexible and the counterweight on a rigid arm at the
   coupler's A node; the Exudyn step halved and the meshes doubled; a speed scan across a narrow dip.
+* :mod:`validation.exudyn_four_bar`: the crank-rocker four-bar of ``examples/four_bar.toml`` with clearance
+  at A (crank-coupler), rigid links, ideal joints at O2, B and O4, optional coupler counterweight:
+  :func:`clearance_env.rigid.simulate_rigid` on ``Scenario(mechanism=FourBar(...))`` against Exudyn rigid
+  bodies; first, with every joint ideal, Exudyn's reactions at A, B and O4 against a closed-form inverse
+  dynamics coded in the script (two-circle positions, differentiated loop equations, Newton-Euler per
+  link), which fixes the reaction sign convention.
 * :mod:`validation.common`: what the scripts share: the contact law as Exudyn evaluates it and its check
   against :mod:`clearance_env.contact` (``docs/models/contact.md``), the nominal start state, the Exudyn
   building blocks (rigid crank, slider, pinned point mass, clearance connector), the solver settings, the
@@ -30,6 +36,7 @@ How to run (from the repository root, in a venv with the optional extras ``valid
     python -m validation.exudyn_rigid       # writes results/exudyn_rigid_comparison.{md,png}
     python -m validation.exudyn_flexible    # writes results/exudyn_flexible_comparison.{md,png}
     python -m validation.exudyn_counterweight  # writes results/exudyn_counterweight_comparison.{md,png}
+    python -m validation.exudyn_four_bar       # writes results/exudyn_four_bar_comparison.{md,png}
 
 Each takes several minutes on a 2-core machine; ``--help`` lists the options (designs, crank speed, run
 length, Exudyn steps, ``--no-write`` to print only). ``tests/validation`` builds both Exudyn models for the

@@ -1,4 +1,4 @@
-r"""Pieces shared by the Exudyn cross-checks (:mod:`validation.exudyn_rigid`, :mod:`.exudyn_flexible`).
+r"""Pieces shared by the Exudyn cross-checks (:mod:`validation.exudyn_rigid`, :mod:`.exudyn_flexible`, ...).
 
 Contact law at the clearance joint A
 ------------------------------------
@@ -31,12 +31,14 @@ in the coupler frame (origin A, x towards B) is at ``A + R(phi) (xi, eta)`` and 
 
 Exudyn building blocks and solver
 ---------------------------------
-Planar items used by both models: a coordinate fixed or prescribed as ``omega t``
+Planar items used by the models: a coordinate fixed or prescribed as ``omega t``
 (:func:`constrain_coordinate`), the rigid crank with the revolute joint at O and the prescribed rotation
-(:func:`add_rigid_crank`), the slider on its frictionless guide (:func:`add_slider`), a point mass pinned to a
-link (:func:`add_pinned_point_mass`) and the clearance connector (:func:`add_clearance_connector`). Both use
-Exudyn's implicit generalized-alpha solver, index-3 constraints, a fixed step and ``adaptiveStep`` as a safety
-net (:func:`simulation_settings`, :func:`solve`, :func:`solver_counts`).
+(:func:`add_driven_crank`; the slider-crank's, :func:`add_rigid_crank`, has its centre of mass at mid-length;
+the four-bar of :mod:`validation.exudyn_four_bar` uses it too), the slider on its frictionless guide
+(:func:`add_slider`), a point mass pinned to a link (:func:`add_pinned_point_mass`) and the clearance
+connector (:func:`add_clearance_connector`). All use Exudyn's implicit generalized-alpha solver, index-3
+constraints, a fixed step and ``adaptiveStep`` as a safety net (:func:`simulation_settings`, :func:`solve`,
+:func:`solver_counts`).
 
 Comparison and report
 ---------------------
@@ -88,6 +90,7 @@ __all__ = [
     "InitialState",
     "SolverCounts",
     "add_clearance_connector",
+    "add_driven_crank",
     "add_output_arguments",
     "add_pinned_point_mass",
     "add_rigid_crank",
@@ -288,23 +291,44 @@ def add_rigid_crank(mbs: Any, ground: int, ground_coordinate: int, scenario: Sce
     """Rigid crank (``ObjectRigidBody2D``, node at its centre of mass) turning about O at ``omega``.
 
     Ideal revolute joint to the ground at O, rotation ``theta = omega t`` prescribed; starts at ``theta = 0``
-    with its nominal velocities. Returns the crank-pin marker (at A).
+    with its nominal velocities. Returns the crank-pin marker (at A). The slider-crank's crank
+    (:func:`add_driven_crank` with its centre of mass at mid-length).
     """
-    mech, w = scenario.mechanism, scenario.omega
-    l2 = mech.crank_length
+    mech = scenario.mechanism
+    return add_driven_crank(
+        mbs, ground, ground_coordinate, mech.crank_length, mech.crank_mass, mech.crank_inertia, scenario.omega
+    )
+
+
+def add_driven_crank(
+    mbs: Any,
+    ground: int,
+    ground_coordinate: int,
+    length: float,
+    mass: float,
+    inertia: float,
+    omega: float,
+    com: Sequence[float] | None = None,
+) -> int:
+    """Rigid crank pinned to the ground at the origin O, driven at ``theta = omega t``; its crank-pin marker.
+
+    ``ObjectRigidBody2D`` of ``mass`` and centroidal ``inertia``, node at the centre of mass ``com`` (body
+    frame: origin O, x towards the crank pin A at ``(length, 0)``; default mid-length); ideal revolute joint
+    to the ground at O; rotation prescribed by :func:`constrain_coordinate`. Starts at ``theta = 0`` (body
+    frame = fixed frame) with its nominal velocities, ``omega k x com``.
+    """
+    cx, cy = (0.5 * length, 0.0) if com is None else (float(com[0]), float(com[1]))
     m_origin = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0]))
     n_crank = mbs.AddNode(
         eii.NodeRigidBody2D(
-            referenceCoordinates=[0.5 * l2, 0.0, 0.0], initialVelocities=[0.0, 0.5 * w * l2, w]
+            referenceCoordinates=[cx, cy, 0.0], initialVelocities=[-omega * cy, omega * cx, omega]
         )
     )
-    crank = mbs.AddObject(
-        eii.ObjectRigidBody2D(nodeNumber=n_crank, mass=mech.crank_mass, inertia=mech.crank_inertia)
-    )
-    m_crank_o = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=crank, localPosition=[-0.5 * l2, 0.0, 0.0]))
+    crank = mbs.AddObject(eii.ObjectRigidBody2D(nodeNumber=n_crank, mass=mass, inertia=inertia))
+    m_crank_o = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=crank, localPosition=[-cx, -cy, 0.0]))
     mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[m_origin, m_crank_o]))
-    constrain_coordinate(mbs, ground_coordinate, n_crank, 2, w)
-    return int(mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=crank, localPosition=[0.5 * l2, 0.0, 0.0])))
+    constrain_coordinate(mbs, ground_coordinate, n_crank, 2, omega)
+    return int(mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=crank, localPosition=[length - cx, -cy, 0.0])))
 
 
 def add_pinned_point_mass(

@@ -15,6 +15,7 @@ from ..sweep import is_interrupt
 from . import chart as _chart
 from . import design as _design
 from . import hparams as _hparams
+from . import nominal as _nominal
 from . import policy as _policy
 from . import reproduce as _reproduce
 from . import scan as _scan
@@ -23,6 +24,7 @@ from ._common import INTERRUPTED, CliError, CliParser, interrupt_message
 
 _SUBCOMMANDS = (
     _hparams,
+    _nominal,
     _chart,
     _simulate,
     _scan,

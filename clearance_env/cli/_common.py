@@ -8,7 +8,8 @@ import math
 import re
 import sys
 from collections.abc import Sequence
-from dataclasses import fields
+from dataclasses import fields, replace
+from pathlib import Path
 from typing import Any, NoReturn
 
 from ..params import CONTACT_LAWS, Scenario, preset
@@ -68,34 +69,105 @@ def parse_design(text: str) -> tuple[float, float, float]:
     return values  # type: ignore[return-value]
 
 
-def add_scenario_options(parser: argparse.ArgumentParser) -> None:
-    """--preset, --design, --omega, --clearance."""
+def add_scenario_options(parser: argparse.ArgumentParser, clearance: bool = True) -> None:
+    """--config, --preset, --design, --omega and (``clearance``) --clearance."""
     g = parser.add_argument_group("scenario")
     g.add_argument(
-        "--preset", default="paper", help="reference scenario (default: paper, docs: reference-scenario)"
+        "--config",
+        type=Path,
+        metavar="FILE.toml",
+        help="mechanism file (docs: design-cli): the linkage, its counterweights, clearance joint, contact and "
+        "operating envelope (its centre); the options below override it",
+    )
+    g.add_argument(
+        "--preset",
+        help="reference scenario (default: paper, docs: reference-scenario); excludes --config",
     )
     g.add_argument(
         "--design",
         type=parse_design,
         metavar="m,a,b",
-        help="counterweight mass [kg] and position (a, b) [m] from the coupler's centre of mass",
+        help="the coupler's counterweight: mass [kg] and position (a, b) [m] from the coupler's centre of mass "
+        "in its frame (x from A to B)",
     )
-    g.add_argument("--omega", type=float, metavar="W", help="crank speed [rad/s] (default: preset, 100)")
     g.add_argument(
-        "--clearance", type=float, metavar="E", help="radial clearance e [m] (default: preset, 5e-5)"
+        "--omega", type=float, metavar="W", help="crank speed [rad/s] (default: the file's or preset's, 100)"
     )
+    if clearance:
+        g.add_argument(
+            "--clearance",
+            type=float,
+            metavar="E",
+            help="radial clearance e [m] (default: the file's or preset's, 5e-5)",
+        )
+
+
+def study_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`clearance_env.robust.config.DesignStudy` of --config (read once), or None."""
+    config = getattr(args, "config", None)
+    if config is None:
+        return None
+    if getattr(args, "preset", None) is not None:
+        raise CliError("--preset and --config exclude each other (a mechanism file names its own preset)")
+    if getattr(args, "_study", None) is None:
+        from ..robust.config import load_study
+
+        args._study = load_study(config)
+    return args._study
+
+
+def base_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario of --config (the mechanism file at its envelope's centre) or of --preset."""
+    study = study_from_args(args)
+    if study is not None:
+        return study.scenario
+    return preset("paper" if args.preset is None else args.preset)
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """Build the scenario; invalid values raise ValueError with the field and allowed range."""
-    sc = preset(args.preset)
+    sc = base_scenario(args)
     if args.design is not None:
         sc = sc.with_design(*args.design)
     if args.omega is not None:
         sc = sc.with_omega(args.omega)
-    if args.clearance is not None:
+    if getattr(args, "clearance", None) is not None:
         sc = sc.with_clearance(args.clearance)
     return sc
+
+
+def check_model_supports(sc: Scenario, model: str, flag: str = "--model") -> None:
+    """CliError when the link model ``model`` does not model the scenario's mechanism or clearance joint (the
+    flexible links are the slider-crank's two beams with the clearance at A)."""
+    from ..robust.mechanism_file import mechanism_type
+
+    kind = mechanism_type(sc.mechanism)
+    if model == "flexible" and kind != "slider-crank":
+        raise CliError(
+            f"{flag} flexible models the slider-crank only (this mechanism is a {kind}): use rigid"
+        )
+    joint = str(getattr(sc.joint, "name", "A"))
+    if model == "flexible" and joint != "A":
+        raise CliError(
+            f"{flag} flexible has its clearance at A, the crank pin (the mechanism file's [clearance] joint is "
+            f"{joint!r})"
+        )
+
+
+def scenario_summary(sc: Scenario) -> dict[str, Any]:
+    """``mechanism`` (its type), ``joint`` (the clearance joint) and every counterweight of a scenario."""
+    from ..robust.mechanism_file import mechanism_type
+
+    cws = getattr(sc, "counterweights", (sc.counterweight,))
+    return {
+        "mechanism": mechanism_type(sc.mechanism),
+        "joint": str(getattr(sc.joint, "name", "A")),
+        "counterweights": [
+            {"body": getattr(c, "body", "coupler"), "mass": c.mass, "a": c.a, "b": c.b}
+            for c in cws
+            if c.mass > 0.0
+        ],
+    }
 
 
 def add_contact_options(g: argparse._ArgumentGroup) -> None:
@@ -173,7 +245,8 @@ def add_simulator_options(parser: argparse.ArgumentParser) -> None:
 
 
 def simulator_settings(args: argparse.Namespace, sim: Simulator) -> dict[str, Any]:
-    """Keyword arguments of ``sim`` from the options given; options of another simulator are refused."""
+    """Keyword arguments of ``sim`` from the options given; options of another simulator are refused. The flexible
+    model starts from the mechanism file's ``[links]`` (--config), the options replacing its fields."""
     given = {k: v for k, v in vars(args).items() if "__" in k}
     for key in given:
         owner, name = key.split("__", 1)
@@ -184,6 +257,9 @@ def simulator_settings(args: argparse.Namespace, sim: Simulator) -> dict[str, An
     if cls is None:
         return {}
     values = {key.split("__", 1)[1]: v for key, v in given.items()}
+    study = study_from_args(args)
+    if study is not None and sim.name == "flexible":
+        return {sim.settings_argument: replace(study.links, **values)}  # type: ignore[dict-item]
     return {sim.settings_argument: cls(**values)}  # type: ignore[dict-item]
 
 

@@ -1,11 +1,11 @@
-"""``clearance-env design``: a robust counterweight for your slider-crank, verified on the flexible model.
+"""``clearance-env design``: a robust counterweight for your mechanism, verified on the flexible or rigid model.
 
-The configuration file (TOML) describes the mechanism, its operating envelope, the design box and the
-requirement (docs: design-cli). The command runs a design method over the envelope
-(:func:`clearance_env.robust.methods.robust_design`), verifies the design with the flexible-link simulation at
-more envelope points than the method saw (:func:`clearance_env.robust.verify.verify_design`) and prints the
-design,
-J and the verification table; ``--out DIR`` also writes the figures and ``design.json``.
+The mechanism file (TOML) describes the mechanism, its operating envelope, the design box and the requirement
+(docs: design-cli). The command runs a design method over the envelope
+(:func:`clearance_env.robust.methods.robust_design`), verifies the design with the flexible-link simulation
+(``[verification] model``: the rigid one for a four-bar) at more envelope points than the method saw
+(:func:`clearance_env.robust.verify.verify_design`) and prints the design, J and the verification table;
+``--out DIR`` also writes the figures and ``design.json``.
 """
 
 from __future__ import annotations
@@ -27,9 +27,19 @@ FIGURES = ("design_chart.png", "worst_point_force.png", "min_force_vs_omega.png"
 def _schema_help() -> str:
     from ..robust.config import SCHEMA
 
-    lines = ['configuration file (TOML; every key optional, falling back to preset = "paper"):']
+    lines = [
+        'mechanism file (TOML; every key optional, falling back to preset = "paper", but a four-bar\'s '
+        "lengths and masses):"
+    ]
     for section, keys in SCHEMA.items():
-        lines.append(f"  [{section}]")
+        if section == "counterweight":
+            text = (
+                "[counterweight] (one table: the coupler's counterweight, mass, a, b the bounds [low, high] of "
+                "its design variables) or [[counterweight]] (one table per counterweight):"
+            )
+            lines.append(textwrap.fill(text, 100, initial_indent="  ", subsequent_indent="    "))
+        else:
+            lines.append(f"  [{section}]")
         for key, text in keys.items():
             lines.append(
                 textwrap.fill(f"{key}: {text}", 100, initial_indent="    ", subsequent_indent="      ")
@@ -42,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser(
         "design",
-        help="robust counterweight over an operating envelope, verified on the flexible model",
+        help="robust counterweight over an operating envelope, verified on the flexible (or rigid) model",
         description=__doc__.splitlines()[0],
         epilog=_schema_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -67,7 +77,8 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
     if method == "multi-fidelity":
         return {
             "verify_options": verify_options,
-            "simulation_options": study.simulation_options("flexible"),
+            "simulation_options": study.simulation_options(study.verification_model),
+            "refine_fidelity": study.verification_model,
             **chart,
         }
     return chart if method.startswith("envelope-chart") else {}
@@ -84,10 +95,12 @@ def _simulator_driven(method: str) -> bool:
 
 
 def _check_cost(study: Any) -> tuple[Any, float]:
-    """Refuse, before any simulation, an envelope whose flexible verification runs would not end (one line)."""
+    """Refuse, before any simulation, an envelope whose verification runs would not end (one line)."""
     from ..robust.cost import check_envelope_cost
 
-    return check_envelope_cost(study.envelope, study.scenario, "flexible", study.verification_revolutions)
+    return check_envelope_cost(
+        study.envelope, study.scenario, study.verification_model, study.verification_revolutions
+    )
 
 
 class _ProgressLog:
@@ -126,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
         from ..render import require_matplotlib
 
         require_matplotlib()
+    if study.pareto is not None:
+        return _run_pareto(args, study)
     method = args.method or study.method
     budget = study.budget if args.budget is None else args.budget
     if budget is not None and not 1 <= budget <= 100_000:
@@ -141,8 +156,8 @@ def run(args: argparse.Namespace) -> int:
     point, steps = _check_cost(study)
     log(
         f"design: {method} over omega {study.envelope.omega} rad/s, clearance {study.envelope.clearance} m, "
-        f"stiffness {study.envelope.stiffness}; the costliest flexible verification run (omega {point.omega:g} "
-        f"rad/s) takes about {steps:.2g} steps"
+        f"stiffness {study.envelope.stiffness}; the costliest {study.verification_model} verification run "
+        f"(omega {point.omega:g} rad/s) takes about {steps:.2g} steps"
     )
     res = robust_design(
         problem,
@@ -156,16 +171,17 @@ def run(args: argparse.Namespace) -> int:
         if args.quiet or args.json or not _simulator_driven(method)
         else _ProgressLog(log, budget),
     )
-    log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the flexible model")
+    log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the {study.verification_model} model")
     verification = res.get("verification")
     if verification is None:
         verification = verify_design(
             problem, study.envelope, res.x, study.requirement, **study.verify_options()
         )
     calls = {k: int(v) for k, v in res.simulator_calls.items() if "verification" not in k}
-    calls["flexible (verification)"] = int(verification.simulator_calls.get("flexible", 0))
+    model = study.verification_model
+    calls[f"{model} (verification)"] = int(verification.simulator_calls.get(model, 0))
     payload = {
-        "design": dict(zip(("m", "a", "b"), (float(v) for v in res.x), strict=True)),
+        "design": dict(zip(problem.names, (float(v) for v in res.x), strict=True)),
         "objective": float(res.fun),
         "objective_name": study.objective,
         "passed": bool(verification.passed),
@@ -201,6 +217,9 @@ def run(args: argparse.Namespace) -> int:
             res.wall_time_s + (0.0 if res.get("verification") else verification.wall_time_s)
         ),
         "config": str(args.config),
+        "mechanism": study.mechanism_type,
+        "joint": study.joint,
+        "verification_model": study.verification_model,
     }
     if args.out is not None:
         _write_outputs(args.out, study, problem, res.x, verification, payload)
@@ -212,20 +231,79 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_pareto(args: argparse.Namespace, study: Any) -> int:
+    """``[objective] kind = "pareto"``: the front of balancing against contact (clearance_env.balance_front),
+    every front design verified on the rigid model; ``--out`` writes front.json, front.md and front.png."""
+    from ..balance_front import pareto_study, write_front
+
+    space = study.design_space
+    if space.size == 0:
+        raise CliError(f"{study.source}: [objective] kind = 'pareto' needs at least one design variable")
+    seed = study.seed if args.seed is None else args.seed
+    if not 0 <= seed < 2**32:
+        raise CliError(f"--seed = {seed} must lie in [0, 2**32)")
+    opts = study.pareto
+    log = (lambda msg: None) if args.quiet or args.json else (lambda msg: print(msg, file=sys.stderr))
+    log(
+        f"design: Pareto front (NSGA-II, population {opts['population']}, {opts['generations']} generations) "
+        f"of {', '.join(opts['objectives'])} over {', '.join(space.names)}; rigid verification"
+    )
+    payload = pareto_study(
+        study,
+        space,
+        population=opts["population"],
+        generations=opts["generations"],
+        revolutions=float(opts["revolutions"]),
+        seed=int(seed),
+    )
+    out = {k: v for k, v in payload.items() if not k.startswith("_")}
+    out.update({"config": str(args.config), "mechanism": study.mechanism_type, "joint": study.joint})
+    if args.out is not None:
+        out["outputs"] = write_front(
+            args.out,
+            "front",
+            payload,
+            f"Balancing against contact: {args.config}",
+            f"Generated by `clearance-env design --config {args.config} --seed {seed}`",
+        )
+    if args.json:
+        print_json(out)
+    else:
+        a = out["answers"]
+        print(f"front: {a['front_size']} designs, {a['front_passed']} pass the rigid verification")
+        best = a["contact_safe_least_shaking"]
+        if best is not None:
+            print(
+                f"contact-safe design with the least shaking force: F_rms ratio {best['force_ratio']:.4g}, "
+                f"J = {best['inertia']:.4g} kg m^2, {best['design']}"
+            )
+        print(f"fully balanced design passes: {a['balanced_passes']}")
+        k = a["knee"]
+        print(
+            f"knee: F_rms ratio {k['force_ratio']:.4g}, chart margin {k['chart_margin']:+.4g}, {k['design']}"
+        )
+    return 0
+
+
 def _print_text(payload: dict[str, Any], verification: Any) -> None:
     d = payload["design"]
     verdict = "PASSED" if payload["passed"] else "FAILED"
-    print(f"design ({payload['method']}): m = {d['m']:.5f} kg, a = {d['a']:+.5f} m, b = {d['b']:+.5f} m")
+    if tuple(d) == ("m", "a", "b"):
+        print(f"design ({payload['method']}): m = {d['m']:.5f} kg, a = {d['a']:+.5f} m, b = {d['b']:+.5f} m")
+    else:
+        text = ", ".join(f"{k} = {v:+.5f} {'kg' if k.endswith('.mass') else 'm'}" for k, v in d.items())
+        print(f"design ({payload['method']}): {text}")
     print(f"objective {payload['objective_name']}: J = {payload['objective']:.4e} kg m^2")
     print(
-        f"flexible verification {verdict}: worst min force ratio {payload['worst_min_force_ratio']:.3f} "
+        f"{payload['verification_model']} verification {verdict}: worst min force ratio "
+        f"{payload['worst_min_force_ratio']:.3f} "
         f"(required {payload['min_force_ratio_required']:g}) at "
         f"omega = {payload['worst_point']['omega']:.1f} rad/s, "
         f"e = {payload['worst_point']['clearance']:.3g} m, k = {payload['worst_point']['stiffness']:.3g}"
     )
     if not payload["passed"]:
         print(
-            "NO PASSING DESIGN: the design above fails the dense flexible verification; "
+            f"NO PASSING DESIGN: the design above fails the dense {payload['verification_model']} verification; "
             f"method: {payload['method_message']}"
         )
     for w in payload["warnings"]:
@@ -332,12 +410,12 @@ def _chart_figure(plt: Any, study: Any, x: Any, path: Path) -> None:
         ax.plot(theta, r, color=cmap(chart.h3[k] / chart.h3[-1]), lw=0.9, label=f"h3 = {chart.h3[k]:.2f}")
     env = study.envelope
     fine = np.linspace(-180.0, 180.0, 721)
-    designs = {"design": x, "original (no counterweight)": (0.0, 0.0, 0.0)}
+    designs = {"design": x, "original (no counterweight)": (0.0,) * len(x)}
     colors = {"design": "crimson", "original (no counterweight)": "royalblue"}
     r_max = float(np.nanmax(chart.h1_threshold))
     for name, d in designs.items():
         for e, marker in ((env.clearance[0], "o"), (env.clearance[1], "s")):
-            sc = study.scenario.with_design(*d).with_clearance(e)
+            sc = study.problem().scenario_for(d).with_clearance(e)
             try:
                 fp = haines_parameters(sc).critical_flypast
             except ValueError:
@@ -378,14 +456,14 @@ def _force_figure(plt: Any, study: Any, x: Any, verification: Any, path: Path) -
     fig, ax = plt.subplots(figsize=(9, 4.5))
     for name, d, color in (
         ("design", x, "crimson"),
-        ("original (no counterweight)", (0.0, 0.0, 0.0), "royalblue"),
+        ("original (no counterweight)", (0.0,) * len(x), "royalblue"),
     ):
-        sc = study.envelope.scenario_at(study.scenario.with_design(*d), pt)
-        res = get_simulator("flexible").simulate(
+        sc = study.envelope.scenario_at(study.problem().scenario_for(d), pt)
+        res = get_simulator(study.verification_model).simulate(
             sc,
             revolutions=verification.revolutions,
             samples_per_revolution=1440,
-            **study.simulation_options("flexible"),
+            **study.simulation_options(study.verification_model),
         )
         start = res.crank_angle[-1] - 2.0 * np.pi
         last = res.crank_angle >= start
@@ -401,7 +479,7 @@ def _force_figure(plt: Any, study: Any, x: Any, verification: Any, path: Path) -
     ax.set_xlabel("crank angle [deg] (last revolution)")
     ax.set_ylabel("contact force F_n [N]")
     ax.set_title(
-        f"Flexible links at the worst verification point: omega = {pt.omega:.1f} rad/s, "
+        f"{study.verification_model.capitalize()} links at the worst verification point: omega = {pt.omega:.1f} rad/s, "
         f"e = {pt.clearance:.3g} m, "
         f"k = {pt.stiffness:.3g}",
         fontsize=9,
@@ -445,7 +523,10 @@ def _omega_figure(plt: Any, study: Any, verification: Any, path: Path) -> None:
     ax.axhline(study.requirement.min_force_ratio, color="k", lw=0.9, ls="--", label="requirement")
     ax.set_xlabel("crank speed omega [rad/s]")
     ax.set_ylabel("min contact force / mean nominal bearing force")
-    ax.set_title("Flexible verification: normalized minimum contact force (0: contact lost)", fontsize=9)
+    ax.set_title(
+        f"{study.verification_model.capitalize()} verification: normalized minimum contact force (0: contact lost)",
+        fontsize=9,
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()

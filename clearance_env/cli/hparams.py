@@ -18,6 +18,7 @@ from ._common import (
     contact_scenario,
     format_table,
     print_json,
+    scenario_summary,
 )
 
 OPTIONAL_COLUMNS = ("omega", "clearance")
@@ -116,6 +117,7 @@ def payload(sc: Scenario, ha: HainesAnalysis) -> dict[str, Any]:
         "clearance": sc.clearance,
         "contact": {"law": ct.law, "stiffness": ct.stiffness, "damping_ratio": ct.damping_ratio},
         "compliant_criterion": ha.compliant_criterion,
+        "joint": str(getattr(sc.joint, "name", "A")),
         "conventions": {
             "h1": "R_u*/(Rdot_v*^(2/3) e^(1/3) M0^(1/3))",
             "h2": "2*eta [deg], eta from u towards v to the major axis of M_A",
@@ -175,7 +177,13 @@ def _warnings(ha: HainesAnalysis) -> list[str]:
 
 def _describe(sc: Scenario, ha: HainesAnalysis) -> str:
     cw, ct = sc.counterweight, sc.joint.contact
-    text = (
+    info = scenario_summary(sc)
+    where = (
+        ""
+        if (info["mechanism"], info["joint"]) == ("slider-crank", "A")
+        else (f"{info['mechanism']}, clearance at {info['joint']}; ")
+    )
+    text = where + (
         f"design m={cw.mass:g} kg, a={cw.a:g} m, b={cw.b:g} m (Y0={cw.balancing_inertia:.4g} kg m^2); "
         f"omega={sc.omega:g} rad/s; e={sc.clearance:g} m"
     )

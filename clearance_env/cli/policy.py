@@ -1,6 +1,6 @@
 """``clearance-env policy``: the design a trained policy gives for operating conditions (needs the extra ``rl``).
 
-A policy trained on ``SliderCrankClearanceContextual-v0`` (e.g. ``results/policies/sac_contextual.zip`` from
+A policy trained on ``SliderCrankClearanceContextual-v1`` (e.g. ``results/policies/sac_contextual.zip`` from
 ``python -m baselines.compare --budget full``) maps the observed conditions to a counterweight in one forward pass.
 The conditions not given are those of the reference scenario (100 rad/s, 5e-5 m, 1e8 N/m). A condition outside the
 policy's training envelope (its sidecar JSON) gives a warning on stderr (the design is an extrapolation); one beyond

@@ -11,7 +11,13 @@ from ..scan import SCAN_FIDELITIES, loss_table, read_designs_file, run_scan, sca
 from ..simulation.grid import check_run_arguments
 from ..simulation.registry import get_simulator
 from ..sweep import add_sweep_arguments, sweep_options
-from ._common import CliError, add_simulator_options, simulator_settings
+from ._common import (
+    CliError,
+    add_simulator_options,
+    check_model_supports,
+    simulator_settings,
+    study_from_args,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,10 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "scan",
         help="contact of many designs at many conditions (chart or a simulator), one JSON line each",
         description="Every design of --designs-file at every combination of the condition lists (each list "
-        "defaults to the preset's value), at one fidelity: 'chart' (Haines' rigid chart at every flypast: "
-        "prediction and margins) or a simulator (statistics of one run from the centred start, the first "
-        "revolution discarded). Rows are written to --out as they finish (JSONL, resumable: run the same "
-        "command again to complete an interrupted scan) and are identical whatever the executor. "
+        "defaults to the mechanism file's (--config) or the preset's value), at one fidelity: 'chart' "
+        "(Haines' rigid chart at every flypast: prediction and margins) or a simulator (statistics of one run "
+        "from the centred start, the first revolution discarded). Rows are written to --out as they finish "
+        "(JSONL, resumable: run the same command again to complete an interrupted scan) and are identical "
+        "whatever the executor. "
         "Exit status 1 if a simulation failed (its row says why).",
     )
     p.add_argument(
@@ -32,14 +39,35 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="F.csv",
         help="CSV with a header m,a,b[,name]: counterweight mass [kg] and position [m]; '#' comments",
     )
+    p.add_argument(
+        "--config",
+        type=Path,
+        metavar="FILE.toml",
+        help="mechanism file (docs: design-cli): its scenario at the envelope's centre replaces the preset "
+        "(the designs set the coupler's counterweight)",
+    )
     p.add_argument("--fidelity", choices=SCAN_FIDELITIES, required=True, help="chart, or a simulator")
     c = p.add_argument_group("conditions (the product of the lists is scanned)")
-    c.add_argument("--omega", type=float, nargs="+", metavar="W", help="crank speeds [rad/s] (default: 100)")
     c.add_argument(
-        "--clearance", type=float, nargs="+", metavar="E", help="radial clearances [m] (default: 5e-5)"
+        "--omega",
+        type=float,
+        nargs="+",
+        metavar="W",
+        help="crank speeds [rad/s] (default: the file's, or 100)",
     )
     c.add_argument(
-        "--stiffness", type=float, nargs="+", metavar="K", help="contact stiffnesses [N/m] (default: 1e8)"
+        "--clearance",
+        type=float,
+        nargs="+",
+        metavar="E",
+        help="radial clearances [m] (default: the file's, or 5e-5)",
+    )
+    c.add_argument(
+        "--stiffness",
+        type=float,
+        nargs="+",
+        metavar="K",
+        help="contact stiffnesses [N/m] (default: the file's, or 1e8)",
     )
     c.add_argument(
         "--damping-ratio", type=float, nargs="+", metavar="Z", help="contact damping ratios (default 0.1)"
@@ -69,6 +97,11 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise CliError(f"--workers = {args.workers} must lie in [1, 1024]")
     designs = read_designs_file(args.designs_file)
+    config = None
+    study = study_from_args(args)  # checked here: one line naming the key
+    if study is not None:
+        check_model_supports(study.scenario, args.fidelity, "--fidelity")
+        config = {"source": study.source, "text": args.config.read_text(encoding="utf-8")}
     conditions = scan_conditions(
         omega=args.omega,
         clearance=args.clearance,
@@ -97,7 +130,9 @@ def run(args: argparse.Namespace) -> int:
             "settings": settings.get(sim.settings_argument or "", None),
         }
     opts = sweep_options(args)
-    rows = run_scan(designs, conditions, args.fidelity, progress=not args.quiet, **opts, **kwargs)  # type: ignore[arg-type]
+    rows = run_scan(
+        designs, conditions, args.fidelity, progress=not args.quiet, config=config, **opts, **kwargs
+    )  # type: ignore[arg-type]
     failed = sum(r["status"] != 0 for r in rows)
     lost = int(loss_table([r for r in rows if r["status"] == 0]).sum()) if len(rows) > failed else 0
     verdict = "predicted lost" if args.fidelity == "chart" else "lost"

@@ -20,8 +20,10 @@ from ._common import (
     add_contact_options,
     add_scenario_options,
     add_simulator_options,
+    check_model_supports,
     contact_scenario,
     print_json,
+    scenario_summary,
     simulator_settings,
 )
 
@@ -172,6 +174,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--revolutions: {exc}") from None
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
+    check_model_supports(sc, args.model)
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)
@@ -188,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
         omega=sc.omega,
         clearance=sc.clearance,
     )
+    data.update(scenario_summary(sc))
     if sim.settings_argument is not None:
         settings = kwargs.get(sim.settings_argument) or sim.settings_class()()  # type: ignore[misc]
         data["settings"] = asdict(settings)

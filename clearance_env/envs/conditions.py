@@ -7,7 +7,7 @@ A *condition* is a physical quantity that the designer does not choose but the d
 | ``omega`` | rad/s | uniform | crank speed |
 | ``clearance`` | m | log-uniform | radial clearance e of joint A |
 | ``stiffness`` | N/m (N/m^n for "ln") | log-uniform | contact stiffness |
-| ``length_scale`` | - | uniform | factor on l2, l3 and the offset s (inertias scale with l^2) |
+| ``length_scale`` | - | uniform | factor on l2, l3, the offset s (four-bar: l1-l4, centres of mass); inertias ~ l^2 |
 | ``mass_scale`` | - | uniform | factor on m2, m3, m4 (inertias scale with m) |
 
 A :class:`ConditionSpace` gives every condition a range ``[low, high]`` (``low == high``: fixed at that value). An
@@ -16,6 +16,14 @@ each, so the draws do not depend on which conditions vary). The observation is e
 range, ``2 (v - low) / (high - low) - 1`` (on the logarithm for the log-sampled ones), 0 for a fixed condition, and
 clipped to ``[-OBS_LIMIT, OBS_LIMIT]``: conditions set outside the range (``reset(options={"conditions": ...})``,
 held-out extrapolation) stay observable up to one range width beyond either end.
+
+Honesty of the observation (the ``-v1`` environments): a condition the observation does not carry (fixed, so
+observed as 0) cannot be set to another value by ``reset(options=...)``: :meth:`ConditionSpace.refuse_unobserved`
+raises ``ValueError`` naming it (give it a range to vary it), because the same observation would then stand for
+different physics. A varying condition set outside its range is accepted but flagged:
+:meth:`ConditionSpace.outside` names it (``info["out_of_envelope"]``), a :class:`OutsideEnvelopeWarning` is
+issued, and :meth:`ConditionSpace.clipped` says when the observation saturates at ``+-OBS_LIMIT``
+(``info["observation_clipped"]``: beyond that, different conditions give the same observation).
 
 :data:`CONTEXTUAL_ENVELOPE` is the training envelope of ``SliderCrankClearanceContextual-v0`` and
 :data:`HELD_OUT_CONDITIONS` the package's held-out evaluation set (the same for every user): a 4 x 4 grid of
@@ -30,15 +38,18 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..params import Scenario
+from ..params import FourBar, Scenario
 
 __all__ = [
     "CONDITIONS",
     "CONTEXTUAL_ENVELOPE",
+    "FOUR_BAR_ENVELOPE",
+    "FULL_ENVELOPE",
     "HELD_OUT_CONDITIONS",
     "OBS_LIMIT",
     "RESET_OPTIONS",
     "ConditionSpace",
+    "OutsideEnvelopeWarning",
     "apply_conditions",
     "reference_conditions",
     "reset_conditions",
@@ -60,6 +71,18 @@ _SCALE_LIMITS = (0.5, 2.0)
 CONTEXTUAL_ENVELOPE: dict[str, tuple[float, float]] = {"omega": (80.0, 120.0), "clearance": (25e-6, 100e-6)}
 """Training envelope of the contextual environment (other conditions at the reference scenario)."""
 
+FOUR_BAR_ENVELOPE: dict[str, tuple[float, float]] = {"omega": (80.0, 150.0), "clearance": (50e-6, 300e-6)}
+"""Training envelope of ``FourBarClearanceContextual-v1``: the operating envelope of examples/four_bar.toml."""
+
+FULL_ENVELOPE: dict[str, tuple[float, float]] = {
+    "omega": (80.0, 120.0),
+    "clearance": (25e-6, 100e-6),
+    "stiffness": (5e7, 2e8),
+    "length_scale": (0.9, 1.1),
+    "mass_scale": (0.8, 1.2),
+}
+"""Envelope of tier (a), ``SliderCrankClearanceContextualAll-v1``: all five conditions vary."""
+
 HELD_OUT_CONDITIONS: tuple[dict[str, float], ...] = tuple(
     [{"omega": w, "clearance": e} for w in (85.0, 95.0, 105.0, 115.0) for e in (30e-6, 45e-6, 65e-6, 90e-6)]
     + [
@@ -72,6 +95,10 @@ HELD_OUT_CONDITIONS: tuple[dict[str, float], ...] = tuple(
     ]
 )
 """The held-out condition set: 16 inside the contextual envelope, then 6 outside it (extrapolation)."""
+
+
+class OutsideEnvelopeWarning(UserWarning):
+    """An episode's conditions lie outside the environment's ranges (its training envelope): extrapolation."""
 
 
 RESET_OPTIONS = ("conditions",)
@@ -124,7 +151,28 @@ def apply_conditions(base: Scenario, conditions: Mapping[str, float]) -> Scenari
     for name, v in (("length_scale", ls), ("mass_scale", ms)):
         if not (math.isfinite(v) and _SCALE_LIMITS[0] <= v <= _SCALE_LIMITS[1]):
             raise ValueError(f"condition {name} = {v!r} must lie in [{_SCALE_LIMITS[0]}, {_SCALE_LIMITS[1]}]")
-    if ls != 1.0 or ms != 1.0:
+    if (ls != 1.0 or ms != 1.0) and isinstance(sc.mechanism, FourBar):
+        m = sc.mechanism
+        sc = replace(
+            sc,
+            mechanism=replace(
+                m,
+                **{
+                    f"{b}_length": getattr(m, f"{b}_length") * ls
+                    for b in ("crank", "coupler", "rocker", "ground")
+                },
+                **{f"{b}_mass": getattr(m, f"{b}_mass") * ms for b in ("crank", "coupler", "rocker")},
+                **{
+                    f"{b}_inertia": getattr(m, f"{b}_inertia") * ms * ls * ls
+                    for b in ("crank", "coupler", "rocker")
+                },
+                **{
+                    f"{b}_com": tuple(c * ls for c in getattr(m, f"{b}_com"))
+                    for b in ("crank", "coupler", "rocker")
+                },
+            ),
+        )
+    elif ls != 1.0 or ms != 1.0:
         m = sc.mechanism
         sc = replace(
             sc,
@@ -215,8 +263,59 @@ class ConditionSpace:
             out[k] = fv
         return out
 
+    def refuse_unobserved(self, given: Mapping[str, float] | None) -> None:
+        """ValueError when ``given`` sets a condition that this space does not observe (fixed) to another value.
+
+        A fixed condition is observed as 0 whatever its value, so overriding it would give the same observation
+        for different physics. Values equal to the fixed one (relative 1e-12) are accepted.
+        """
+        for k, v in (given or {}).items():
+            if k not in self.ranges:
+                continue  # unknown names are refused by override()
+            lo, hi = self.ranges[k]
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                continue  # refused by override(), naming the value
+            if hi == lo and not math.isclose(fv, lo, rel_tol=1e-12):
+                raise ValueError(
+                    f"condition {k} = {fv:g} is not observed by this environment ({k} is fixed at {lo:g}, "
+                    f"observed as 0): give it a range (randomize / envelope) to vary it"
+                )
+
+    def outside(self, conditions: Mapping[str, float]) -> tuple[str, ...]:
+        """Names of the varying conditions of ``conditions`` outside their range ``[low, high]``."""
+        out = []
+        for k in self.varying:
+            lo, hi = self.ranges[k]
+            if not lo * (1.0 - 1e-12) <= conditions[k] <= hi * (1.0 + 1e-12):
+                out.append(k)
+        return tuple(out)
+
+    def clipped(self, conditions: Mapping[str, float]) -> bool:
+        """Whether the observation of ``conditions`` saturates at ``+-OBS_LIMIT`` (:meth:`normalize`)."""
+        raw = self._raw(conditions)
+        return bool(np.any(np.abs(raw) > OBS_LIMIT))
+
+    def outside_message(self, conditions: Mapping[str, float]) -> str:
+        """One line naming the conditions outside the envelope, their ranges, and whether the observation clips."""
+        parts = [
+            f"{k} = {conditions[k]:g} outside [{self.ranges[k][0]:g}, {self.ranges[k][1]:g}]"
+            for k in self.outside(conditions)
+        ]
+        text = "conditions outside the training envelope (extrapolation): " + ", ".join(parts)
+        if self.clipped(conditions):
+            text += (
+                f"; the observation is clipped at +-{OBS_LIMIT:g}, so farther values give the same "
+                "observation"
+            )
+        return text
+
     def normalize(self, conditions: Mapping[str, float]) -> np.ndarray:
         """The observation of ``conditions`` (module docstring), float64 ``(len(CONDITIONS),)``."""
+        return np.clip(self._raw(conditions), -OBS_LIMIT, OBS_LIMIT)
+
+    def _raw(self, conditions: Mapping[str, float]) -> np.ndarray:
         out = np.zeros(len(CONDITIONS))
         for i, k in enumerate(CONDITIONS):
             lo, hi = self.ranges[k]
@@ -225,4 +324,4 @@ class ConditionSpace:
                 if LOG_SAMPLED[k]:
                     v, lo, hi = math.log(v), math.log(lo), math.log(hi)
                 out[i] = 2.0 * (v - lo) / (hi - lo) - 1.0
-        return np.clip(out, -OBS_LIMIT, OBS_LIMIT)
+        return out

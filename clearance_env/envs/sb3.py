@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings as _warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -39,9 +40,17 @@ __all__ = [
 
 POLICY_ALGOS = ("SAC", "TD3", "PPO")
 """SB3 algorithms a saved design policy may be."""
-POLICY_ENV_IDS = ("SliderCrankClearance-v0", "SliderCrankClearanceContextual-v0")
+POLICY_ENV_IDS = (
+    "SliderCrankClearance-v0",
+    "SliderCrankClearanceContextual-v0",
+    "SliderCrankClearance-v1",
+    "SliderCrankClearanceContextual-v1",
+    "SliderCrankClearanceContextualAll-v1",
+)
 """Environments whose observation is the operating conditions alone, so that a policy trained on one maps
-conditions to a design (the default, when a sidecar names none: the contextual one)."""
+conditions to a design (the default, when a sidecar names none: ``SliderCrankClearanceContextual-v0``, the id
+of policies saved before v1). A v0 policy is run in its v1 environment (same spaces and numbers, honest
+observations)."""
 _UNITS = {"omega": "rad/s", "clearance": "m", "stiffness": "N/m", "length_scale": "", "mass_scale": ""}
 
 
@@ -151,7 +160,7 @@ def load_policy(path: str | os.PathLike[str], algo: str | None = None) -> tuple[
             raise ValueError(f"{sidecar}: not valid JSON ({exc})") from None
         if not isinstance(meta, dict):
             raise ValueError(f"{sidecar}: expected a JSON object (algo, env_id, envelope), got {meta!r}")
-        env_id = meta.get("env_id", POLICY_ENV_IDS[-1])
+        env_id = meta.get("env_id", POLICY_ENV_IDS[1])
         if env_id not in POLICY_ENV_IDS:
             raise ValueError(
                 f"{sidecar}: env_id {env_id!r} is not an environment whose observation is the operating "
@@ -180,26 +189,29 @@ def policy_design(
     The environment is the one the policy was trained on (``meta``: ``env_id``, ``revolutions``, ``envelope``, as
     :func:`load_policy` reads them). Conditions not given are those of the reference scenario (never a random
     draw). A condition outside the training envelope is answered with a warning (extrapolation); one beyond
-    what the policy can observe (its normalized value clipped, :func:`envelope_check`) raises ``ValueError``.
+    what the policy can observe (its normalized value clipped, :func:`envelope_check`) or one the policy never
+    observed (fixed in training, given at another value) raises ``ValueError``.
     Returns ``design`` (``m``, ``a``, ``b``), ``conditions``, ``observation``, ``algo``, ``env_id``,
     ``warnings`` (strings) and, with ``evaluate``, ``evaluation``: the environment's step on that action (rigid
     links; ``reward``, ``objective``, ``contact_lost``, ``loss_events_per_rev``, ``contact_margin``).
     """
-    from .conditions import reference_conditions
+    from .conditions import OutsideEnvelopeWarning, reference_conditions
 
-    env_id = meta.get("env_id", POLICY_ENV_IDS[-1])
+    env_id = meta.get("env_id", POLICY_ENV_IDS[1])
     if env_id not in POLICY_ENV_IDS:
         raise ValueError(f"env_id {env_id!r}: a design policy is trained on one of {POLICY_ENV_IDS}")
     kwargs: dict[str, Any] = {"revolutions": float(meta.get("revolutions", 4.0))}
     if "envelope" in meta and env_id.startswith("SliderCrankClearanceContextual"):
         kwargs["envelope"] = {k: tuple(v) for k, v in meta["envelope"].items()}
-    env = gym.make(env_id, **kwargs)
+    env = gym.make(env_id.replace("-v0", "-v1"), **kwargs)
     space = env.unwrapped.conditions_space
     full = space.override(
         reference_conditions(env.unwrapped.base_scenario), conditions
     )  # validates the values
     warnings = envelope_check(space, full, given=tuple(conditions))
-    obs, info = env.reset(seed=0, options={"conditions": full})
+    with _warnings.catch_warnings():  # envelope_check's warnings (above) are the ones returned
+        _warnings.simplefilter("ignore", OutsideEnvelopeWarning)
+        obs, info = env.reset(seed=0, options={"conditions": full})
     if model.observation_space.shape != obs.shape:
         raise ValueError(f"the policy observes {model.observation_space.shape}, the environment {obs.shape}")
     action, _ = model.predict(obs, deterministic=True)
@@ -232,7 +244,8 @@ def envelope_check(space: Any, conditions: Mapping[str, float], given: Sequence[
     ones) clipped to ``[-OBS_LIMIT, OBS_LIMIT]``: beyond one range width past either end every value gives the
     same observation, hence the same design, so such a value is refused, naming the observable range. Inside
     that range but outside ``[low, high]``, the design is an extrapolation: a warning. A condition that was fixed
-    in training (``low == high``) and is ``given`` at another value is not observed at all: a warning.
+    in training (``low == high``) and is ``given`` at another value is not observed at all: refused too (the
+    policy would answer with the design for the training value, e.g. ``--stiffness 1e10`` with the 1e8 design).
     """
     from .conditions import LOG_SAMPLED, OBS_LIMIT
 
@@ -242,10 +255,9 @@ def envelope_check(space: Any, conditions: Mapping[str, float], given: Sequence[
         unit = f" {_UNITS[name]}".rstrip()
         if hi == lo:
             if name in given and not math.isclose(value, lo, rel_tol=1e-12):
-                out.append(
-                    f"{name} = {value:g}{unit}: the policy was trained with {name} fixed at {lo:g}{unit} and does "
-                    f"not observe it: the design is the one for {lo:g}{unit} (evaluating it simulates at "
-                    f"{value:g}{unit})"
+                raise ValueError(
+                    f"{name} = {value:g}{unit}: the policy never saw it: it was trained with {name} fixed at "
+                    f"{lo:g}{unit} and does not observe it (its design would be the one for {lo:g}{unit})"
                 )
             continue
         if LOG_SAMPLED[name]:

@@ -11,15 +11,51 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..design import FIDELITIES, CounterweightProblem, DesignBounds, DesignEvaluation
-from ..params import CONTACT_LAWS, Scenario, preset
-from ..rewards import RewardWeights, reward_terms
+from ..mechanism.kinds import mechanism_types
+from ..params import CONTACT_LAWS, Counterweight, Scenario, preset
+from ..rewards import RewardWeights, reward_terms, shaking_force_ratio, shaking_force_rms
+from ..robust.mechanism_file import CounterweightSpace
 
-__all__ = ["DesignTrials", "resolve_scenario"]
+__all__ = ["MECHANISMS", "DesignTrials", "resolve_mechanism", "resolve_scenario"]
+
+MECHANISMS = tuple(mechanism_types())
+"""Mechanism names of the environments' ``mechanism=`` argument (the types of :mod:`clearance_env.mechanism.kinds`)."""
+
+
+def resolve_mechanism(base: Scenario, mechanism: Any, joint: str | None) -> Scenario:
+    """``base`` with the mechanism (a name of :data:`MECHANISMS`, an instance of a type's parameter class, or a
+    ``SliderCrank``/``FourBar``; None keeps base's) and the clearance joint ``joint`` (None: base's, ``"A"`` by
+    default); ValueError naming a bad one."""
+    sc = base
+    if mechanism is not None:
+        types = mechanism_types()
+        if isinstance(mechanism, str):
+            if mechanism not in types:
+                raise ValueError(
+                    f"mechanism = {mechanism!r} must be one of {MECHANISMS} or a SliderCrank/FourBar"
+                )
+            entry = types[mechanism]
+            mechanism = entry.mechanism()
+        else:
+            entry = next((e for e in types.values() if isinstance(mechanism, e.params_class)), None)
+            if entry is None:
+                raise ValueError(
+                    f"mechanism = {mechanism!r} must be one of {MECHANISMS} or a SliderCrank/FourBar"
+                )
+            mechanism = entry.mechanism(mechanism)
+        if sc.counterweight.body in entry.bodies:
+            sc = replace(sc, mechanism=mechanism)
+        else:  # the base's design counterweight sits on a body this type has not
+            sc = replace(sc, mechanism=mechanism, counterweight=Counterweight(body=entry.design_body))
+    if joint is not None:
+        sc = replace(sc, joint=replace(sc.joint, name=joint))  # Scenario validates the joint name
+    return sc
 
 
 def resolve_scenario(
@@ -60,6 +96,7 @@ class DesignTrials:
         revolutions: float,
         simulation_options: Mapping[str, Any] | None,
         reward_weights: RewardWeights,
+        counterweights: CounterweightSpace | None = None,
     ) -> None:
         if fidelity not in FIDELITIES:
             raise ValueError(f"fidelity = {fidelity!r} must be one of {FIDELITIES}")
@@ -74,11 +111,28 @@ class DesignTrials:
             revolutions=revolutions,
             simulation_options=simulation_options,  # type: ignore[arg-type]
         )
+        if counterweights is not None and not isinstance(counterweights, CounterweightSpace):
+            raise ValueError(f"counterweights = {counterweights!r} must be a CounterweightSpace")
+        if counterweights is not None and counterweights.size == 0:
+            raise ValueError(
+                "counterweights: the space has no free field (mass, a or b given as an interval)"
+            )
+        self._bare: tuple[Any, float] | None = None  # (mechanism, its RMS shaking force) of the last ratio
+        self.space = counterweights
+        """The design vector's space (None: the coupler counterweight (m, a, b) within ``bounds``)."""
+        if counterweights is not None:  # every counterweight of the box must be valid on this mechanism
+            for x in (counterweights.lower, counterweights.upper):
+                counterweights.scenario_for(base, x)
         # every fidelity reads Haines' chart (info has the chart margins): fail now, naming the file, if it is
         # missing or corrupt, rather than return penalized trials forever
         from ..haines.surface import shipped_surface
 
         shipped_surface()
+
+    @property
+    def action_size(self) -> int:
+        """Components of an action: 3 (coupler m, a, b) or the size of :attr:`space`."""
+        return 3 if self.space is None else self.space.size
 
     def design_from_action(self, action: Any) -> np.ndarray:
         """The physical design of an action (clipped to [-1, 1]); ValueError for a non-real or non-finite one."""
@@ -86,16 +140,36 @@ class DesignTrials:
         if raw.dtype.kind not in "fiub":
             raise ValueError(f"action {raw!r} must be real numbers (got dtype {raw.dtype})")
         a = raw.astype(np.float64)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got {a.shape}")
+        if a.shape != (self.action_size,):
+            raise ValueError(f"action must have shape ({self.action_size},), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action {a.tolist()} must be finite (NaN or inf given)")
+        if self.space is not None:
+            return self.space.from_unit(a)
         return self.problem.bounds.from_unit(a)
+
+    def _placed(
+        self, designs: np.ndarray, scenarios: Sequence[Scenario]
+    ) -> tuple[np.ndarray, list[Scenario]]:
+        """Designs of :attr:`space` as coupler designs (n, 3) on scenarios carrying the other counterweights."""
+        if self.space is None:
+            return designs, list(scenarios)
+        placed = [self.space.scenario_for(sc, x) for x, sc in zip(designs, scenarios, strict=True)]
+        coupler = np.array([[s.counterweight.mass, s.counterweight.a, s.counterweight.b] for s in placed])
+        return coupler.reshape(-1, 3), placed
+
+    def objective(self, x: np.ndarray) -> float:
+        """J [kg m^2] of design ``x`` (:meth:`CounterweightSpace.objective` for a space)."""
+        if self.space is None:
+            return self.problem.objective(x)
+        return self.space.objective(x, self.problem.objective_name, self.problem.reference_length)
 
     def run(
         self, designs: np.ndarray, scenarios: Sequence[Scenario], conditions: Sequence[Mapping[str, float]]
     ) -> list[tuple[float, dict[str, Any], DesignEvaluation | None]]:
-        """Evaluate the designs (n, 3) at their scenarios; returns (reward, info, evaluation) per trial."""
+        """Evaluate the designs (n, action_size) at their scenarios; (reward, info, evaluation) per trial."""
+        actions = designs
+        designs, scenarios = self._placed(actions, scenarios)  # validated box: placing cannot fail
         try:
             evaluations: list[DesignEvaluation | None] = list(
                 self.problem.evaluate_batch(designs, scenarios, self.fidelity)
@@ -111,14 +185,32 @@ class DesignTrials:
                     evaluations.append(None)
                     failures.append(f"{type(exc).__name__}: {exc}")
         return [
-            self._outcome(x, ev, failure, cond)
-            for x, ev, failure, cond in zip(designs, evaluations, failures, conditions, strict=True)
+            self._outcome(x, ev, failure, cond, v, sc)
+            for x, ev, failure, cond, v, sc in zip(
+                designs, evaluations, failures, conditions, actions, scenarios, strict=True
+            )
         ]
 
+    def balance_ratio(self, x: np.ndarray, scenario: Scenario) -> float | None:
+        """F_rms / F_rms,0 of coupler design ``x`` on ``scenario`` (:func:`clearance_env.rewards.
+        shaking_force_ratio`); None (not computed) when the reward has no balance term."""
+        if self.weights.balance_weight <= 0.0:
+            return None
+        sc = scenario.with_design(float(x[0]), float(x[1]), float(x[2]))
+        if self._bare is None or self._bare[0] != sc.mechanism:
+            self._bare = (sc.mechanism, shaking_force_rms(sc.mechanism, (), sc.omega))
+        return shaking_force_ratio(sc, reference=self._bare[1])
+
     def _outcome(
-        self, x: np.ndarray, ev: DesignEvaluation | None, failure: str, conditions: Mapping[str, float]
+        self,
+        x: np.ndarray,
+        ev: DesignEvaluation | None,
+        failure: str,
+        conditions: Mapping[str, float],
+        vector: np.ndarray | None = None,
+        scenario: Scenario | None = None,
     ) -> tuple[float, dict[str, Any], DesignEvaluation | None]:
-        j = self.problem.objective(x)
+        j = self.objective(x if self.space is None or vector is None else vector)
         info: dict[str, Any] = {
             "design": {"m": float(x[0]), "a": float(x[1]), "b": float(x[2])},
             "Y0": float(x[0] * (x[1] ** 2 + x[2] ** 2)),
@@ -126,9 +218,12 @@ class DesignTrials:
             "conditions": dict(conditions),
             "fidelity": self.fidelity,
         }
+        if self.space is not None and vector is not None:
+            info["design_vector"] = {n: float(v) for n, v in zip(self.space.names, vector, strict=True)}
         if ev is not None and not ev.success:
             failure = f"simulation failed: {ev.message}"
-        terms = reward_terms(j, None if failure else ev, self.weights)
+        ratio = None if scenario is None else self.balance_ratio(x, scenario)
+        terms = reward_terms(j, None if failure else ev, self.weights, shaking_force_ratio=ratio)
         if ev is None or failure:
             info.update(status=-1, failure=failure, contact_lost=True)
         else:

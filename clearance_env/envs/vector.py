@@ -25,9 +25,25 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .conditions import apply_conditions, reset_conditions
-from .slider_crank import SliderCrankClearanceContextualEnv, SliderCrankClearanceEnv
+from .slider_crank import (
+    SliderCrankClearanceContextualAllEnv,
+    SliderCrankClearanceContextualEnv,
+    SliderCrankClearanceContextualV0Env,
+    SliderCrankClearanceEnv,
+    SliderCrankClearanceV0Env,
+    check_reset_conditions,
+    condition_flags,
+    warn_outside,
+)
 
-__all__ = ["SliderCrankClearanceVectorEnv", "make_contextual_vector_env", "make_vector_env"]
+__all__ = [
+    "SliderCrankClearanceVectorEnv",
+    "make_contextual_all_vector_env",
+    "make_contextual_vector_env",
+    "make_contextual_vector_env_v0",
+    "make_vector_env",
+    "make_vector_env_v0",
+]
 
 
 class SliderCrankClearanceVectorEnv(VectorEnv):
@@ -73,7 +89,7 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
         space = self._template.conditions_space
         self._conditions[i] = space.override(space.sample(self._rngs[i]), given)
         self._scenarios[i] = apply_conditions(self._template.base_scenario, self._conditions[i])
-        return {"conditions": dict(self._conditions[i])}
+        return {"conditions": dict(self._conditions[i]), **condition_flags(space, self._conditions[i])}
 
     def _obs(self, i: int) -> np.ndarray:
         return self._template.conditions_space.normalize(self._conditions[i]).astype(np.float32)
@@ -83,6 +99,7 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every sub-environment; ``seed`` an int (sub-env i gets ``seed + i``) or one seed per sub-env."""
         given = reset_conditions(options)  # refused before any state changes
+        check_reset_conditions(self._template.conditions_space, given, self._template.refuse_unobserved)
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int | np.integer):
@@ -97,6 +114,8 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
         infos: dict[str, Any] = {}
         for i in range(self.num_envs):
             infos = self._add_info(infos, self._draw(i, given), i)
+        if given:  # the same conditions in every sub-env: one warning
+            warn_outside(self._template.conditions_space, self._conditions[0])
         return np.stack([self._obs(i) for i in range(self.num_envs)]), infos
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -111,6 +130,7 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
         obs = np.empty((self.num_envs, *self.single_observation_space.shape), dtype=np.float32)
         infos: dict[str, Any] = {}
         for i, (_, info, _) in enumerate(outcomes):
+            info.update(condition_flags(self._template.conditions_space, self._conditions[i]))
             infos = self._add_info(infos, {"final_obs": self._obs(i), "final_info": info}, i)
             infos = self._add_info(infos, self._draw(i, None), i)
             obs[i] = self._obs(i)
@@ -119,13 +139,28 @@ class SliderCrankClearanceVectorEnv(VectorEnv):
 
 
 def make_vector_env(num_envs: int = 1, **kwargs: Any) -> SliderCrankClearanceVectorEnv:
-    """Vector entry point of ``SliderCrankClearance-v0``."""
+    """Vector entry point of ``SliderCrankClearance-v1``."""
     return SliderCrankClearanceVectorEnv(num_envs, SliderCrankClearanceEnv, **kwargs)
 
 
 def make_contextual_vector_env(num_envs: int = 1, **kwargs: Any) -> SliderCrankClearanceVectorEnv:
-    """Vector entry point of ``SliderCrankClearanceContextual-v0``."""
+    """Vector entry point of ``SliderCrankClearanceContextual-v1``."""
     return SliderCrankClearanceVectorEnv(num_envs, SliderCrankClearanceContextualEnv, **kwargs)
+
+
+def make_contextual_all_vector_env(num_envs: int = 1, **kwargs: Any) -> SliderCrankClearanceVectorEnv:
+    """Vector entry point of ``SliderCrankClearanceContextualAll-v1`` (tier a)."""
+    return SliderCrankClearanceVectorEnv(num_envs, SliderCrankClearanceContextualAllEnv, **kwargs)
+
+
+def make_vector_env_v0(num_envs: int = 1, **kwargs: Any) -> SliderCrankClearanceVectorEnv:
+    """Vector entry point of the deprecated ``SliderCrankClearance-v0``."""
+    return SliderCrankClearanceVectorEnv(num_envs, SliderCrankClearanceV0Env, **kwargs)
+
+
+def make_contextual_vector_env_v0(num_envs: int = 1, **kwargs: Any) -> SliderCrankClearanceVectorEnv:
+    """Vector entry point of the deprecated ``SliderCrankClearanceContextual-v0``."""
+    return SliderCrankClearanceVectorEnv(num_envs, SliderCrankClearanceContextualV0Env, **kwargs)
 
 
 del gym

@@ -81,7 +81,7 @@ def build_chart(
     -------
     ChartData
     """
-    from .. import __version__
+    from .._version import __version__
     from ..sweep import run_sweep
     from .surface import SurfaceSettings
 

@@ -114,14 +114,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numba
 import numpy as np
 
 from .._validate import require_finite as _require_finite
-from ..contact import V_IMPACT_FLOOR
-from ..simulation.rootfind import ILLINOIS_MAX_ITER, illinois_point_jit, illinois_update_jit
+from ..contact_laws import CONTACT_LAWS, KELVIN_VOIGT, KELVIN_VOIGT_EQ32, LANKARANI_NIKRAVESH, V_IMPACT_FLOOR
+from ..simulation.rootfind import event_bracket, event_bracket_open, event_bracket_point, event_bracket_update
+from ..simulation.status import (
+    CONTACT_LOST,
+    END,
+    NON_FINITE,
+    STEP_BUDGET,
+    STEP_UNDERFLOW,
+    status_label,
+    status_success,
+)
 from ._dop853_step import (
     N_STAGES,
     N_STAGES_EXTENDED,
@@ -148,16 +157,16 @@ from .flypast import (
 
 if TYPE_CHECKING:
     from ..contact import ResolvedContact
-    from .hparams import Flypast
 
 __all__ = [
-    "LAWS",
+    "SUPPORTED_LAWS",
     "CompliantContact",
     "CompliantMotion",
     "CompliantRun",
     "CompliantSettings",
     "CompliantThreshold",
     "CompliantThresholdSettings",
+    "FlypastScales",
     "compliant_flypast",
     "compliant_indicator",
     "contact_groups",
@@ -165,15 +174,27 @@ __all__ = [
     "quasi_static_state",
 ]
 
-LAWS = {"kv": 0, "kv-eq32": 1, "ln": 2}
+SUPPORTED_LAWS = tuple(
+    name
+    for name, law in CONTACT_LAWS.items()
+    if law.law_id in (KELVIN_VOIGT, KELVIN_VOIGT_EQ32, LANKARANI_NIKRAVESH)
+)
+"""The contact laws (names of :data:`clearance_env.contact_laws.CONTACT_LAWS`) the compliant flypast has a
+dimensionless form for; the kernel branches on their table ids. Any other law of the table is refused by name
+(:class:`CompliantContact`, :func:`contact_groups`): a new law needs its dimensionless force here first."""
 
-_STATUS = {
-    0: "end",
-    2: "contact lost (stopped at the first loss)",
-    -1: "maximum number of steps reached",
-    -2: "step size underflow",
-    -3: "non-finite state",
-}
+
+def _supported_law_id(owner: str, law: object) -> int:
+    """The table id of ``law`` if the compliant flypast supports it, else a ValueError naming ``owner``."""
+    if not isinstance(law, str) or law not in CONTACT_LAWS:
+        raise ValueError(f"{owner} = {law!r} is not a known contact law; allowed: {tuple(CONTACT_LAWS)}")
+    if law not in SUPPORTED_LAWS:
+        raise ValueError(
+            f"{owner} = {law!r}: the compliant flypast has no dimensionless form for this contact law; "
+            f"supported: {SUPPORTED_LAWS}"
+        )
+    return CONTACT_LAWS[law].law_id
+
 
 PI_DIRECT_MAX = 300.0
 """Largest Pi at which :func:`h1_threshold_compliant` solves the "kv" threshold directly (the shipped compliant
@@ -223,8 +244,7 @@ class CompliantContact:
 
     def __post_init__(self) -> None:
         own = type(self).__name__
-        if self.law not in LAWS:
-            raise ValueError(f"{own}.law = {self.law!r} is not a known contact law; allowed: {tuple(LAWS)}")
+        _supported_law_id(f"{own}.law", self.law)
         pi = _require_finite(f"{own}.pi", self.pi)
         if not 0.0 < pi:
             raise ValueError(f"{own}.pi = {self.pi!r} must be > 0 (allowed range: (0, inf))")
@@ -246,16 +266,16 @@ class CompliantContact:
 
     @property
     def law_id(self) -> int:
-        return LAWS[self.law]
+        return CONTACT_LAWS[self.law].law_id
 
     @property
     def beta(self) -> float:
         """3 (1 - c_r^2) / 4 of "ln" (0 otherwise)."""
-        return 0.75 * (1.0 - self.restitution**2) if self.law == "ln" else 0.0
+        return 0.75 * (1.0 - self.restitution**2) if self.law_id == LANKARANI_NIKRAVESH else 0.0
 
     @property
     def exponent_used(self) -> float:
-        return self.exponent if self.law == "ln" else 1.0
+        return self.exponent if self.law_id == LANKARANI_NIKRAVESH else 1.0
 
     def as_dict(self) -> dict[str, float | str]:
         return {
@@ -269,7 +289,42 @@ class CompliantContact:
         }
 
 
-def contact_groups(flypast: Flypast, contact: ResolvedContact) -> CompliantContact:
+class FlypastScales(Protocol):
+    """What the compliant criterion reads of a flypast (:class:`clearance_env.haines.hparams.Flypast` has it).
+
+    A protocol rather than the class itself, so that this module and :mod:`.compliant_criteria` (which
+    :mod:`.hparams` imports) do not import :mod:`.hparams` back.
+    """
+
+    @property
+    def h1(self) -> float: ...
+    @property
+    def h2(self) -> float:
+        """[deg]."""
+        ...
+
+    @property
+    def h3(self) -> float: ...
+    @property
+    def M0(self) -> float:
+        """Mohr-circle centre of the generalized inertia at the flypast [kg]."""
+        ...
+
+    @property
+    def force_scale(self) -> float:
+        """F0 [N]."""
+        ...
+
+    @property
+    def time_scale(self) -> float:
+        """T [s]."""
+        ...
+
+    @property
+    def crank_angle_deg(self) -> float: ...
+
+
+def contact_groups(flypast: FlypastScales, contact: ResolvedContact) -> CompliantContact:
     """The dimensionless contact (Pi, local zeta; LN impact-speed floor) at one flypast.
 
     ``Pi = sqrt(k e / F0)`` (``sqrt(K e^n / F0)`` for "ln"), ``zeta = c / (2 sqrt(k M0))`` with the
@@ -282,13 +337,13 @@ def contact_groups(flypast: Flypast, contact: ResolvedContact) -> CompliantConta
             f"flypast force_scale = {f0!r} and time_scale = {t!r} must be finite and > 0 "
             "(a flypast with a vanishing force rate has no compliant group)"
         )
-    if contact.law == "ln":
+    if _supported_law_id("contact.law", contact.law) == LANKARANI_NIKRAVESH:
         n = contact.exponent
         pi = math.sqrt(contact.stiffness * e**n / f0)
         return CompliantContact(
             pi=pi,
             zeta=0.0,
-            law="ln",
+            law=contact.law,
             exponent=n,
             restitution=contact.restitution,
             impact_speed_floor=V_IMPACT_FLOOR * t / e,
@@ -518,19 +573,21 @@ def _force(z0, z1, z2, z3, law, pi, zeta, nexp, beta, vimp):  # type: ignore[no-
     d = rho - 1.0
     dd = n0 * z2 + n1 * z3
     p2 = pi * pi
-    if law == 0:
+    if law == KELVIN_VOIGT:
         el = p2 * d
         nn = el + 2.0 * zeta * pi * dd
         return -nn * n0, -nn * n1, el if el < nn else nn
-    if law == 1:
+    if law == KELVIN_VOIGT_EQ32:
         el = p2 * d
         c = 2.0 * zeta * pi
         return -(el * n0 + c * z2), -(el * n1 + c * z3), el
-    el = p2 * abs(d) ** nexp
-    if d < 0.0:
-        el = -el
-    nn = el * (1.0 + beta * dd / vimp)
-    return -nn * n0, -nn * n1, el if el < nn else nn
+    if law == LANKARANI_NIKRAVESH:
+        el = p2 * abs(d) ** nexp
+        if d < 0.0:
+            el = -el
+        nn = el * (1.0 + beta * dd / vimp)
+        return -nn * n0, -nn * n1, el if el < nn else nn
+    return math.nan, math.nan, math.nan  # not a law of SUPPORTED_LAWS (refused before a run starts)
 
 
 @numba.njit(cache=True, inline="always")
@@ -590,14 +647,12 @@ def _golden_min(lo, hi, y0, F, zs, law, pi, zeta, nexp, beta, vimp):  # type: ig
 def _illinois(lo, hi, g_lo, g_hi, y0, F, zs, active, law, pi, zeta, nexp, beta, vimp):  # type: ignore[no-untyped-def]
     """First zero of the switch in (lo, hi] with g_lo > 0 >= g_hi, by the package's Illinois rule
     (:mod:`clearance_env.simulation.rootfind`) on the dense output; returns x on the new side (g <= 0)."""
-    side = 0.0
-    for _ in range(ILLINOIS_MAX_ITER):
-        if hi - lo <= _EVENT_XTOL:
-            break
-        xm = illinois_point_jit(lo, g_lo, hi, g_hi)
+    br = event_bracket(lo, g_lo, hi, g_hi)
+    while event_bracket_open(br, _EVENT_XTOL):
+        xm = event_bracket_point(br)
         gm = _dense_switch(xm, y0, F, zs, active, law, pi, zeta, nexp, beta, vimp)
-        lo, g_lo, hi, g_hi, side = illinois_update_jit(lo, g_lo, hi, g_hi, xm, gm, gm <= 0.0, side)
-    return hi
+        br = event_bracket_update(br, xm, gm, gm <= 0.0)
+    return br.hi
 
 
 @numba.njit(cache=True)
@@ -644,9 +699,9 @@ def _compliant_run(point, law_args, tau0, z_init, run, tab):  # type: ignore[no-
     nsteps = 0
     while tau < tau_end:
         if nsteps >= max_steps:
-            return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, -1
+            return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, STEP_BUDGET
         if h < 1e-13 * max(1.0, abs(tau)):
-            return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, -2
+            return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, STEP_UNDERFLOW
         if h > max_step:
             h = max_step
         last = tau + h >= tau_end
@@ -659,7 +714,7 @@ def _compliant_run(point, law_args, tau0, z_init, run, tab):  # type: ignore[no-
         if not all_finite(yn):
             h *= 0.2
             if h < 1e-13 * max(1.0, abs(tau)):
-                return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, -3
+                return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, NON_FINITE
             continue
         _rhs(tau + h, yn, active, h1, mi11, mi12, mi22, law, pi, zeta, nexp, beta, vimp, K[ns])
         err = error_norm(y, yn, K, E3, E5, h, rtol, atol)
@@ -758,14 +813,14 @@ def _compliant_run(point, law_args, tau0, z_init, run, tab):  # type: ignore[no-
             if n_loss == 1:
                 t_loss = tau + x_zero * h
             if stop_at_loss:
-                return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau + x_zero * h, 2
+                return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau + x_zero * h, CONTACT_LOST
         if switched and unilateral:
             dense_state(x_cut, y, F, y)
             tau = tau + x_cut * h
             active = not active
             if active:
                 n_imp += 1
-                if law == 2:
+                if law == LANKARANI_NIKRAVESH:
                     rho = math.sqrt(y[0] * y[0] + y[1] * y[1])
                     dd = (y[0] * y[2] + y[1] * y[3]) / rho
                     vimp = dd if dd > vfloor else vfloor
@@ -779,13 +834,13 @@ def _compliant_run(point, law_args, tau0, z_init, run, tab):  # type: ignore[no-
         tau = tau_end if last else tau + h
         s_here = s_new
         h = accepted_step(h, err, max_step)
-    return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, 0
+    return smin, tmin, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau, END
 
 
 @numba.njit(cache=True)
 def _static_penetration(n_req, law, pi, zeta, nexp, beta, vimp, rate):  # type: ignore[no-untyped-def]
     """d with N(d, d' = rate) = n_req: the normal balance solved for the penetration."""
-    if law == 2:
+    if law == LANKARANI_NIKRAVESH:
         x = n_req / (pi * pi * (1.0 + beta * rate / vimp))
         return x ** (1.0 / nexp) if x > 0.0 else -((-x) ** (1.0 / nexp))
     return (n_req - 2.0 * zeta * pi * rate) / (pi * pi)
@@ -821,7 +876,7 @@ def _start_state(tau0, h1, h2r, eps, law, pi, zeta, nexp, beta, vimp, order, hh)
             m_tt = 1.0 - eps * math.cos(phi)
             m_rt = -eps * math.sin(phi)
             tang = m_rt * a_r + m_tt * a_t
-            if law == 1:
+            if law == KELVIN_VOIGT_EQ32:
                 tang += 2.0 * zeta * pi * rho[j] * pd
             x = tang / rr
             p_new = al - math.asin(max(-1.0, min(1.0, x)))
@@ -977,7 +1032,7 @@ def compliant_indicator(
     smin, tmin, t_loss, n_loss, _, _, _, nsteps, tau_end, code = _run(
         h1v, h2, h3, ct, st, False, stop_at_loss
     )
-    ok = code >= 0 and math.isfinite(smin)
+    ok = status_success(code) and math.isfinite(smin)
     return CompliantRun(
         h1=h1v,
         h2=h2,
@@ -989,7 +1044,7 @@ def compliant_indicator(
         tau_first_loss=float(t_loss),
         tau_end=float(tau_end),
         n_steps=int(nsteps),
-        status=_STATUS.get(int(code), f"status {code}"),
+        status=status_label(code),
         success=bool(ok),
     )
 
@@ -1012,7 +1067,7 @@ def compliant_flypast(
     smin, _, t_loss, n_loss, n_imp, fmax, t_free, nsteps, tau_end, code = _run(
         h1v, h2, h3, ct, st, True, False
     )
-    ok = code >= 0
+    ok = status_success(code)
     return CompliantMotion(
         h1=h1v,
         h2=h2,
@@ -1026,7 +1081,7 @@ def compliant_flypast(
         free_flight_time=float(t_free),
         tau_end=float(tau_end),
         n_steps=int(nsteps),
-        status=_STATUS.get(int(code), f"status {code}"),
+        status=status_label(code),
         success=bool(ok),
     )
 

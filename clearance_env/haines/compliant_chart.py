@@ -70,11 +70,16 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .compliant import CompliantContact, CompliantSettings, CompliantThresholdSettings, h1_threshold_compliant
+from .compliant import (
+    CompliantContact,
+    CompliantSettings,
+    CompliantThresholdSettings,
+    FlypastScales,
+    h1_threshold_compliant,
+)
 
 if TYPE_CHECKING:
     from ..contact import ResolvedContact
-    from .hparams import Flypast
 
 __all__ = [
     "COMPLIANT_CHART_FORMAT",
@@ -300,7 +305,7 @@ def build_compliant_chart(
     checkpoint : JSONL file of finished nodes; a restart skips what is there (resumable build).
     progress : tqdm progress bar on stderr.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..sweep import run_sweep
 
     g = default_compliant_grid()
@@ -695,7 +700,7 @@ class CompliantPlacement:
 
 
 def place_on_compliant_chart(
-    flypast: Flypast, contact: ResolvedContact, surface: CompliantSurface | None = None
+    flypast: FlypastScales, contact: ResolvedContact, surface: CompliantSurface | None = None
 ) -> CompliantPlacement:
     """``flypast`` (from :func:`clearance_env.haines.hparams.haines_parameters`) on the compliant chart.
 

@@ -55,12 +55,17 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Protocol
 
 from ..contact import ResolvedContact, cycle_mean_inertia, resolve_contact
-from .compliant import CompliantContact, CompliantThresholdSettings, contact_groups, h1_threshold_compliant
+from .compliant import (
+    CompliantContact,
+    CompliantThresholdSettings,
+    FlypastScales,
+    contact_groups,
+    h1_threshold_compliant,
+)
 
 if TYPE_CHECKING:
     from ..params import Scenario
     from .compliant_chart import CompliantSurface
-    from .hparams import Flypast
 
 __all__ = [
     "COMPLIANT_CRITERIA",
@@ -113,7 +118,7 @@ class CompliantCriterion(Protocol):
     name: str
 
     def predict(
-        self, flypasts: Sequence[Flypast], contact: ResolvedContact
+        self, flypasts: Sequence[FlypastScales], contact: ResolvedContact
     ) -> tuple[CompliantPrediction, ...]:
         """One prediction per flypast, in order, for the resolved contact of the scenario."""
         ...
@@ -135,7 +140,7 @@ def _prediction(
     return CompliantPrediction(name, ct, h1s, pm, bool(pm < 0.0), True, msg)
 
 
-def _no_group(name: str, fp: Flypast) -> CompliantPrediction | None:
+def _no_group(name: str, fp: FlypastScales) -> CompliantPrediction | None:
     """The prediction of a flypast without a finite h1 (vanishing force rate: no loss), else None."""
     if math.isfinite(fp.h1):
         return None
@@ -152,7 +157,7 @@ class SolverCriterion:
     name: ClassVar[str] = "solver"
 
     def predict(
-        self, flypasts: Sequence[Flypast], contact: ResolvedContact
+        self, flypasts: Sequence[FlypastScales], contact: ResolvedContact
     ) -> tuple[CompliantPrediction, ...]:
         out = []
         for fp in flypasts:
@@ -194,7 +199,7 @@ class ChartCriterion:
         return "chart-conservative" if self.conservative else "chart-raw"
 
     def predict(
-        self, flypasts: Sequence[Flypast], contact: ResolvedContact
+        self, flypasts: Sequence[FlypastScales], contact: ResolvedContact
     ) -> tuple[CompliantPrediction, ...]:
         from .compliant_chart import shipped_compliant_surface
 

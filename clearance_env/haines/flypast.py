@@ -65,6 +65,16 @@ import numba
 import numpy as np
 
 from .._validate import require_finite as _require_finite
+from ..simulation.status import (
+    CERTIFIED,
+    CONTACT_LOST,
+    END,
+    NON_FINITE,
+    STEP_BUDGET,
+    STEP_UNDERFLOW,
+    status_label,
+    status_success,
+)
 from ._dop853_step import (
     N_STAGES,
     N_STAGES_EXTENDED,
@@ -94,15 +104,6 @@ __all__ = [
     "outermost_root_search",
     "quasi_static_start",
 ]
-
-_STATUS = {
-    1: "certified",
-    0: "end",
-    2: "contact lost (stopped at the first N < 0)",
-    -1: "maximum number of steps reached",
-    -2: "step size underflow",
-    -3: "non-finite state",
-}
 
 
 class FlypastPoint(NamedTuple):
@@ -459,9 +460,9 @@ def _flypast_run(point, start, run, tab):  # type: ignore[no-untyped-def]
     next_check = 0.0  # the tail certificate is tested after the flypast, every 0.05 in tau
     while tau < tau_end:
         if nsteps >= max_steps:
-            return nmin, tmin, nsteps, tau, -1
+            return nmin, tmin, nsteps, tau, STEP_BUDGET
         if h < 1e-13 * max(1.0, abs(tau)):
-            return nmin, tmin, nsteps, tau, -2
+            return nmin, tmin, nsteps, tau, STEP_UNDERFLOW
         last = tau + h >= tau_end
         if last:
             h = tau_end - tau
@@ -475,7 +476,7 @@ def _flypast_run(point, start, run, tab):  # type: ignore[no-untyped-def]
         if not all_finite(yn):
             h *= 0.2
             if nsteps > 0 and h < 1e-13 * max(1.0, abs(tau)):
-                return nmin, tmin, nsteps, tau, -3
+                return nmin, tmin, nsteps, tau, NON_FINITE
             continue
         accn, n_new = _accel_and_force_cs(tau + h, yn[0], yn[1], yn[2], h1, c2, s2, eps)
         K[ns, 0] = -yn[2] * yn[1]
@@ -529,7 +530,7 @@ def _flypast_run(point, start, run, tab):  # type: ignore[no-untyped-def]
         acc, n_here = _accel_and_force_cs(tau, y[0], y[1], y[2], h1, c2, s2, eps)
         nsteps += 1
         if stop_at_loss and nmin <= 0.0:
-            return nmin, tmin, nsteps, tau, 2
+            return nmin, tmin, nsteps, tau, CONTACT_LOST
         if certify and tau > next_check:
             next_check = tau + 0.05
             rr = math.sqrt(h1 * h1 + tau * tau)
@@ -541,9 +542,9 @@ def _flypast_run(point, start, run, tab):  # type: ignore[no-untyped-def]
             if cd > eps:
                 bound = rr * (cd - kmax * math.sqrt(max(0.0, 1.0 - cd * cd)))
                 if bound >= nmin:
-                    return nmin, tmin, nsteps, tau, 1
+                    return nmin, tmin, nsteps, tau, CERTIFIED
         h = accepted_step(h, err, max_step)
-    return nmin, tmin, nsteps, tau, 0
+    return nmin, tmin, nsteps, tau, END
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -596,7 +597,7 @@ def min_normal_force(
         ),
         dop853_tableau(),
     )
-    ok = code >= 0 and math.isfinite(nmin)
+    ok = status_success(code) and math.isfinite(nmin)
     return FlypastRun(
         h1=h1v,
         h2=h2,
@@ -605,7 +606,7 @@ def min_normal_force(
         tau_at_min=float(tmin),
         tau_end=float(tau_reached),
         n_steps=int(nsteps),
-        status=_STATUS.get(int(code), f"status {code}"),
+        status=status_label(code),
         success=bool(ok),
     )
 

@@ -49,6 +49,13 @@ and margin-1.4 designs (k = 1e8 and 1e10 N/m), against a run started at 30 T: th
 1e-5 of ``|R|`` at order 2 (8e-5 in the first T at k = 1e10, the contact mode decaying), 4e-4 at order 1, 7e-3
 for a static start with zero rates; the swing (direction of the journal) by 6e-6 rad, 1.3e-4 rad and 1.2e-2
 rad (the tests).
+
+Any joint
+---------
+At a clearance joint other than the slider-crank's A the same balance is solved with that joint's equations
+(:func:`clearance_env.mechanism.general.joint_terms`: ``M_x (x'' + a) + h_x = F_c + r_p F_t g``, ``x`` the journal
+centre on the joint's second body minus the pin centre on its first, ``R`` the nominal reaction on the second
+body), and the window runs the rigid simulator with its clearance at that joint.
 """
 
 from __future__ import annotations
@@ -61,9 +68,12 @@ import numpy as np
 
 from .._validate import require_finite
 from ..contact import ResolvedContact, contact_force, cycle_mean_inertia, resolve_contact
-from ..nominal import bearing_force_and_rate, coupler_body, coupler_terms, mean_bearing_force
+from ..mechanism.compiled import KIND_SLIDER_CRANK, CompiledMechanism
+from ..mechanism.general import joint_terms, new_workspace
+from ..nominal import bearing_force_and_rate, coupler_terms
 from ..params import Scenario
 from ..simulation.statistics import LOSS
+from ._mechanism import mean_joint_load, scenario_mechanism
 
 if TYPE_CHECKING:
     from ..rigid import IntegratorOptions
@@ -228,6 +238,53 @@ def _static_penetration_rate(contact: ResolvedContact, force: float, force_rate:
     return force_rate / contact.stiffness
 
 
+def _joint_terms(
+    scenario: Scenario, cm: CompiledMechanism, ws: np.ndarray, t: float, x: np.ndarray, xd: np.ndarray
+) -> tuple[float, ...] | None:
+    """The equations of motion at the clearance joint at offset ``x``, rate ``xd`` and time ``t``.
+
+    ``(m11, m12, m22, hx, hy, gx, gy, slip_rate, ax, ay)`` of the kernel contract
+    (:func:`clearance_env.mechanism.general.joint_terms`): ``M_x (x'' + a) + h_x = F_c + r_p F_t g``,
+    ``slip_rate`` the bodies' relative rotation rate; None where the mechanism cannot assemble with this offset.
+    Kind 1 (the slider-crank at A) is eq. (4.1) of :mod:`clearance_env.rigid` with
+    :func:`clearance_env.nominal.coupler_terms` in Python floats, ``a = p''`` the crank pin's acceleration and
+    ``g = (0, j)`` (today's arithmetic); kinds 2 and 0 call the compiled kernel with the work array ``ws``.
+    """
+    omega = scenario.omega
+    if cm.kind == KIND_SLIDER_CRANK:
+        l2 = cm.closed[0]
+        body = tuple(float(v) for v in cm.closed[1:])
+        th = omega * t
+        px, py = l2 * math.cos(th), l2 * math.sin(th)
+        pvy = omega * px
+        qy, vy = py + x[1], pvy + xd[1]
+        sphi = (body[1] - qy) / body[0]
+        if not abs(sphi) < 1.0:
+            return None
+        m11, m12, m22, hx, hy = coupler_terms(qy, vy, *body)
+        j = -1.0 / (body[0] * math.sqrt(1.0 - sphi * sphi))
+        return m11, m12, m22, hx, hy, 0.0, j, j * vy - omega, -omega * omega * px, -omega * omega * py
+    ok, *terms = joint_terms(cm, t, omega, float(x[0]), float(x[1]), float(xd[0]), float(xd[1]), ws)
+    values = tuple(float(v) for v in terms[:10])
+    return values if ok and all(math.isfinite(v) for v in values) else None
+
+
+def _nominal_load(
+    scenario: Scenario, cm: CompiledMechanism, ws: np.ndarray, t: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nominal reaction ``R`` at the clearance joint at time ``t`` and its rate ``dR/dt`` (complex step)."""
+    if cm.kind == KIND_SLIDER_CRANK:
+        r_vec, r_rate = (a[0] for a in bearing_force_and_rate(scenario, np.array([scenario.omega * t])))
+        return r_vec, r_rate
+    step = 1e-30
+    zero = 0j
+    _ok, m11, m12, m22, hx, hy, _gx, _gy, _s, ax, ay, _p = joint_terms(
+        cm, t + 1j * step, scenario.omega, zero, zero, zero, zero, ws.copy()
+    )
+    r = np.array([m11 * ax + m12 * ay + hx, m12 * ax + m22 * ay + hy])
+    return r.real, r.imag / step
+
+
 def _first_order(
     scenario: Scenario,
     rc: ResolvedContact,
@@ -241,10 +298,10 @@ def _first_order(
     ``-rho' w - rho alpha' w_perp``).
     """
     cp = rc.params
-    omega, l2, r_p = scenario.omega, scenario.mechanism.crank_length, rc.pin_radius
-    body = coupler_body(scenario.mechanism, scenario.counterweight).as_tuple()
-    th = omega * t
-    r_vec, r_rate = (a[0] for a in bearing_force_and_rate(scenario, np.array([th])))
+    omega, r_p = scenario.omega, rc.pin_radius
+    cm = scenario_mechanism(scenario)
+    ws = new_workspace(cm, omega, t)
+    r_vec, r_rate = _nominal_load(scenario, cm, ws, t)
     f = float(np.hypot(*r_vec))
     if not (math.isfinite(f) and f > 0.0):
         raise ValueError(f"the nominal bearing force vanishes at t = {t!r} s: no quasi-static contact there")
@@ -253,24 +310,25 @@ def _first_order(
     alpha_rate = float(u[0] * r_rate[1] - u[1] * r_rate[0]) / f
     rho_rate = _static_penetration_rate(rc, f, f_rate)
     k_lin = rc.linearized_stiffness(f)
-    px, py = l2 * math.cos(th), l2 * math.sin(th)
-    pvy = omega * px
     ax0, ay0 = (0.0, 0.0) if acceleration is None else (float(acceleration[0]), float(acceleration[1]))
-    pax, pay = -omega * omega * px + ax0, -omega * omega * py + ay0
     e = rc.clearance
 
     def residual(rho: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
         w = np.array([math.cos(beta), math.sin(beta)])
         x = -rho * w
         xd = -rho_rate * w - rho * alpha_rate * np.array([-w[1], w[0]]) if rate is None else rate
-        qy, vy = py + x[1], pvy + xd[1]
-        sphi = (body[1] - qy) / body[0]
-        if not abs(sphi) < 1.0:
+        terms = _joint_terms(scenario, cm, ws, t, x, xd)
+        if terms is None:
             return np.full(2, np.nan), np.concatenate([x, xd])
-        m11, m12, m22, hx, hy = coupler_terms(qy, vy, *body)
-        j = -1.0 / (body[0] * math.sqrt(1.0 - sphi * sphi))
-        fx, fy, _fn, ft = contact_force(x[0], x[1], xd[0], xd[1], cp, 0.0, True, r_p * (j * vy - omega))
-        res = np.array([fx - (m11 * pax + m12 * pay + hx), fy + j * r_p * ft - (m12 * pax + m22 * pay + hy)])
+        m11, m12, m22, hx, hy, gx, gy, slip, ax, ay = terms
+        pax, pay = ax + ax0, ay + ay0
+        fx, fy, _fn, ft = contact_force(x[0], x[1], xd[0], xd[1], cp, 0.0, True, r_p * slip)
+        res = np.array(
+            [
+                fx + gx * r_p * ft - (m11 * pax + m12 * pay + hx),
+                fy + gy * r_p * ft - (m12 * pax + m22 * pay + hy),
+            ]
+        )
         return res, np.concatenate([x, xd])
 
     # Newton on (rho, beta) with a forward-difference Jacobian (any law: the damper and friction terms too)
@@ -432,7 +490,7 @@ def simulate_flypast(
     )
     losses = res.event_times[res.event_kinds == LOSS]
     st = res.statistics
-    f_ref = mean_bearing_force(scenario)
+    f_ref = mean_joint_load(scenario)
     return FlypastSimulation(
         index=int(index),
         crank_angle_deg=fp.crank_angle_deg,

@@ -1,11 +1,15 @@
 r"""Flypasts of the nominal bearing force and Haines' dimensionless parameters (seed eq. 1).
 
-A *flypast* is an instant of closest approach of the nominal bearing-force vector ``R(t)`` (force at A
-on the coupler from the crank pin, :func:`clearance_env.nominal.bearing_force`) to the origin: a root of
-``g = R . dR/dtheta`` where ``g`` changes sign from - to + (a local minimum of ``|R|``). Every flypast
-of a revolution is bracketed on an adaptively refined grid of crank angles and refined by the Illinois
-rule to ``xtol``; ``dR/dtheta`` is exact (complex step), so the located instants and the h-parameters do not
-depend on the sampling grid. The numerical core is compiled (:mod:`clearance_env.haines.search`).
+A *flypast* is an instant of closest approach of the nominal bearing-force vector ``R(t)`` to the origin: a root
+of ``g = R . dR/dtheta`` where ``g`` changes sign from - to + (a local minimum of ``|R|``). ``R`` is the nominal
+reaction at the scenario's clearance joint (``scenario.joint.name``, any revolute joint): the force on the joint's
+second body from its first, e.g. at the slider-crank's A the force on the coupler from the crank pin
+(:func:`clearance_env.nominal.bearing_force`); ``M`` below is the generalized inertia seen at that joint (the 2x2
+effective mass of the rest of the mechanism for a relative displacement there, driver prescribed, other joints
+ideal; docs/models/haines.md, "Any joint"). Every flypast of a revolution is bracketed on an adaptively refined
+grid of crank angles and refined by the Illinois rule to ``xtol``; ``dR/dtheta`` is exact (complex step), so the
+located instants and the h-parameters do not depend on the sampling grid. The numerical core is compiled
+(:mod:`clearance_env.haines.search`).
 
 At a flypast (docs: conventions)::
 
@@ -52,9 +56,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..nominal import coupler_body
+from ..mechanism.compiled import CompiledMechanism
 from ..params import Scenario
-from .search import FLYPAST_COLUMNS, MAX_FLYPASTS, find_flypast_angles, flypast_table, haines_table_batch
+from ._mechanism import clearance_joint_name, scenario_mechanism, scenario_mechanism_and_key
+from .search import (
+    FLYPAST_COLUMNS,
+    MAX_FLYPASTS,
+    find_flypast_angles,
+    haines_table,
+    haines_table_batch,
+    nominal_track,
+    stack_mechanisms,
+)
 
 if TYPE_CHECKING:
     from .compliant_criteria import CompliantCriterion, CompliantPrediction
@@ -177,6 +190,8 @@ class HainesAnalysis:
     compliant_criterion: str | None = None
     """Compliant criterion the flypasts were placed with: "solver", "chart-conservative", "chart-raw", ...
     (None: not placed)."""
+    joint: str = "A"
+    """Name of the clearance joint whose nominal reaction and generalized inertia the flypasts are of."""
 
     @property
     def critical_flypast(self) -> Flypast:
@@ -192,30 +207,37 @@ class HainesAnalysis:
         return int(np.argmin([-math.inf if math.isnan(v) else v for v in pm]))
 
 
-def _body(scenario: Scenario) -> np.ndarray:
-    return np.array(coupler_body(scenario.mechanism, scenario.counterweight).as_tuple())
-
-
 def find_flypasts(
     scenario: Scenario, *, n_samples: int = 720, xtol: float = 1e-13, max_refinements: int = 40
 ) -> FloatArray:
-    """Crank angles [rad] of every flypast (local minimum of |R|) in one revolution, sorted.
+    """Crank angles [rad] of every flypast (local minimum of |R|, R the nominal reaction at the scenario's
+    clearance joint) in one revolution, sorted.
 
     The ``n_samples`` grid is refined adaptively (8 sub-intervals a round) wherever an interval is
     wider than the local flypast width ``|R| / |dR/dtheta|`` or hides a min-max pair of ``|R|^2``
     (cubic Hermite test), so flypasts narrower than the grid are not missed
     (:func:`clearance_env.haines.search.find_flypast_angles`).
     """
+    cm = scenario_mechanism(scenario)
+    return _find_flypasts(scenario, cm, nominal_track(cm), n_samples, xtol, max_refinements)
+
+
+def _check_samples(n_samples: int) -> None:
     if int(n_samples) != n_samples or n_samples < 8:
         raise ValueError(f"n_samples = {n_samples!r} must be an integer >= 8")
-    return find_flypast_angles(
-        scenario.mechanism.crank_length,
-        float(scenario.omega),
-        _body(scenario),
-        int(n_samples),
-        float(xtol),
-        int(max_refinements),
-    )
+
+
+def _find_flypasts(
+    scenario: Scenario,
+    cm: CompiledMechanism,
+    track: np.ndarray,
+    n_samples: int,
+    xtol: float,
+    max_refinements: int,
+) -> FloatArray:
+    _check_samples(n_samples)
+    omega = float(scenario.omega)
+    return find_flypast_angles(omega, cm, track, int(n_samples), float(xtol), int(max_refinements))
 
 
 def flypast_from_row(row: np.ndarray, **placement: Any) -> Flypast:
@@ -284,7 +306,13 @@ def _analysis(table: np.ndarray, scenario: Scenario, surface: ThresholdSurface) 
         )
         for k, row in enumerate(table)
     )
-    return HainesAnalysis(flypasts, int(np.argmin(margin)), float(scenario.clearance), scenario.omega)
+    return HainesAnalysis(
+        flypasts,
+        int(np.argmin(margin)),
+        float(scenario.clearance),
+        scenario.omega,
+        joint=clearance_joint_name(scenario),
+    )
 
 
 def place_on_compliant(
@@ -327,20 +355,38 @@ def haines_parameters_batch(
         surface = shipped_surface()
     if not scenarios:
         return []
-    l2 = np.array([sc.mechanism.crank_length for sc in scenarios])
-    omega = np.array([float(sc.omega) for sc in scenarios])
-    clearance = np.array([float(sc.clearance) for sc in scenarios])
-    bodies = np.array([_body(sc) for sc in scenarios])
-    tables, counts = haines_table_batch(l2, omega, bodies, clearance, int(n_samples), float(xtol), 40)
-    out = []
-    for sc, tab, n in zip(scenarios, tables, counts, strict=True):
-        if n < 0:
-            raise ValueError(
-                f"more than {MAX_FLYPASTS} flypasts in one revolution: the force history is degenerate"
+    cms: list[CompiledMechanism] = []
+    groups: dict[tuple[object, ...], list[int]] = {}
+    for i, sc in enumerate(scenarios):  # one compiled call per mechanism structure (one group in practice)
+        cm, key = scenario_mechanism_and_key(sc)
+        cms.append(cm)
+        groups.setdefault(key, []).append(i)
+    out: list[HainesAnalysis | None] = [None] * len(scenarios)
+    for idx in groups.values():
+        if len(idx) == 1:  # one design (the environments' step): no stack, the kernels of haines_table_batch
+            sc, cm = scenarios[idx[0]], cms[idx[0]]
+            table = haines_table(
+                float(sc.omega), cm, nominal_track(cm), float(sc.clearance), int(n_samples), float(xtol), 40
             )
-        ha = _analysis(tab[:n], sc, surface)
-        out.append(ha if compliant is None else place_on_compliant(ha, sc, compliant))
-    return out
+            results = [(idx[0], table, table.shape[0] if table.shape[0] <= MAX_FLYPASTS else -1)]
+        else:
+            stack = stack_mechanisms([cms[i] for i in idx], check=False)
+            tracks = np.array([nominal_track(cms[i]) for i in idx])
+            omega = np.array([float(scenarios[i].omega) for i in idx])
+            clearance = np.array([float(scenarios[i].clearance) for i in idx])
+            tables, counts = haines_table_batch(
+                stack, tracks, omega, clearance, int(n_samples), float(xtol), 40
+            )
+            results = list(zip(idx, tables, counts, strict=True))
+        for i, tab, n in results:
+            if n < 0:
+                raise ValueError(
+                    f"more than {MAX_FLYPASTS} flypasts in one revolution: the force history is degenerate"
+                )
+            sc = scenarios[i]
+            ha = _analysis(tab[:n], sc, surface)
+            out[i] = ha if compliant is None else place_on_compliant(ha, sc, compliant)
+    return out  # type: ignore[return-value]
 
 
 def haines_parameters(
@@ -376,13 +422,16 @@ def haines_parameters(
         from .surface import shipped_surface
 
         surface = shipped_surface()
-    roots = find_flypasts(scenario, n_samples=n_samples, xtol=xtol)
-    table = flypast_table(
-        scenario.mechanism.crank_length,
-        float(scenario.omega),
-        _body(scenario),
-        float(scenario.clearance),
-        roots,
-    )
-    ha = _analysis(table, scenario, surface)
+    ha = _haines_of(scenario, scenario_mechanism(scenario), n_samples, xtol, surface)
     return ha if compliant is None else place_on_compliant(ha, scenario, compliant)
+
+
+def _haines_of(
+    scenario: Scenario, cm: CompiledMechanism, n_samples: int, xtol: float, surface: ThresholdSurface
+) -> HainesAnalysis:
+    """The flypasts of ``scenario`` (its operating point, clearance and joint name) on the compiled mechanism
+    ``cm`` (the scenario's own, or the same mechanism compiled another way: the tests compare the kinds)."""
+    _check_samples(n_samples)
+    omega, e = float(scenario.omega), float(scenario.clearance)
+    table = haines_table(omega, cm, nominal_track(cm), e, int(n_samples), float(xtol), 40)
+    return _analysis(table, scenario, surface)

@@ -81,7 +81,7 @@ def run_validity_map(
     ``"uniform"`` or ``"stratified"`` designs; ``flypast_margin``: also the simulated-flypast margin
     (:mod:`clearance_env.haines.validity`).
     """
-    from .. import __version__
+    from .._version import __version__
     from ..sweep import run_sweep
 
     if not stiffnesses:

@@ -245,6 +245,7 @@ class EnvelopeChartConstraint:
             raise ValueError(f"problem = {problem!r} must be a CounterweightProblem")
         if not isinstance(envelope, OperatingEnvelope):
             raise ValueError(f"envelope = {envelope!r} must be an OperatingEnvelope")
+        problem.require_coupler_design("EnvelopeChartConstraint")
         self.problem = problem
         self.envelope = envelope
         self.margin = chart_margin(margin) if isinstance(margin, str) else margin

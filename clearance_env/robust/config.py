@@ -1,28 +1,41 @@
-r"""A designer's description of a robust counterweight study, read from a TOML file (docs: design-cli).
+r"""A mechanism file: the linkage, its counterweights, operating envelope, design box and requirement (docs:
+design-cli).
 
-The file describes an offset slider-crank, its operating envelope, the design box and the requirement;
-every key
-is optional and falls back to ``preset`` (the seed's Table 1 mechanism, docs: reference-scenario). Unknown
-sections and keys are refused. All values in SI units::
+One TOML file serves every command (``clearance-env hparams|simulate|scan|nominal|design --config FILE.toml``).
+Every key is optional and falls back to ``preset`` (the seed's Table 1 slider-crank, docs: reference-scenario),
+except the four-bar's lengths and masses. Unknown sections and keys are refused. All values in SI units::
 
     preset = "paper"
-    [mechanism]      crank_length, coupler_length, offset [m]; crank_mass, coupler_mass, slider_mass [kg];
-                     crank_inertia, coupler_inertia [kg m^2] (centroidal; default m l^2 / 12)
+    [mechanism]      type = "slider-crank" (default) or "four-bar" (the keys of each type:
+                     :data:`clearance_env.robust.mechanism_file.MECHANISM_KEYS`)
+                     slider-crank: crank_length, coupler_length, offset [m]; crank_mass, coupler_mass,
+                     slider_mass [kg]; crank_inertia, coupler_inertia [kg m^2] (centroidal; default m l^2 / 12)
+                     four-bar: crank_length, coupler_length, rocker_length, ground_length [m]; crank_mass,
+                     coupler_mass, rocker_mass [kg]; crank_inertia, coupler_inertia, rocker_inertia [kg m^2];
+                     crank_com, coupler_com, rocker_com [x, y] [m]; branch ("open" | "crossed")
     [links]          youngs_modulus, crank_youngs_modulus [Pa]; density [kg/m^3]; depth [m] (in-plane section
                      depth); elements_crank, elements_coupler; structural_damping [-]; rotary_inertia (bool)
     [operating]      omega [rad/s]: a number or [low, high]
-    [clearance]      radius [m] (radial clearance e): a number or [low, high] (wear); contact ("kv", "ln",
-                     "kv-eq32"); stiffness: a number or [low, high]; damping_ratio; friction; restitution and
-                     exponent ("ln"); pin_radius [m]
-    [counterweight]  mass [kg], a [m], b [m]: [low, high] bounds of the design variables
+    [clearance]      joint (the clearance joint: "A", or another revolute joint); radius [m] (radial
+                     clearance e): a number or [low, high] (wear); contact ("kv", "ln", "kv-eq32"); stiffness: a
+                     number or [low, high]; damping_ratio; friction; restitution and exponent ("ln"); pin_radius
+    [counterweight]  mass [kg], a [m], b [m]: [low, high] bounds of the coupler counterweight's design variables
+    [[counterweight]] one table per counterweight: body; mass, a, b each a number (fixed) or [low, high]
+                     (a design variable)
     [requirement]    min_force_ratio (0, 1]; objective ("mass-and-inertia" | "seed"); reference_length [m]
+    [objective]      kind = "pareto" (a front of balancing against contact); objectives; population;
+                     generations; rigid_revolutions
     [search]         method; budget (simulator calls); seed; chart (the chart stage's margin)
     [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
                      tolerance (steady-state criterion); resolution; neighbourhood (bool); workers
 
 ``[links]`` maps onto :class:`clearance_env.flexible.FlexibleLinks` (``structural_damping`` is its
 ``damping_ratio``); the flexible links' ``clearance`` switch is not exposed (the joint always has clearance).
-Errors are ``ValueError`` naming the file, the key and the allowed range.
+
+The study's :attr:`DesignStudy.scenario` is the mechanism at the envelope's centre with its fixed counterweights
+(a counterweight with a design variable is left off: the original mechanism); its design variables are the free
+fields of the counterweights, in file order (:attr:`DesignStudy.design_variables`).
+Errors are ``ValueError`` naming the file, the key and the allowed range (or why).
 """
 
 from __future__ import annotations
@@ -30,16 +43,51 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..design import OBJECTIVES, CounterweightProblem, DesignBounds
-from ..flexible import FlexibleLinks
-from ..params import CONTACT_LAWS, SliderCrank, preset
+from ..flexible import (
+    DENSITY_RANGE,
+    ELEMENTS_RANGE,
+    SECTION_DEPTH_RANGE,
+    STRUCTURAL_DAMPING_RANGE,
+    YOUNGS_MODULUS_RANGE,
+    FlexibleLinks,
+)
+from ..mechanism.kinds import mechanism_types
+from ..params import (
+    CLEARANCE_RANGE,
+    CONTACT_LAWS,
+    CONTACT_STIFFNESS_RANGE,
+    DAMPING_RATIO_RANGE,
+    EXPONENT_RANGE,
+    FRICTION_RANGE,
+    OMEGA_RANGE,
+    PIN_RADIUS_RANGE,
+    RESTITUTION_RANGE,
+    Counterweight,
+    preset,
+)
 from ..params import Scenario as _Scenario
 from .chart import CHART_MARGINS
 from .envelope import OperatingEnvelope, RobustRequirement
+from .mechanism_file import (
+    BODIES,
+    COUNTERWEIGHT_KEYS,
+    MECHANISM_KEYS,
+    MECHANISM_TYPES,
+    REVOLUTE_JOINTS,
+    CounterweightEntry,
+    CounterweightSpace,
+    DesignVariable,
+    assembly_failure,
+    counterweight,
+    place_counterweights,
+)
 from .methods import METHODS
 
 __all__ = ["SCHEMA", "DesignStudy", "load_study", "parse_study"]
@@ -48,47 +96,73 @@ _NUMBER = "a number"
 _RANGE = "a number or a pair [low, high]"
 _PAIR = "a pair [low, high]"
 
+
+def _mechanism_schema() -> dict[str, str]:
+    out = {"type": f"the linkage, one of {', '.join(MECHANISM_TYPES)} (default slider-crank)"}
+    for keys in MECHANISM_KEYS.values():
+        for key, text in keys.items():
+            if key in out:
+                continue
+            having = [k for k in MECHANISM_TYPES if key in MECHANISM_KEYS[k]]
+            out[key] = text if len(having) == len(MECHANISM_TYPES) else f"{text} ({', '.join(having)} only)"
+    return out
+
+
+def _sci(x: float) -> str:
+    """``1e6`` rather than ``1e+06``."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+_E_RANGE = f"[{_sci(YOUNGS_MODULUS_RANGE[0])}, {_sci(YOUNGS_MODULUS_RANGE[1])}]"
+
+PARETO_OBJECTIVES = ("shaking_force_rms", "inertia", "contact_margin")
+"""Objectives of ``[objective] kind = "pareto"``: the RMS shaking force relative to the bare mechanism's, the
+counterweight inertia cost J and the rigid-chart contact margin over the envelope."""
+
 SCHEMA: dict[str, dict[str, str]] = {
-    "mechanism": {
-        "crank_length": "crank length l2 [m], > 0",
-        "coupler_length": "coupler length l3 [m], > 0",
-        "offset": "slider offset s [m], |s| + l2 <= 0.985 l3",
-        "crank_mass": "crank mass m2 [kg], > 0",
-        "coupler_mass": "coupler mass m3 [kg], > 0",
-        "slider_mass": "slider mass m4 [kg], > 0",
-        "crank_inertia": "centroidal inertia of the crank [kg m^2], > 0 (default m2 l2^2 / 12)",
-        "coupler_inertia": "centroidal inertia of the coupler [kg m^2], > 0 (default m3 l3^2 / 12)",
-    },
+    "mechanism": _mechanism_schema(),
     "links": {
-        "youngs_modulus": "Young's modulus of the links [Pa], in [1e6, 1e16]",
-        "crank_youngs_modulus": "Young's modulus of the crank [Pa], in [1e6, 1e16] (default: youngs_modulus)",
-        "density": "density [kg/m^3], in [100, 1e5]",
-        "depth": "in-plane section depth [m], in (0, 0.5]",
-        "elements_crank": "crank elements, an integer in [1, 64]",
-        "elements_coupler": "coupler elements, an integer in [1, 64]",
-        "structural_damping": "structural damping ratio at the first coupler mode [-], in [0, 1]",
+        "youngs_modulus": f"Young's modulus of the links [Pa], in {YOUNGS_MODULUS_RANGE}",
+        "crank_youngs_modulus": f"Young's modulus of the crank [Pa], in {YOUNGS_MODULUS_RANGE} "
+        "(default: youngs_modulus)",
+        "density": f"density [kg/m^3], in {DENSITY_RANGE}",
+        "depth": f"in-plane section depth [m], in {SECTION_DEPTH_RANGE}",
+        "elements_crank": f"crank elements, an integer in {ELEMENTS_RANGE}",
+        "elements_coupler": f"coupler elements, an integer in {ELEMENTS_RANGE}",
+        "structural_damping": f"structural damping ratio at the first coupler mode [-], in {STRUCTURAL_DAMPING_RANGE}",
         "rotary_inertia": "rotary inertia of the sections, true or false",
     },
-    "operating": {"omega": "crank speed [rad/s]: a number or [low, high] in (0, 1e4]"},
+    "operating": {"omega": f"crank speed [rad/s]: a number or [low, high] in {OMEGA_RANGE}"},
     "clearance": {
-        "radius": "radial clearance e [m]: a number or [low, high] in [1e-7, 1e-2]",
+        "joint": "the revolute joint with clearance: "
+        + "; ".join(f"{k}: {', '.join(v)}" for k, v in REVOLUTE_JOINTS.items())
+        + " (default A, the crank pin)",
+        "radius": f"radial clearance e [m]: a number or [low, high] in {CLEARANCE_RANGE}",
         "contact": f"contact law, one of {', '.join(CONTACT_LAWS)}",
-        "stiffness": "contact stiffness (N/m; N/m^n for ln): a number or [low, high] in [1e3, 1e15]",
-        "damping_ratio": "Kelvin-Voigt damping ratio [-], in [0, 10]",
-        "friction": "Coulomb friction coefficient [-], in [0, 2]",
-        "restitution": "coefficient of restitution of ln [-], in (0, 1]",
-        "exponent": "force exponent of ln [-], in [1, 3]",
-        "pin_radius": "crank pin radius [m] (friction moment), in [0, 0.1]",
+        "stiffness": f"contact stiffness (N/m; N/m^n for ln): a number or [low, high] in {CONTACT_STIFFNESS_RANGE}",
+        "damping_ratio": f"Kelvin-Voigt damping ratio [-], in {DAMPING_RATIO_RANGE}",
+        "friction": f"Coulomb friction coefficient [-], in {FRICTION_RANGE}",
+        "restitution": f"coefficient of restitution of ln [-], in {RESTITUTION_RANGE}",
+        "exponent": f"force exponent of ln [-], in {EXPONENT_RANGE}",
+        "pin_radius": f"crank pin radius [m] (friction moment), in {PIN_RADIUS_RANGE}",
     },
     "counterweight": {
-        "mass": "bounds [low, high] of the counterweight mass [kg], low >= 0",
-        "a": "bounds [low, high] of a [m] (along the coupler from its centre of mass)",
-        "b": "bounds [low, high] of b [m] (perpendicular to the coupler)",
+        **COUNTERWEIGHT_KEYS,
     },
     "requirement": {
         "min_force_ratio": "required min contact force / mean nominal bearing force [-], in (0, 1]",
         "objective": f"objective, one of {', '.join(OBJECTIVES)}",
         "reference_length": "l_ref of mass-and-inertia [m], > 0 (default l3 / 2)",
+    },
+    "objective": {
+        "kind": '"pareto" (the default and only kind): a Pareto front of balancing against contact instead of '
+        "one design (clearance_env.balance_front; docs: balancing)",
+        "objectives": f"the front's objectives, all of {', '.join(PARETO_OBJECTIVES)} (in any order)",
+        "population": "NSGA-II population, an integer in [4, 1000] (default 24)",
+        "generations": "NSGA-II generations, an integer in [1, 1000] (default 12)",
+        "rigid_revolutions": "revolutions of each rigid verification run of a front design (the first "
+        "discarded), an integer in [2, 50] (default 3)",
     },
     "search": {
         "method": f"design method, one of {', '.join(METHODS)}",
@@ -107,13 +181,23 @@ SCHEMA: dict[str, dict[str, str]] = {
         "neighbourhood": "verify a one-point envelope over omega +-10 %, clearance x0.8-1.2, stiffness "
         "x0.5-2 (true, the default) or at the point only (false)",
         "workers": "worker processes of the verification, an integer in [1, 64]",
+        "model": 'link model of the verification: "flexible" (default for the slider-crank with its clearance '
+        'at A) or "rigid" (the only one otherwise: the flexible links model the slider-crank with its clearance '
+        "at A)",
     },
 }
 """Every section and key of the file, with what it takes (the ``--help`` of ``clearance-env design`` prints
-it)."""
+it). ``[counterweight]`` is either one table (the coupler's counterweight, its ``mass``, ``a``, ``b`` the bounds
+``[low, high]`` of the three design variables) or an array of tables ``[[counterweight]]`` (one per counterweight,
+``body`` and each of ``mass``, ``a``, ``b`` a number or a pair)."""
 
 _FIELD_TO_KEY = {
-    **{f"SliderCrank.{k}": ("mechanism", k) for k in SCHEMA["mechanism"]},
+    **{
+        f"{entry.params_class.__name__}.{k}": ("mechanism", k)
+        for entry in mechanism_types().values()
+        for k in entry.keys
+    },
+    "ClearanceJoint.name": ("clearance", "joint"),
     **{f"FlexibleLinks.{k}": ("links", k) for k in SCHEMA["links"]},
     "FlexibleLinks.damping_ratio": ("links", "structural_damping"),
     "OperatingEnvelope.omega": ("operating", "omega"),
@@ -161,7 +245,48 @@ class DesignStudy:
     verification_resolution: float = 1.0
     verification_neighbourhood: bool = True
     verification_workers: int = 2
+    verification_model: str = "flexible"
+    """The simulator of the verification (``[verification] model``)."""
     source: str = "<string>"
+    mechanism_type: str = "slider-crank"
+    """``[mechanism] type``."""
+    pareto: dict[str, Any] | None = None
+    """``[objective] kind = "pareto"``: the front's options (objectives, population, generations, revolutions);
+    None: one design (``[search]``)."""
+    counterweights: tuple[CounterweightEntry, ...] = ()
+    """Every counterweight of the file, in file order (today's ``[counterweight]`` table: one entry on the
+    coupler with three design variables)."""
+
+    @property
+    def joint(self) -> str:
+        """The clearance joint's name."""
+        return str(getattr(self.scenario.joint, "name", "A"))
+
+    @property
+    def design_space(self) -> CounterweightSpace:
+        """The design vector of the file's counterweights (:class:`.mechanism_file.CounterweightSpace`)."""
+        return CounterweightSpace(self.counterweights)
+
+    @property
+    def design_variables(self) -> tuple[DesignVariable, ...]:
+        """The design vector's components: the free fields of the counterweights, in file order."""
+        return self.design_space.variables
+
+    @property
+    def design_lower(self) -> np.ndarray:
+        """Lower bounds of the design variables (in :attr:`design_variables` order)."""
+        return self.design_space.lower
+
+    @property
+    def design_upper(self) -> np.ndarray:
+        """Upper bounds of the design variables."""
+        return self.design_space.upper
+
+    def scenario_for(self, x: Any) -> _Scenario:
+        """:attr:`scenario` with every counterweight of the file at the design ``x`` (one value per design
+        variable, in :attr:`design_variables` order): the fixed ones at their values, the free ones at ``x``
+        (:meth:`.mechanism_file.CounterweightSpace.scenario_for`)."""
+        return self.design_space.scenario_for(self.scenario, x)
 
     def verify_options(self) -> dict[str, Any]:
         """Keyword arguments of :func:`clearance_env.robust.verify.verify_design` for this study."""
@@ -178,14 +303,34 @@ class DesignStudy:
             "resolution": self.verification_resolution,
             "neighbourhood": self.verification_neighbourhood,
             "workers": self.verification_workers,
-            "simulation_options": self.simulation_options("flexible"),
+            "fidelity": self.verification_model,
+            "simulation_options": self.simulation_options(self.verification_model),
         }
 
     def problem(self) -> CounterweightProblem:
-        """The design problem of the study (rigid fidelity, the study's objective and bounds)."""
+        """The design problem of the study (rigid fidelity, the study's objective and bounds).
+
+        Its design vector is the design variables of the file: the coupler's counterweight with free mass, a and
+        b alone is today's problem (``bounds``); any other set is the problem of :attr:`design_space` (the
+        chart-based methods refuse it, the simulator-based ones take it). A file without design variables is
+        refused with a ``ValueError``."""
+        names = [v.name for v in self.design_variables]
+        entries = {v.entry for v in self.design_variables}
+        if not names:
+            raise ValueError(
+                f"{self.source}: [[counterweight]]: the file has no design variables (give at least one of "
+                f"mass, a, b as a pair [low, high])"
+            )
+        if names == ["coupler.mass", "coupler.a", "coupler.b"] and len(entries) == 1:
+            return CounterweightProblem(
+                self.scenario,
+                bounds=self.bounds,
+                objective=self.objective,  # type: ignore[arg-type]
+                reference_length=self.reference_length,
+            )
         return CounterweightProblem(
             self.scenario,
-            bounds=self.bounds,
+            space=self.design_space,
             objective=self.objective,  # type: ignore[arg-type]
             reference_length=self.reference_length,
         )
@@ -237,6 +382,149 @@ def _remap(source: str, exc: ValueError, section: str) -> ValueError:
     return _fail(source, f"[{section}]", text)
 
 
+def _allowed_keys(section: str, table: dict[str, Any]) -> tuple[str, ...]:
+    if section == "mechanism":
+        kind = table.get("type", "slider-crank")
+        return ("type", *MECHANISM_KEYS.get(kind, MECHANISM_KEYS["slider-crank"]))
+    if section == "counterweight":
+        return ("mass", "a", "b")  # today's single table: the coupler's bounds
+    return tuple(SCHEMA[section])
+
+
+def _point(source: str, where: str, value: Any) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise _fail(source, where, f"{value!r} must be a pair [x, y] of numbers [m]")
+    x, y = (_number(source, where, v) for v in value)
+    return x, y
+
+
+def _parse_mechanism(source: str, kind: str, table: dict[str, Any], base: Any) -> Any:
+    """The mechanism of ``[mechanism]`` (``base``: the preset's slider-crank, the defaults of that type)."""
+    entry = mechanism_types().get(kind)
+    if entry is None:
+        raise _fail(source, "[mechanism] type", f"{kind!r} must be one of {', '.join(MECHANISM_TYPES)}")
+    kw: dict[str, Any] = entry.defaults(base)
+    missing = [k for k in entry.required if k not in table]
+    if missing:
+        raise _fail(
+            source,
+            f"[mechanism] {missing[0]}",
+            f"required for type = {kind!r} (required: {', '.join(entry.required)})",
+        )
+    for key, value in table.items():
+        where = f"[mechanism] {key}"
+        if key == "type":
+            continue
+        takes = entry.keys[key].value
+        if isinstance(takes, tuple):
+            if value not in takes:
+                raise _fail(source, where, f"{value!r} must be {' or '.join(repr(t) for t in takes)}")
+            kw[key] = value
+        elif takes == "point":
+            kw[key] = _point(source, where, value)
+        else:
+            kw[key] = _number(source, where, value)
+    why = assembly_failure(kind, {**_field_defaults(entry.params_class), **kw})
+    if why is not None:
+        raise _fail(source, "[mechanism]", why)
+    try:
+        return entry.build(entry.params_class(**kw))
+    except ValueError as exc:
+        raise _remap(source, exc, "mechanism") from None
+
+
+def _field_defaults(cls: type) -> dict[str, Any]:
+    """The dataclass defaults of ``cls`` (the values a file's missing keys take)."""
+    return {f.name: f.default for f in fields(cls) if f.default is not MISSING}
+
+
+def _interval(source: str, where: str, value: Any, default: float | None) -> tuple[float, float]:
+    """A number (fixed: (v, v)) or a pair [low, high] with low < high (a design variable)."""
+    if value is None:
+        if default is None:
+            raise _fail(source, where, "required (a number, or [low, high] for a design variable)")
+        return default, default
+    if isinstance(value, list):
+        return _pair_or_number(source, where, value, pair_only=True)
+    v = _number(source, where, value)
+    return v, v
+
+
+def _parse_counterweights(source: str, kind: str, value: Any) -> list[CounterweightEntry]:
+    """The counterweights of the file: today's ``[counterweight]`` table (the coupler's bounds, defaults
+    :class:`clearance_env.design.DesignBounds`), ``[[counterweight]]`` tables, or the default coupler box."""
+    default = DesignBounds()
+    if value is None or isinstance(value, dict):
+        table = value or {}
+        box = {
+            k: _pair_or_number(source, f"[counterweight] {k}", table[k], pair_only=True)
+            if k in table
+            else getattr(default, k)
+            for k in ("mass", "a", "b")
+        }
+        try:
+            DesignBounds(**box)
+        except ValueError as exc:
+            raise _remap(source, exc, "counterweight") from None
+        return [CounterweightEntry("coupler", box["mass"], box["a"], box["b"], "[counterweight]")]
+    entries = []
+    for i, table in enumerate(value, start=1):
+        label = f"[[counterweight]] #{i}"
+        if not isinstance(table, dict):
+            raise _fail(source, label, "must be a table")
+        unknown = sorted(set(table) - set(COUNTERWEIGHT_KEYS))
+        if unknown:
+            raise _fail(
+                source, f"{label} {unknown[0]}", f"unknown key; allowed: {', '.join(COUNTERWEIGHT_KEYS)}"
+            )
+        body = table.get("body")
+        if body not in BODIES[kind]:
+            raise _fail(
+                source,
+                f"{label} body",
+                f"{body!r} must be a moving body of the {kind}, one of {', '.join(BODIES[kind])}",
+            )
+        mass = _interval(source, f"{label} mass", table.get("mass"), None)
+        if mass[0] < 0.0:
+            raise _fail(source, f"{label} mass", f"{table['mass']!r} must be >= 0 [kg]")
+        a = _interval(source, f"{label} a", table.get("a"), 0.0)
+        b = _interval(source, f"{label} b", table.get("b"), 0.0)
+        entries.append(CounterweightEntry(str(body), mass, a, b, label))
+    return entries
+
+
+def _with_counterweights(source: str, scenario: _Scenario, entries: list[CounterweightEntry]) -> _Scenario:
+    """``scenario`` with the fixed counterweights attached (the first counterweight on the coupler is the
+    scenario's design counterweight, the others its extra counterweights; entries with a design variable are left
+    off).
+
+    Each entry's extreme (heaviest, farthest) counterweight is checked against the scenario's bounds first."""
+    fixed: list[Counterweight] = []
+    first_coupler = next((i for i, e in enumerate(entries) if e.body == "coupler"), None)
+    design: Counterweight | None = None
+    for i, e in enumerate(entries):
+        cw = counterweight(e.body, *e.extreme())
+        try:
+            place_counterweights(
+                scenario, [cw] if e.body != "coupler" else [], cw if e.body == "coupler" else None
+            )
+        except ValueError as exc:
+            text = " ".join(str(exc).split())
+            if e.label == "[counterweight]":
+                raise _remap(source, exc, "counterweight") from None
+            found = re.search(r"\.(mass|a|b) = ", text)
+            field_ = found.group(1) if found else ""
+            raise _fail(source, f"{e.label} {field_}".rstrip(), text) from None
+        if e.fixed and i == first_coupler:
+            design = counterweight(e.body, *e.values())
+        elif e.fixed:
+            fixed.append(counterweight(e.body, *e.values()))
+    try:
+        return place_counterweights(scenario, fixed, design)
+    except ValueError as exc:
+        raise _remap(source, exc, "counterweight") from None
+
+
 def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     """Parse a study from TOML ``text`` (module docstring); ``source`` names it in errors."""
     try:
@@ -247,13 +535,17 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     for key, value in data.items():
         if key not in allowed_top:
             raise _fail(source, key, f"unknown key; allowed: preset, {', '.join(f'[{s}]' for s in SCHEMA)}")
+        if key == "counterweight" and isinstance(value, list):
+            continue  # [[counterweight]] tables: checked entry by entry
         if key in SCHEMA:
             if not isinstance(value, dict):
                 raise _fail(source, key, f"must be a table [{key}]")
-            unknown = sorted(set(value) - set(SCHEMA[key]))
+            allowed = _allowed_keys(key, value)
+            unknown = sorted(set(value) - set(allowed))
             if unknown:
+                kind = f" for type = {value.get('type', 'slider-crank')!r}" if key == "mechanism" else ""
                 raise _fail(
-                    source, f"[{key}] {unknown[0]}", f"unknown key; allowed: {', '.join(SCHEMA[key])}"
+                    source, f"[{key}] {unknown[0]}", f"unknown key{kind}; allowed: {', '.join(allowed)}"
                 )
     name = data.get("preset", "paper")
     if not isinstance(name, str):
@@ -265,15 +557,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     sec = {s: data.get(s, {}) for s in SCHEMA}
 
     # mechanism
-    mech_kw = {f.name: getattr(base.mechanism, f.name) for f in fields(SliderCrank)}
-    for key in ("crank_inertia", "coupler_inertia"):  # recomputed from new lengths/masses unless given
-        mech_kw[key] = None
-    for key, value in sec["mechanism"].items():
-        mech_kw[key] = _number(source, f"[mechanism] {key}", value)
-    try:
-        mechanism = SliderCrank(**mech_kw)
-    except ValueError as exc:
-        raise _remap(source, exc, "mechanism") from None
+    kind = str(sec["mechanism"].get("type", "slider-crank"))
+    mechanism = _parse_mechanism(source, kind, sec["mechanism"], base.mechanism)
 
     # flexible links
     links_kw: dict[str, Any] = {}
@@ -314,9 +599,19 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         envelope = OperatingEnvelope(**env_kw)
     except ValueError as exc:
         raise _remap(source, exc, "clearance") from None
+    joint = cl.get("joint", "A")
+    if not isinstance(joint, str) or joint not in REVOLUTE_JOINTS[kind]:
+        raise _fail(
+            source,
+            "[clearance] joint",
+            f"{joint!r} must be a revolute joint of the {kind}, one of {', '.join(REVOLUTE_JOINTS[kind])}",
+        )
     try:
         centre = envelope.centre
-        scenario = replace(base, mechanism=mechanism).with_design(0.0, 0.0, 0.0)
+        design_body = mechanism_types()[kind].design_body
+        scenario = replace(base, mechanism=mechanism, counterweight=Counterweight(body=design_body))
+        if joint != "A":
+            scenario = replace(scenario, joint=replace(scenario.joint, name=joint))
         scenario = envelope.scenario_at(scenario, centre)
         extra = {
             k: _number(source, f"[clearance] {k}", cl[k]) for k in ("restitution", "exponent") if k in cl
@@ -328,19 +623,17 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     except ValueError as exc:
         raise _remap(source, exc, "clearance") from None
 
-    # design box
-    default_bounds = DesignBounds()
-    bounds_kw: dict[str, Any] = {}
-    for key in ("mass", "a", "b"):
-        if key in sec["counterweight"]:
-            bounds_kw[key] = _pair_or_number(
-                source, f"[counterweight] {key}", sec["counterweight"][key], pair_only=True
-            )
+    # counterweights and the design box
+    entries = _parse_counterweights(source, kind, data.get("counterweight"))
+    scenario = _with_counterweights(source, scenario, entries)
+    design = [e for e in entries if e.free]
+    coupler = design[0] if len(design) == 1 and design[0].body == "coupler" else None
+    if coupler is not None and coupler.free == ("mass", "a", "b"):
+        box = {k: getattr(coupler, k) for k in ("mass", "a", "b")}
+    else:
+        box = {k: getattr(DesignBounds(), k) for k in ("mass", "a", "b")}
     try:
-        bounds = DesignBounds(**{**{k: getattr(default_bounds, k) for k in ("mass", "a", "b")}, **bounds_kw})
-        # the box's extreme design must be a valid counterweight of this mechanism
-        arm = [max(abs(v) for v in getattr(bounds, k)) for k in ("a", "b")]
-        scenario.with_design(bounds.mass[1], arm[0], arm[1])
+        bounds = DesignBounds(**box)
     except ValueError as exc:
         raise _remap(source, exc, "counterweight") from None
 
@@ -362,6 +655,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         l_ref = _number(source, "[requirement] reference_length", rq["reference_length"])
         if l_ref <= 0.0:
             raise _fail(source, "[requirement] reference_length", f"{l_ref!r} must be > 0 [m]")
+
+    pareto = _parse_pareto(source, sec["objective"])
 
     # search and verification
     se = sec["search"]
@@ -392,6 +687,29 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
+    flexible_ok = (
+        kind == "slider-crank" and joint == "A"
+    )  # the flexible links: the slider-crank, clearance at A
+    models = ("flexible", "rigid") if flexible_ok else ("rigid",)
+    model = ve.get("model", models[0])
+    if model not in models:
+        raise _fail(
+            source,
+            "[verification] model",
+            f"{model!r} must be one of {', '.join(models)} for the {kind} with its clearance at {joint}"
+            + ("" if flexible_ok else " (the flexible links model the slider-crank with its clearance at A)"),
+        )
+    if model != "flexible" and "links" in data:
+        raise _fail(
+            source,
+            "[links]",
+            "the flexible links enter the flexible verification only, and this file's verification is rigid: "
+            + (
+                "remove [links] or set [verification] model = 'flexible'"
+                if flexible_ok
+                else "remove [links] (this mechanism verifies on the rigid model)"
+            ),
+        )
     return DesignStudy(
         scenario=scenario,
         envelope=envelope,
@@ -411,8 +729,38 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         verification_resolution=resolution,
         verification_neighbourhood=nbh,
         verification_workers=workers,
+        verification_model=str(model),
         source=source,
+        mechanism_type=kind,
+        counterweights=tuple(entries),
+        pareto=pareto,
     )
+
+
+def _parse_pareto(source: str, table: dict[str, Any]) -> dict[str, Any] | None:
+    """``[objective]``: None when absent, else the front's options (kind "pareto")."""
+    if not table:
+        return None
+    kind = table.get("kind", "pareto")
+    if kind != "pareto":
+        raise _fail(source, "[objective] kind", f"{kind!r} must be 'pareto'")
+    objectives = table.get("objectives", list(PARETO_OBJECTIVES))
+    if (
+        not isinstance(objectives, list)
+        or sorted(map(str, objectives)) != sorted(PARETO_OBJECTIVES)
+        or len(objectives) != len(PARETO_OBJECTIVES)
+    ):
+        raise _fail(
+            source, "[objective] objectives", f"{objectives!r} must list {', '.join(PARETO_OBJECTIVES)}"
+        )
+    return {
+        "objectives": tuple(str(o) for o in objectives),
+        "population": _integer(source, "[objective] population", table.get("population", 24), 4, 1000),
+        "generations": _integer(source, "[objective] generations", table.get("generations", 12), 1, 1000),
+        "revolutions": _integer(
+            source, "[objective] rigid_revolutions", table.get("rigid_revolutions", 3), 2, 50
+        ),
+    }
 
 
 def load_study(path: str | Path) -> DesignStudy:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 from ..contact import contact_scales, cycle_mean_inertia, resolve_contact
-from ..nominal import mean_bearing_force
+from ..haines._mechanism import mean_joint_load
 from ..params import Scenario
 from .envelope import EnvelopePoint, OperatingEnvelope, envelope_points
 
@@ -47,7 +47,7 @@ def simulation_steps(scenario: Scenario, simulator: str, revolutions: float) -> 
         raise ValueError(f"simulator = {simulator!r} must be one of {sorted(STEPS_PER_CONTACT_RADIAN)}")
     m_eff = cycle_mean_inertia(scenario)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff, scenario.joint.pin_radius)
-    w_c = contact_scales(scenario, contact, m_eff, mean_bearing_force(scenario)).frequency
+    w_c = contact_scales(scenario, contact, m_eff, mean_joint_load(scenario)).frequency
     radians = w_c * 2.0 * math.pi / scenario.omega
     per_revolution = max(_MIN_STEPS_PER_REVOLUTION[simulator], STEPS_PER_CONTACT_RADIAN[simulator] * radians)
     return float(revolutions) * per_revolution

@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..contact import CONTACT_LAWS as _LAW_TABLE
-from ..params import CONTACT_LAWS, MAX_OMEGA, Scenario
+from ..params import CLEARANCE_RANGE, CONTACT_LAWS, CONTACT_STIFFNESS_RANGE, MAX_OMEGA, Scenario
 from ..simulation.grid import check_run_arguments
 from ..simulation.registry import get_simulator, simulator_names
 from ..simulation.statistics import ContactStatistics
@@ -137,9 +137,9 @@ class OperatingEnvelope:
         object.__setattr__(self, "omega", _range(own, "omega", self.omega, 1e-300, MAX_OMEGA))
         if self.omega[0] <= 0.0:
             raise ValueError(f"{own}.omega = {self.omega!r} must lie in (0, {MAX_OMEGA:g}] rad/s")
-        object.__setattr__(self, "clearance", _range(own, "clearance", self.clearance, 1e-7, 1e-2))
+        object.__setattr__(self, "clearance", _range(own, "clearance", self.clearance, *CLEARANCE_RANGE[:2]))
         k = _LAW_TABLE[self.law].default_stiffness if self.stiffness is None else self.stiffness
-        object.__setattr__(self, "stiffness", _range(own, "stiffness", k, 1e3, 1e15))
+        object.__setattr__(self, "stiffness", _range(own, "stiffness", k, *CONTACT_STIFFNESS_RANGE[:2]))
         for name, low, high in (("damping_ratio", 0.0, 10.0), ("friction", 0.0, 2.0)):
             v = getattr(self, name)
             if (
@@ -275,8 +275,8 @@ class PointResult:
 class EnvelopeEvaluation:
     """A design evaluated over the envelope at one fidelity."""
 
-    design: tuple[float, float, float]
-    """(m [kg], a [m], b [m])."""
+    design: tuple[float, ...]
+    """(m [kg], a [m], b [m]), or the design vector of a counterweight space (:attr:`names`)."""
     fidelity: str
     worst_margin: float
     """Smallest contact margin over the points [-]."""
@@ -287,6 +287,8 @@ class EnvelopeEvaluation:
     wall_time_s: float = field(default=0.0, compare=False)
     complete: bool = True
     """False when the evaluation stopped at the first point below ``stop_below`` (the design fails there)."""
+    names: tuple[str, ...] = ("m", "a", "b")
+    """Names of the design's components (a counterweight space's ``body.field``)."""
 
     @property
     def worst(self) -> PointResult:
@@ -301,7 +303,7 @@ class EnvelopeEvaluation:
 
     def as_dict(self) -> dict[str, Any]:
         return {
-            "design": dict(zip(("m", "a", "b"), self.design, strict=True)),
+            "design": dict(zip(self.names, self.design, strict=True)),
             "fidelity": self.fidelity,
             "worst_margin": self.worst_margin,
             "worst_point": self.worst_point.as_dict(),
@@ -327,14 +329,14 @@ def evaluate_point(
     transient_revolutions: float = 1.0,
     simulation_options: dict[str, Any] | None = None,
     samples_per_revolution: int = _DEFAULT_SAMPLES,
+    space: Any = None,
 ) -> PointResult:
     """Simulate ``design`` (m, a, b) on ``base`` at ``point`` of ``envelope`` with the simulator ``fidelity``.
 
     A failed simulation (status -1, or a ValueError/ArithmeticError of the model) gives margin -1 and its
-    message.
+    message. ``space`` (a :class:`.mechanism_file.CounterweightSpace`): ``design`` is its vector instead.
     """
-    m, a, b = _design(design)
-    sc = envelope.scenario_at(base.with_design(m, a, b), point)
+    sc = envelope.scenario_at(_designed(base, design, space), point)
     sim = get_simulator(fidelity)
     try:
         res = sim.simulate(
@@ -372,23 +374,40 @@ def evaluate_point(
 
 
 def _chart_point(
-    base: Scenario, envelope: OperatingEnvelope, design: ArrayLike, point: EnvelopePoint
+    base: Scenario, envelope: OperatingEnvelope, design: ArrayLike, point: EnvelopePoint, space: Any = None
 ) -> PointResult:
     """The chart's prediction at one point: the smallest physical margin h1 / h1* - 1 over the flypasts."""
+    from ..haines._mechanism import mean_joint_load
     from ..haines.hparams import haines_parameters
-    from ..nominal import mean_bearing_force
 
-    m, a, b = _design(design)
-    sc = envelope.scenario_at(base.with_design(m, a, b), point)
+    sc = envelope.scenario_at(_designed(base, design, space), point)
     ha = haines_parameters(sc)
     pm = min(fp.physical_margin for fp in ha.flypasts)
-    ref = float(mean_bearing_force(sc))
+    ref = float(mean_joint_load(sc))
     ru = ha.critical_flypast.Ru
     return PointResult(point, float(pm), float(ru), float(ru / ref), 1.0 if pm < 0 else 0.0, ref)
 
 
-def _design(design: ArrayLike) -> tuple[float, float, float]:
+def _designed(base: Scenario, design: ArrayLike, space: Any) -> Scenario:
+    """``base`` at ``design``: (m, a, b) of the coupler's counterweight, or the vector of ``space``."""
+    if space is not None:
+        return space.scenario_for(base, _design(design, space))
+    m, a, b = _design(design)
+    return base.with_design(m, a, b)
+
+
+def _design(design: ArrayLike, space: Any = None) -> tuple[float, ...]:
     x = np.asarray(design, dtype=float).reshape(-1)
+    if space is not None:
+        if x.shape != (space.size,) or not np.all(np.isfinite(x)):
+            raise ValueError(
+                f"design = {np.asarray(design).tolist()} must be {space.size} finite numbers "
+                f"({', '.join(space.names)})"
+            )
+        for v, value in zip(space.variables, x, strict=True):
+            if v.field == "mass" and value < 0.0:
+                raise ValueError(f"design {v.name} = {float(value)!r} must be >= 0 [kg]")
+        return tuple(float(v) for v in x)
     if x.shape != (3,) or not np.all(np.isfinite(x)):
         raise ValueError(f"design = {np.asarray(design).tolist()} must be three finite numbers (m, a, b)")
     if x[0] < 0.0:
@@ -417,6 +436,7 @@ def evaluate_envelope(
     extra_points: Sequence[EnvelopePoint] = (),
     first: Sequence[EnvelopePoint] = (),
     stop_below: float | None = None,
+    space: Any = None,
 ) -> EnvelopeEvaluation:
     """Evaluate ``design`` = (m, a, b) on the mechanism of ``base`` over ``envelope`` (module docstring).
 
@@ -444,6 +464,9 @@ def evaluate_envelope(
     stop_below : float, optional
         Stop at the first point whose margin is below it (a feasibility test: the design fails there). The
         result is then ``complete=False`` and its worst margin an upper bound of the full evaluation's.
+    space : CounterweightSpace, optional
+        The design space of ``design`` (:class:`clearance_env.robust.mechanism_file.CounterweightSpace`; n
+        variables ``body.field``); None: ``design`` is the coupler's (m, a, b).
 
     Returns
     -------
@@ -464,14 +487,14 @@ def evaluate_envelope(
         get_simulator(fidelity).check_arguments(
             simulation_options, exclude=("revolutions", "transient_revolutions", "samples_per_revolution")
         )
-    x = _design(design)
+    x = _design(design, space)
     calls: Counter[str] = Counter()
     done: dict[EnvelopePoint, PointResult] = {}
 
     def run(pt: EnvelopePoint) -> PointResult:
         if pt not in done:
             if fidelity == "chart":
-                done[pt] = _chart_point(base, envelope, x, pt)
+                done[pt] = _chart_point(base, envelope, x, pt, space)
             else:
                 done[pt] = evaluate_point(
                     base,
@@ -482,6 +505,7 @@ def evaluate_envelope(
                     revolutions=revolutions,
                     transient_revolutions=transient_revolutions,
                     simulation_options=simulation_options,
+                    space=space,
                 )
             calls[fidelity] += 1
         return done[pt]
@@ -517,4 +541,5 @@ def evaluate_envelope(
         simulator_calls=dict(calls),
         wall_time_s=time.perf_counter() - t0,
         complete=complete,
+        names=("m", "a", "b") if space is None else tuple(space.names),
     )

@@ -168,7 +168,9 @@ class EnvelopeSearch:
 
     def clip(self, x: ArrayLike) -> np.ndarray:
         return np.clip(
-            np.asarray(x, dtype=float).reshape(3), self.problem.bounds.lower, self.problem.bounds.upper
+            np.asarray(x, dtype=float).reshape(self.problem.size),
+            self.problem.bounds.lower,
+            self.problem.bounds.upper,
         )
 
     def repair(self, points: list[EnvelopePoint], step: float) -> None:
@@ -205,6 +207,8 @@ class EnvelopeSearch:
         if feasibility:
             kwargs["first"] = list(self._hot)
             kwargs["stop_below"] = self.required
+        if self.problem.space is not None:
+            kwargs["space"] = self.problem.space
         ev = evaluate_envelope(self.problem.scenario, self.envelope, x, self.fidelity, **kwargs)
         if not ev.complete or ev.worst_margin < self.required:
             self._hot = [ev.worst_point, *(p for p in self._hot if p != ev.worst_point)][:4]
@@ -269,7 +273,8 @@ def _box_scale(problem: CounterweightProblem) -> float:
     """The largest J in the design box (scale of the penalized objective)."""
     lo, hi = problem.bounds.lower, problem.bounds.upper
     arm = np.maximum(np.abs(lo), np.abs(hi))
-    return max(problem.objective([hi[0], arm[1], arm[2]]), 1e-300)
+    heaviest = np.where([n.split(".")[-1] in ("m", "mass") for n in problem.names], hi, arm)
+    return max(problem.objective(heaviest), 1e-300)
 
 
 # -- chart methods ------------------------------------------------------------------------------------------
@@ -600,7 +605,7 @@ def _random(search: EnvelopeSearch, seed: int, name: str, t0: float) -> Optimize
     n = 0
     try:
         while not search.exhausted:
-            search.evaluate(search.problem.bounds.from_unit(rng.uniform(-1.0, 1.0, 3)))
+            search.evaluate(search.problem.bounds.from_unit(rng.uniform(-1.0, 1.0, search.problem.size)))
             n += 1
         message = "budget spent"
     except _Stop as stop:
@@ -635,7 +640,7 @@ def _cma(search: EnvelopeSearch, seed: int, options: dict[str, Any], name: str, 
     cma = _optional_import("cma", "cma-es")
     opts = _options(options, {"x0": None, "sigma0": 0.3, "popsize": None, "penalty": 10.0}, name)
     bounds = search.problem.bounds
-    u0 = np.zeros(3) if opts["x0"] is None else np.clip(bounds.to_unit(opts["x0"]), -1, 1)
+    u0 = np.zeros(search.problem.size) if opts["x0"] is None else np.clip(bounds.to_unit(opts["x0"]), -1, 1)
     cma_opts: dict[str, Any] = {"bounds": [-1.0, 1.0], "seed": int(seed) + 1, "verbose": -9}
     if opts["popsize"] is not None:
         cma_opts["popsize"] = int(opts["popsize"])
@@ -670,7 +675,7 @@ def _tpe(search: EnvelopeSearch, seed: int, options: dict[str, Any], name: str, 
     lo, hi = search.problem.bounds.lower, search.problem.bounds.upper
 
     def objective(trial: Any) -> float:
-        x = np.array([trial.suggest_float(n, lo[i], hi[i]) for i, n in enumerate(("m", "a", "b"))])
+        x = np.array([trial.suggest_float(n, lo[i], hi[i]) for i, n in enumerate(search.problem.names)])
         ev = search.evaluate(x)
         shortfall = float(need - ev.worst_margin)
         trial.set_user_attr("shortfall", shortfall)
@@ -751,6 +756,8 @@ def robust_design(
 
     if fidelity not in simulator_names():
         raise ValueError(f"fidelity = {fidelity!r} must be one of {simulator_names()}")
+    if method.startswith(("seed-chart", "compliant-chart", "envelope-chart")) or method == "multi-fidelity":
+        problem.require_coupler_design(method)
     if method.startswith(("seed-chart", "compliant-chart", "envelope-chart")):
         return _chart_method(problem, envelope, method, options, callback)
     opts = dict(options or {})

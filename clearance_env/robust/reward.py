@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from ..design import CounterweightProblem, DesignEvaluation
 from ..haines.hparams import HainesAnalysis, haines_parameters
-from ..rewards import RewardWeights, reward_terms
+from ..rewards import RewardWeights, reward_terms, shaking_force_ratio
 from .envelope import OperatingEnvelope, evaluate_envelope
 
 __all__ = ["robust_reward"]
@@ -81,5 +81,7 @@ def robust_reward(
         status=worst.status,
         message=worst.message,
     )
-    terms = reward_terms(problem.objective(x), evaluation, weights)
+    w = weights or RewardWeights()
+    ratio = shaking_force_ratio(sc) if w.balance_weight > 0.0 else None  # at the worst point's mechanism
+    terms = reward_terms(problem.objective(x), evaluation, w, shaking_force_ratio=ratio)
     return {**terms, "worst_point": worst.point.as_dict(), "worst_margin": ev.worst_margin, "envelope": ev}

@@ -62,7 +62,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..design import CounterweightProblem
-from ..params import Scenario
+from ..params import CLEARANCE_RANGE, CONTACT_STIFFNESS_RANGE, Scenario
 from ..simulation.registry import get_simulator, simulator_names
 from .envelope import FAILED_MARGIN, EnvelopePoint, OperatingEnvelope, RobustRequirement
 
@@ -408,8 +408,14 @@ def _neighbourhood_envelope(envelope: OperatingEnvelope) -> OperatingEnvelope:
     return replace(
         envelope,
         omega=(w * f["omega"][0], w * f["omega"][1]),
-        clearance=(max(e * f["clearance"][0], 1e-7), min(e * f["clearance"][1], 1e-2)),
-        stiffness=(max(k * f["stiffness"][0], 1e3), min(k * f["stiffness"][1], 1e15)),
+        clearance=(
+            max(e * f["clearance"][0], CLEARANCE_RANGE.low),
+            min(e * f["clearance"][1], CLEARANCE_RANGE.high),
+        ),
+        stiffness=(
+            max(k * f["stiffness"][0], CONTACT_STIFFNESS_RANGE.low),
+            min(k * f["stiffness"][1], CONTACT_STIFFNESS_RANGE.high),
+        ),
     )
 
 
@@ -417,8 +423,8 @@ def _neighbourhood_envelope(envelope: OperatingEnvelope) -> OperatingEnvelope:
 class Verification:
     """Result of :func:`verify_design`."""
 
-    design: tuple[float, float, float]
-    """(m [kg], a [m], b [m])."""
+    design: tuple[float, ...]
+    """(m [kg], a [m], b [m]), or the problem's design vector (:attr:`names`)."""
     objective: float
     """J of the problem's objective [kg m^2]."""
     passed: bool
@@ -443,6 +449,8 @@ class Verification:
     """The envelope verified (the robustness neighbourhood of a one-point envelope)."""
     warnings: tuple[str, ...] = ()
     wall_time_s: float = field(default=0.0, compare=False)
+    names: tuple[str, ...] = ("m", "a", "b")
+    """Names of the design's components (:attr:`clearance_env.design.CounterweightProblem.names`)."""
 
     @property
     def failing(self) -> list[SteadyPoint]:
@@ -462,7 +470,7 @@ class Verification:
 
     def as_dict(self) -> dict[str, Any]:
         return {
-            "design": dict(zip(("m", "a", "b"), self.design, strict=True)),
+            "design": dict(zip(self.names, self.design, strict=True)),
             "objective": self.objective,
             "passed": self.passed,
             "worst_min_force_ratio": self.worst_min_force_ratio,
@@ -561,7 +569,7 @@ def verify_design(
     ):
         raise ValueError(f"resolution = {resolution!r} must be a number in [0.1, 4]")
     x = problem._design(design)
-    base = problem.scenario.with_design(*x)
+    base = problem.scenario_for(x)
     notes: list[str] = []
     env = envelope
     if not envelope.dimensions:
@@ -818,4 +826,5 @@ def verify_design(
         envelope=env,
         warnings=tuple(notes),
         wall_time_s=time.perf_counter() - t0,
+        names=problem.names,
     )

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "ERROR_SCALES",
     "EVENTS_PER_REVOLUTION",
     "MAX_OUTPUT_SAMPLES",
     "MAX_REVOLUTIONS",
@@ -25,6 +26,7 @@ __all__ = [
     "STEPS_PER_REVOLUTION",
     "RunBudgets",
     "RunGrid",
+    "check_error_scale",
     "check_run_arguments",
     "run_budget",
     "run_grid",
@@ -32,6 +34,22 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+ERROR_SCALES = ("contact", "clearance")
+"""The lengths the integrators measure the joint offset error against (``error_scale`` of
+:class:`~clearance_env.rigid.IntegratorOptions` and :class:`~clearance_env.flexible.FlexibleOptions`):
+``"contact"`` (default) the contact's scales of :func:`clearance_env.contact.contact_scales` (``d_ref = min(e,
+static penetration under the mean bearing force)``, so a local error ``rtol`` is a force error ~ ``rtol`` times
+that force); ``"clearance"`` the clearance ``e`` (the error control before the contact scales, kept to
+reproduce the tolerance study: at stiff contacts its force error is up to ``k e / F`` times larger)."""
+
+
+def check_error_scale(owner: str, value: object) -> str:
+    """``value`` if it is one of :data:`ERROR_SCALES`, else a ValueError naming ``owner``."""
+    if not isinstance(value, str) or value not in ERROR_SCALES:
+        raise ValueError(f"{owner} = {value!r} must be one of {ERROR_SCALES}")
+    return value
+
 
 MAX_REVOLUTIONS = 10_000.0
 """Upper bound of ``revolutions`` (output buffers grow with it)."""

@@ -7,6 +7,11 @@ environments find it here by name. A simulator may take *model settings* (a froz
 links' material and mesh) under one keyword argument; the fields of that dataclass that carry ``metadata["cli"]``
 become command-line options of ``simulate`` and ``scan`` automatically.
 
+A simulator may also offer a *batch* function: the statistics of many scenarios in one (compiled, threaded) call,
+``batch(scenarios, *, revolutions, threads, **kwargs) -> list`` of results with ``success``, ``status``,
+``message`` and ``statistics``, each identical to those of its simulate function with the same arguments; the
+design problem's batched evaluation uses it (:meth:`Simulator.batch_arguments` says when it can).
+
 Adding a fidelity: write its module, add one :class:`Simulator` entry to :data:`SIMULATORS`. Entries name their
 functions as ``"module:attribute"`` strings, imported on first use, so this module imports no simulator.
 """
@@ -45,6 +50,11 @@ class Simulator:
     """``"module:Class"`` of its model settings dataclass, or None."""
     settings_argument: str | None = None
     """Keyword argument under which the model settings are passed."""
+    batch: str | None = None
+    """``"module:function"`` of its batched statistics-only run (module docstring), or None."""
+    batch_ignores: tuple[str, ...] = ()
+    """Keyword arguments of the simulate function that change no statistic (e.g. the output sampling), which the
+    batch function therefore does not take."""
 
     def simulate(self, scenario: Any, **kwargs: Any) -> SimulationResult:
         """Run the simulator (keyword arguments as its simulate function takes them)."""
@@ -52,6 +62,23 @@ class Simulator:
 
     def function_object(self) -> Callable[..., SimulationResult]:
         return _load(self.function)
+
+    def batch_function_object(self) -> Callable[..., list[Any]] | None:
+        return None if self.batch is None else _load(self.batch)
+
+    def batch_arguments(self, kwargs: Mapping[str, Any]) -> dict[str, Any] | None:
+        """The keyword arguments of the batch function for simulate arguments ``kwargs``, or None.
+
+        None when the simulator has no batch function or ``kwargs`` holds an argument the batch function does not
+        take and that may change a statistic (the runs must then be one by one, for the same numbers).
+        """
+        batch = self.batch_function_object()
+        if batch is None:
+            return None
+        params = inspect.signature(batch).parameters
+        if any(k not in params and k not in self.batch_ignores for k in kwargs):
+            return None
+        return {k: v for k, v in kwargs.items() if k in params}
 
     def options_class(self) -> type:
         return _load(self.options)
@@ -91,6 +118,8 @@ SIMULATORS: dict[str, Simulator] = {
             "clearance_env.rigid:simulate_rigid",
             "rigid links: exact 2-DOF model of the journal, event-located explicit Runge-Kutta",
             "clearance_env.rigid:IntegratorOptions",
+            batch="clearance_env.rigid:simulate_rigid_batch",
+            batch_ignores=("samples_per_revolution", "progress"),
         ),
         Simulator(
             "flexible",

@@ -72,18 +72,21 @@ class SimulationResult:
     crank_angle: FloatArray
     """omega t [rad] (not wrapped)."""
     contact_force: FloatArray
-    """Force at A on the coupler from the crank pin [N], ``(n, 2)``."""
+    """Contact force at the clearance joint on its second body from its first [N], ``(n, 2)`` (at A: on the
+    coupler from the crank pin)."""
     normal_force: FloatArray
     """F_n [N]."""
     penetration: FloatArray = _DeferredField()  # type: ignore[assignment]
     """delta = |x| - e [m] (negative: inside the clearance; may be given as a :class:`Deferred`)."""
     in_contact: NDArray[np.bool_]
     journal_offset: FloatArray
-    """x: journal centre minus pin centre [m], ``(n, 2)``."""
+    """x: journal centre (on the joint's second body) minus pin centre (on its first) [m], ``(n, 2)``."""
     driving_torque: FloatArray = _DeferredField()  # type: ignore[assignment]
     """Motor torque on the crank [N m] (may be given as a :class:`Deferred`)."""
-    slider_force: FloatArray = _DeferredField()  # type: ignore[assignment]
-    """Normal force on the slider from its guide [N] (may be given as a :class:`Deferred`)."""
+    slider_force: FloatArray | None = _DeferredField()  # type: ignore[assignment]
+    """Normal force on the slider from its guide [N] (may be given as a :class:`Deferred`); a slider-crank's only:
+    None for a mechanism without that slider (the other joints' forces come from the mechanism's nominal
+    analysis)."""
     statistics: ContactStatistics
     steady_start: float
     """Start of the steady window [s]: samples with ``t >= steady_start`` are the ones statistics describe."""
@@ -93,6 +96,12 @@ class SimulationResult:
     """+1 impact, -1 contact loss."""
     extras: dict[str, Any] = field(default_factory=dict, repr=False)
     """Model-specific outputs (e.g. elastic deflections)."""
+    mechanism: str = "slider-crank"
+    """Type of the mechanism: ``"slider-crank"``, ``"four-bar"`` or ``"linkage"`` (the ``[mechanism] type`` of a
+    TOML file)."""
+    joint: str = "A"
+    """Name of the clearance joint (``O2``, ``A``, ``B``, ``O4`` or a linkage's joint name). The joint arrays
+    (``contact_force``, ``journal_offset``...) are those of this joint, as seen by its second body."""
 
     @property
     def success(self) -> bool:

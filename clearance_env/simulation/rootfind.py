@@ -12,15 +12,41 @@ Both functions use arithmetic and comparisons only, so the same code runs on flo
 the simulators (event location on dense output) and on NumPy arrays (the vectorized flypast search of
 :mod:`clearance_env.haines.hparams`), exactly as :func:`clearance_env.nominal.coupler_terms` serves both.
 ``side`` is the memory of the rule: 0.0 at the start, +1.0 after ``hi`` was replaced, -1.0 after ``lo`` was.
+
+Event location. The event-locating integrators (rigid and flexible clearance simulators, compliant flypast) find
+the zero of a switching function ``g(x)`` on their step's dense output, ``x`` in ``[0, 1]`` the fraction of the
+step, from a bracket ``[lo, hi]`` whose ``hi`` end is on the NEW side of the switch (the next mode's). They share
+:func:`event_bracket` / :func:`event_bracket_open` / :func:`event_bracket_point` / :func:`event_bracket_update`,
+an Illinois iteration in reverse communication (the caller evaluates ``g`` on its own dense output; no jitted
+callable is passed)::
+
+    br = event_bracket(lo, g_lo, hi, g_hi)
+    while event_bracket_open(br, EVENT_XTOL):
+        x = event_bracket_point(br)
+        g = ...  # g(x) on the dense output
+        br = event_bracket_update(br, x, g, on_new_side(g))
+    x_event = br.hi   # on the new side: the state there has switched
+
+``EVENT_XTOL`` bounds the bracket (fraction of the step), ``ILLINOIS_MAX_ITER`` the iterations.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from numba import njit
 
-__all__ = ["EVENT_XTOL", "ILLINOIS_MAX_ITER", "illinois_point", "illinois_update"]
+__all__ = [
+    "EVENT_XTOL",
+    "ILLINOIS_MAX_ITER",
+    "EventBracket",
+    "event_bracket",
+    "event_bracket_open",
+    "event_bracket_point",
+    "event_bracket_update",
+    "illinois_point",
+    "illinois_update",
+]
 
 ILLINOIS_MAX_ITER = 80
 """Iteration cap of every Illinois loop (the bracket shrinks superlinearly; 80 is never reached in practice)."""
@@ -57,3 +83,44 @@ def illinois_update(
 
 illinois_point_jit = njit(cache=True, inline="always")(illinois_point)
 illinois_update_jit = njit(cache=True, inline="always")(illinois_update)
+
+
+class EventBracket(NamedTuple):
+    """A bracket of a switching-function zero during event location (module docstring)."""
+
+    lo: float
+    """Old-side end (fraction of the step)."""
+    g_lo: float
+    hi: float
+    """New-side end: the located event once the bracket is closed."""
+    g_hi: float
+    side: float
+    """Illinois memory (see :func:`illinois_update`)."""
+    iterations: int
+
+
+@njit(cache=True, inline="always")
+def event_bracket(lo: float, g_lo: float, hi: float, g_hi: float) -> EventBracket:
+    """The bracket ``[lo, hi]`` with ``g(lo) = g_lo`` on the old side and ``g(hi) = g_hi`` on the new side."""
+    return EventBracket(lo, g_lo, hi, g_hi, 0.0, 0)
+
+
+@njit(cache=True, inline="always")
+def event_bracket_open(br: EventBracket, xtol: float) -> bool:
+    """True while the bracket is wider than ``xtol`` and fewer than ``ILLINOIS_MAX_ITER`` iterations were made."""
+    return br.iterations < ILLINOIS_MAX_ITER and br.hi - br.lo > xtol
+
+
+@njit(cache=True, inline="always")
+def event_bracket_point(br: EventBracket) -> float:
+    """The next point at which the caller evaluates the switching function."""
+    return illinois_point_jit(br.lo, br.g_lo, br.hi, br.g_hi)
+
+
+@njit(cache=True, inline="always")
+def event_bracket_update(br: EventBracket, x: float, g_x: float, on_new_side: bool) -> EventBracket:
+    """The bracket after ``g(x) = g_x``; ``on_new_side``: x is past the switch (it replaces ``hi``)."""
+    lo, g_lo, hi, g_hi, side = illinois_update_jit(
+        br.lo, br.g_lo, br.hi, br.g_hi, x, g_x, on_new_side, br.side
+    )
+    return EventBracket(lo, g_lo, hi, g_hi, side, br.iterations + 1)

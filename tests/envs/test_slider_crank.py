@@ -14,7 +14,7 @@ import pytest
 import clearance_env  # noqa: F401  (registers the ids)
 from clearance_env.rigid import IntegratorOptions
 
-IDS = ["SliderCrankClearance-v0", "SliderCrankClearanceContextual-v0", "SliderCrankClearanceRefine-v0"]
+IDS = ["SliderCrankClearance-v1", "SliderCrankClearanceContextual-v1", "SliderCrankClearanceRefine-v1"]
 FIDELITIES = ["chart", "rigid", "flexible"]
 # the seed's Table 2 margin-1.4 design and the original mechanism, as actions on the default bounds
 MARGIN_14 = np.array([2 * 0.1605 / 0.3 - 1, -0.1177 / 0.2, -0.0542 / 0.1], dtype=np.float32)
@@ -60,7 +60,7 @@ def test_same_seed_same_numbers(env_id: str) -> None:
 
 
 def test_one_trial_contract() -> None:
-    env = gym.make("SliderCrankClearance-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", revolutions=2.0)
     obs0, _ = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(MARGIN_14)
     assert terminated is True and truncated is False
@@ -89,7 +89,7 @@ def test_one_trial_contract() -> None:
 
 
 def test_reward_ordering_promised_in_the_docstring() -> None:
-    env = gym.make("SliderCrankClearance-v0", fidelity="rigid")
+    env = gym.make("SliderCrankClearance-v1", fidelity="rigid")
     rewards = {}
     for name, action in (("margin-1.4", MARGIN_14), ("original", ORIGINAL), ("heavy-far", HEAVY_FAR)):
         env.reset(seed=0)
@@ -101,7 +101,7 @@ def test_reward_ordering_promised_in_the_docstring() -> None:
 
 
 def test_mass_and_inertia_objective_charges_mass() -> None:
-    env = gym.make("SliderCrankClearance-v0", objective="mass-and-inertia", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", objective="mass-and-inertia", revolutions=2.0)
     env.reset(seed=0)
     at_com = np.array([1.0, 0.0, 0.0], dtype=np.float32)  # 0.3 kg at the coupler's centre of mass
     info = env.step(at_com)[4]
@@ -110,7 +110,7 @@ def test_mass_and_inertia_objective_charges_mass() -> None:
 
 
 def test_actions_clipped_and_nan_rejected() -> None:
-    env = gym.make("SliderCrankClearance-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", revolutions=2.0)
     env.reset(seed=0)
     info = env.step(np.array([5.0, -7.0, 0.0], dtype=np.float32))[4]
     assert info["design"] == {"m": 0.3, "a": -0.2, "b": 0.0}
@@ -121,7 +121,7 @@ def test_actions_clipped_and_nan_rejected() -> None:
 
 def test_failed_simulation_gives_a_penalized_step() -> None:
     env = gym.make(
-        "SliderCrankClearance-v0",
+        "SliderCrankClearance-v1",
         fidelity="rigid",
         simulation_options={"options": IntegratorOptions(max_steps=20)},
     )
@@ -134,29 +134,28 @@ def test_failed_simulation_gives_a_penalized_step() -> None:
 
 def test_defaults_an_rl_user_expects() -> None:
     """Rigid links, the well-posed objective, the margin reward; the seed's setting one keyword away."""
-    env = gym.make("SliderCrankClearance-v0")
+    env = gym.make("SliderCrankClearance-v1")
     assert env.unwrapped.fidelity == "rigid" and env.unwrapped.problem.objective_name == "mass-and-inertia"
     assert env.unwrapped.trials.weights.margin_weight > 0
     obs, _ = env.reset(seed=0)
     assert obs.shape == (5,) and np.all(obs == 0.0)  # fixed conditions: a bandit
-    seed_env = gym.make("SliderCrankClearance-v0", fidelity="flexible", objective="seed")
+    seed_env = gym.make("SliderCrankClearance-v1", fidelity="flexible", objective="seed")
     assert seed_env.unwrapped.problem.objective_name == "seed"
 
 
 def test_reset_options_set_the_conditions() -> None:
-    env = gym.make("SliderCrankClearanceContextual-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearanceContextual-v1", revolutions=2.0)
     obs, info = env.reset(seed=0, options={"conditions": {"omega": 100.0, "clearance": 5e-5}})
     assert info["conditions"]["omega"] == 100.0 and info["conditions"]["clearance"] == 5e-5
     # log-normalized over 25-100 um: 50 um is at the middle of the log range -> 0
     assert obs[0] == pytest.approx(0.0) and obs[1] == pytest.approx(0.0, abs=1e-7)
     reward = env.step(ORIGINAL)[1]
-    fixed = gym.make("SliderCrankClearance-v0", revolutions=2.0)
+    fixed = gym.make("SliderCrankClearance-v1", revolutions=2.0)
     fixed.reset(seed=0)
     assert reward == fixed.step(ORIGINAL)[1]  # the same physics as the reference scenario
-    obs, _ = env.reset(
-        options={"conditions": {"omega": 200.0}}
-    )  # outside the envelope: observed, clipped at 3
-    assert obs[0] == pytest.approx(3.0)
+    with pytest.warns(UserWarning, match="outside the training envelope"):
+        obs, info = env.reset(options={"conditions": {"omega": 200.0}})  # outside: observed, clipped at 3
+    assert obs[0] == pytest.approx(3.0) and info["out_of_envelope"] and info["observation_clipped"]
     with pytest.raises(ValueError, match="unknown condition"):
         env.reset(options={"conditions": {"speed": 1.0}})
     with pytest.raises(ValueError, match="mapping"):
@@ -166,7 +165,7 @@ def test_reset_options_set_the_conditions() -> None:
 def test_contextual_envelope_and_held_out_set() -> None:
     from clearance_env.envs import CONTEXTUAL_ENVELOPE, HELD_OUT_CONDITIONS
 
-    env = gym.make("SliderCrankClearanceContextual-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearanceContextual-v1", revolutions=2.0)
     seen = []
     for k in range(60):
         obs, info = env.reset(seed=k)
@@ -180,14 +179,14 @@ def test_contextual_envelope_and_held_out_set() -> None:
     inside = [c for c in HELD_OUT_CONDITIONS if 80 <= c["omega"] <= 120 and 25e-6 <= c["clearance"] <= 100e-6]
     assert len(inside) == 16 and len(HELD_OUT_CONDITIONS) == 22
     wide = gym.make(
-        "SliderCrankClearanceContextual-v0", envelope={"length_scale": (0.9, 1.1)}, revolutions=2.0
+        "SliderCrankClearanceContextual-v1", envelope={"length_scale": (0.9, 1.1)}, revolutions=2.0
     )
     obs, info = wide.reset(seed=1)
     assert 0.9 <= info["conditions"]["length_scale"] <= 1.1 and obs[3] != 0.0
     with pytest.raises(ValueError, match="at least one"):
-        gym.make("SliderCrankClearanceContextual-v0", envelope={})
+        gym.make("SliderCrankClearanceContextual-v1", envelope={})
     with pytest.raises(ValueError, match="envelope"):
-        gym.make("SliderCrankClearanceContextual-v0", randomize={"omega": (80.0, 90.0)})
+        gym.make("SliderCrankClearanceContextual-v1", randomize={"omega": (80.0, 90.0)})
 
 
 def test_scaled_mechanism_conditions_reach_the_physics() -> None:
@@ -207,7 +206,7 @@ def test_scaled_mechanism_conditions_reach_the_physics() -> None:
 
 def test_randomized_conditions_stay_in_range() -> None:
     ranges = {"omega": (60.0, 140.0), "clearance": (1e-5, 2e-4), "stiffness": (1e7, 1e9)}
-    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", randomize=ranges, revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", fidelity="rigid", randomize=ranges, revolutions=2.0)
     seen = []
     obs, info = env.reset(seed=7)
     for _ in range(40):
@@ -231,15 +230,15 @@ def test_randomized_conditions_stay_in_range() -> None:
 
 def test_invalid_arguments() -> None:
     with pytest.raises(ValueError, match="fidelity"):
-        gym.make("SliderCrankClearance-v0", fidelity="quantum")
+        gym.make("SliderCrankClearance-v1", fidelity="quantum")
     with pytest.raises(ValueError, match="omega"):
-        gym.make("SliderCrankClearance-v0", randomize={"omega": (-1.0, 5.0)})
+        gym.make("SliderCrankClearance-v1", randomize={"omega": (-1.0, 5.0)})
     with pytest.raises(ValueError, match="inertia_ref"):
-        gym.make("SliderCrankClearance-v0", inertia_ref=0.0)
+        gym.make("SliderCrankClearance-v1", inertia_ref=0.0)
 
 
 def test_pickling_round_trip() -> None:
-    env = gym.make("SliderCrankClearanceRefine-v0", revolutions=2.0)
+    env = gym.make("SliderCrankClearanceRefine-v1", revolutions=2.0)
     env.reset(seed=3)
     env.step(MARGIN_14)
     clone = pickle.loads(pickle.dumps(env))
@@ -250,7 +249,7 @@ def test_pickling_round_trip() -> None:
 
 
 def test_refine_observes_the_last_trial() -> None:
-    env = gym.make("SliderCrankClearanceRefine-v0", fidelity="rigid", revolutions=2.0)
+    env = gym.make("SliderCrankClearanceRefine-v1", fidelity="rigid", revolutions=2.0)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (12,) and np.all(obs[5:] == 0.0)
     steps = 0
@@ -267,7 +266,7 @@ def test_refine_observes_the_last_trial() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", ["SliderCrankClearance-v0", "clearance_env:SliderCrankClearance-v0"])
+@pytest.mark.parametrize("env_id", ["SliderCrankClearance-v1", "clearance_env:SliderCrankClearance-v1"])
 def test_make_from_a_fresh_process(env_id: str) -> None:
     code = (
         "import gymnasium, numpy as np\n"
@@ -278,14 +277,14 @@ def test_make_from_a_fresh_process(env_id: str) -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
-    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", fidelity="rigid", revolutions=2.0)
     env.reset(seed=0)
     expected = env.step(np.array([0.2, -0.5, 0.3], dtype=np.float32))[1]
     assert float(proc.stdout.strip().splitlines()[-1]) == expected  # same numbers in another process
 
 
 def test_render_rgb_array() -> None:
-    env = gym.make("SliderCrankClearance-v0", render_mode="rgb_array", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", render_mode="rgb_array", revolutions=2.0)
     env.reset(seed=0)
     env.step(MARGIN_14)
     frame = env.render()
@@ -299,7 +298,7 @@ def test_sac_trains_a_few_hundred_steps() -> None:
     from stable_baselines3 import SAC
 
     torch.set_num_threads(1)
-    env = gym.make("SliderCrankClearance-v0", fidelity="rigid", revolutions=2.0)
+    env = gym.make("SliderCrankClearance-v1", fidelity="rigid", revolutions=2.0)
     model = SAC("MlpPolicy", env, learning_starts=50, batch_size=32, seed=0, verbose=0, device="cpu")
     model.learn(total_timesteps=200)
     assert model.num_timesteps == 200
@@ -310,7 +309,7 @@ def test_sac_trains_a_few_hundred_steps() -> None:
 
 def test_flexible_fidelity_measures_the_seed_finding() -> None:
     """Flexible links (the seed's model): the original mechanism keeps contact at 100 rad/s."""
-    env = gym.make("SliderCrankClearance-v0", fidelity="flexible")
+    env = gym.make("SliderCrankClearance-v1", fidelity="flexible")
     env.reset(seed=0)
     info = env.step(ORIGINAL)[4]
     assert info["fidelity"] == "flexible" and info["loss_events_per_rev"] == 0.0
@@ -319,7 +318,7 @@ def test_flexible_fidelity_measures_the_seed_finding() -> None:
 
 def test_chart_fidelity_predicts_like_the_chart() -> None:
     """Chart fidelity: loss term 1 when Haines' chart predicts a loss, the margin shortfall as F."""
-    env = gym.make("SliderCrankClearance-v0", fidelity="chart")
+    env = gym.make("SliderCrankClearance-v1", fidelity="chart")
     env.reset(seed=0)
     lost = env.step(ORIGINAL)[4]
     assert lost["contact_lost"] and lost["reward_loss"] == -1.0

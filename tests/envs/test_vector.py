@@ -24,7 +24,7 @@ def _pair(env_id: str, n: int, **kw):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize("fidelity", ["chart", "rigid"])
-@pytest.mark.parametrize("env_id", ["SliderCrankClearance-v0", "SliderCrankClearanceContextual-v0"])
+@pytest.mark.parametrize("env_id", ["SliderCrankClearance-v1", "SliderCrankClearanceContextual-v1"])
 def test_batched_equals_sync(env_id: str, fidelity: str) -> None:
     batched, sync = _pair(env_id, 4, fidelity=fidelity, revolutions=2.0)
     assert isinstance(batched.unwrapped, SliderCrankClearanceVectorEnv)
@@ -46,7 +46,7 @@ def test_batched_equals_sync(env_id: str, fidelity: str) -> None:
 
 
 def test_make_vec_prefers_the_batched_entry_point_and_refuses_bad_input() -> None:
-    venv = gym.make_vec("SliderCrankClearance-v0", num_envs=3, fidelity="chart")
+    venv = gym.make_vec("SliderCrankClearance-v1", num_envs=3, fidelity="chart")
     assert isinstance(venv.unwrapped, SliderCrankClearanceVectorEnv)
     venv.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
@@ -54,14 +54,14 @@ def test_make_vec_prefers_the_batched_entry_point_and_refuses_bad_input() -> Non
     with pytest.raises(ValueError, match="num_envs"):
         SliderCrankClearanceVectorEnv(0)
     with pytest.raises(ValueError, match="fidelity"):
-        gym.make_vec("SliderCrankClearance-v0", num_envs=2, fidelity="quantum")
+        gym.make_vec("SliderCrankClearance-v1", num_envs=2, fidelity="quantum")
 
 
 def test_a_failing_design_does_not_spoil_the_batch() -> None:
     from clearance_env.rigid import IntegratorOptions
 
     venv = gym.make_vec(
-        "SliderCrankClearance-v0", num_envs=2, simulation_options={"options": IntegratorOptions(max_steps=20)}
+        "SliderCrankClearance-v1", num_envs=2, simulation_options={"options": IntegratorOptions(max_steps=20)}
     )
     venv.reset(seed=0)
     _, rewards, term, _, infos = venv.step(np.zeros((2, 3), dtype=np.float32))
@@ -79,8 +79,8 @@ def test_sb3_adapter_matches_dummy_vec_env_and_trains() -> None:
 
     torch.set_num_threads(1)
     kw = dict(fidelity="chart")
-    adapter = VectorEnvAdapter(gym.make_vec("SliderCrankClearanceContextual-v0", num_envs=4, **kw))
-    dummy = DummyVecEnv([lambda: gym.make("SliderCrankClearanceContextual-v0", **kw) for _ in range(4)])
+    adapter = VectorEnvAdapter(gym.make_vec("SliderCrankClearanceContextual-v1", num_envs=4, **kw))
+    dummy = DummyVecEnv([lambda: gym.make("SliderCrankClearanceContextual-v1", **kw) for _ in range(4)])
     adapter.seed(5)
     dummy.seed(5)
     np.testing.assert_array_equal(adapter.reset(), dummy.reset())
@@ -96,4 +96,4 @@ def test_sb3_adapter_matches_dummy_vec_env_and_trains() -> None:
     model.learn(64)
     assert model.num_timesteps == 64
     with pytest.raises(ValueError, match="SAME_STEP"):
-        VectorEnvAdapter(gym.make_vec("SliderCrankClearance-v0", num_envs=2, vectorization_mode="sync", **kw))
+        VectorEnvAdapter(gym.make_vec("SliderCrankClearance-v1", num_envs=2, vectorization_mode="sync", **kw))

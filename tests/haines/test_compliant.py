@@ -20,9 +20,9 @@ from clearance_env.haines.compliant import (
     h1_threshold_compliant,
     quasi_static_state,
 )
+from clearance_env.haines.direct_flypast import mechanism_flypast_loss
 from clearance_env.haines.flypast import h1_threshold, min_normal_force
 from clearance_env.haines.hparams import haines_parameters
-from clearance_env.nominal import bearing_force_and_rate, coupler_body, coupler_terms
 from clearance_env.params import REFERENCE_DESIGNS, Scenario, preset
 
 # ---------------------------------------------------------------------------------------------------
@@ -287,59 +287,7 @@ def test_groups_depend_on_stiffness_and_speed_only_through_k_over_omega_squared(
 
 # ---------------------------------------------------------------------------------------------------
 # the real mechanism: one flypast of the exact 2-DOF model, SciPy, compliant contact
-
-
-def mechanism_flypast_loss(
-    scenario: Scenario, theta_star: float, time_scale: float, m_eff: float, *, tau_start: float = 15.0,
-    tau_end: float = 25.0, rtol: float = 1e-9,
-) -> tuple[bool, float]:  # fmt: skip
-    """Does the journal lose contact during the flypast at crank angle ``theta_star``?
-
-    ``M_A(q) q'' + h(q, q') = F_c`` with the crank prescribed (:func:`coupler_terms`, the exact model),
-    Kelvin-Voigt contact applied bilaterally and the first zero of the switching function
-    ``min(delta, delta + (c/k) delta_dot)`` located as a terminal event (the unilateral motion is the same
-    up to it). Start at ``tau = -tau_start`` (units of the flypast time scale) pressed on the pin along
-    the nominal force with the static penetration ``|R| / k`` and its rate. State scaled by e and T.
-    """
-    mech, om, e = scenario.mechanism, scenario.omega, scenario.clearance
-    body = coupler_body(mech, scenario.counterweight).as_tuple()
-    rc = resolve_contact(scenario.joint.contact, e, m_eff)
-    k, c, l2, T = rc.stiffness, rc.damping, mech.crank_length, time_scale
-    t_star = theta_star / om
-    r0, rd0 = (a[0] for a in bearing_force_and_rate(scenario, np.array([om * (t_star - tau_start * T)])))
-    rn = float(np.hypot(*r0))
-    u = r0 / rn
-    du = (rd0 - (rd0 @ u) * u) / rn
-    x0 = -(e + rn / k) * u
-    xd0 = -(rd0 @ u) / k * u - (e + rn / k) * du
-
-    def rhs(tau: float, z: np.ndarray) -> list[float]:
-        th = om * (t_star + tau * T)
-        px, py = l2 * math.cos(th), l2 * math.sin(th)
-        x, v = z[:2] * e, z[2:] * (e / T)
-        m11, m12, m22, hx, hy = coupler_terms(py + x[1], om * px + v[1], *body)
-        d = math.hypot(x[0], x[1])
-        n = x / d
-        fn = k * (d - e) + c * float(n @ v)
-        fx, fy = -fn * n[0] - hx, -fn * n[1] - hy
-        det = m11 * m22 - m12 * m12
-        ax = (m22 * fx - m12 * fy) / det + om * om * px
-        ay = (m11 * fy - m12 * fx) / det + om * om * py
-        return [z[2], z[3], ax * T * T / e, ay * T * T / e]
-
-    def switch(tau: float, z: np.ndarray) -> float:
-        d = math.hypot(z[0], z[1])
-        delta, rate = d - 1.0, (z[0] * z[2] + z[1] * z[3]) / d
-        return min(delta, delta + c / (k * T) * rate)
-
-    switch.terminal = True  # type: ignore[attr-defined]
-    switch.direction = -1  # type: ignore[attr-defined]
-    z0 = np.concatenate([x0 / e, xd0 * (T / e)])
-    sol = solve_ivp(
-        rhs, (-tau_start, tau_end), z0, method="DOP853", rtol=rtol, atol=0.1 * rtol, events=switch
-    )
-    assert sol.status >= 0, sol.message
-    return sol.status == 1, (float(sol.t_events[0][0]) if sol.status == 1 else math.nan)
+# (clearance_env.haines.direct_flypast.mechanism_flypast_loss)
 
 
 def _critical_clearance(lost_at, lo: float, hi: float, rtol: float = 2e-3) -> float:  # type: ignore[no-untyped-def]

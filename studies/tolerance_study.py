@@ -1,8 +1,8 @@
 """Are the default integrator tolerances converged over the documented envelope? A grid study.
 
-    python -m benchmarks.tolerance_study --ladder 1e-6,1e-8 --jobs 2   # the committed run (~1 h)
-    python -m benchmarks.tolerance_study --quick                       # a few minutes
-    python -m benchmarks.tolerance_study --model rigid --laws ln        # one part
+    python -m studies.tolerance_study --ladder 1e-6,1e-8 --jobs 2   # the committed run (~1 h)
+    python -m studies.tolerance_study --quick                       # a few minutes
+    python -m studies.tolerance_study --model rigid --laws ln        # one part
 
 Writes ``results/tolerance_study.md`` and ``.json`` (``--quick``: ``results/tolerance_study_quick.*``).
 
@@ -10,7 +10,7 @@ Per case (one scenario of the envelope) the contact statistics of the steady win
 first discarded, as the environments use) are computed with
 
 * the previous defaults (``old``: rigid rtol 1e-7 and flexible rtol 3e-5 with the errors measured against
-  the clearance ``e``; re-created here by :func:`legacy_defaults`),
+  the clearance ``e``: the options' ``error_scale="clearance"``),
 * the current defaults (``new``: the same rtol numbers, errors measured against the contact scales of
   :func:`clearance_env.contact.contact_scales`),
 * two tight runs on the current scales, ``tight_a`` and ``tight_b`` (rigid rtol 1e-10 and 1e-11,
@@ -49,16 +49,13 @@ import json
 import math
 import sys
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from clearance_env import flexible as flexible_module
-from clearance_env import rigid as rigid_module
-from clearance_env.contact import ResolvedContact, contact_scales, cycle_mean_inertia
+from clearance_env.contact import contact_scales, cycle_mean_inertia
 from clearance_env.design import DesignBounds
 from clearance_env.flexible import FlexibleLinks, FlexibleOptions, simulate_flexible
 from clearance_env.params import REFERENCE_DESIGNS, Counterweight, Scenario, preset
@@ -77,46 +74,6 @@ REVOLUTIONS = 4.0
 TRANSIENT = 1.0
 SAMPLES = 360
 """Output samples per revolution: the statistics do not depend on them (event-located)."""
-
-
-# ----------------------------------------------------------------------------------------------------------
-# the previous defaults, re-created
-
-
-def _legacy_rigid_tolerances(
-    scenario: Scenario,
-    contact: ResolvedContact,
-    effective_mass: float,
-    rtol: float,
-    reference_force: float | None = None,
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """The rigid error control before the contact scales: offsets against ``e``, LN linearized at 0.1 e."""
-    e = scenario.clearance
-    if contact.law == "ln":
-        k_lin = contact.stiffness * (0.1 * e) ** (contact.exponent - 1.0)
-    else:
-        k_lin = contact.stiffness
-    w = max(math.sqrt(k_lin / effective_mass), scenario.omega)
-    return np.full(4, rtol), np.array([rtol * e, rtol * e, rtol * e * w, rtol * e * w]), w
-
-
-def _legacy_flexible_joint_scale(
-    scenario: Scenario, contact: ResolvedContact, effective_mass: float, reference_force: float | None = None
-) -> float:
-    """The flexible error control before the contact scales: everything against the clearance ``e``."""
-    return scenario.clearance
-
-
-@contextlib.contextmanager
-def legacy_defaults() -> Iterator[None]:
-    """Run the simulators with the previous error control (for the ``old`` column and the benchmark)."""
-    saved = rigid_module._tolerances, flexible_module._joint_error_scale
-    rigid_module._tolerances = _legacy_rigid_tolerances
-    flexible_module._joint_error_scale = _legacy_flexible_joint_scale
-    try:
-        yield
-    finally:
-        rigid_module._tolerances, flexible_module._joint_error_scale = saved
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -228,16 +185,15 @@ def run(case: Case, rtol: float, cws: dict[str, Counterweight], *, legacy: bool 
     kw: dict[str, Any] = dict(
         revolutions=REVOLUTIONS, transient_revolutions=TRANSIENT, samples_per_revolution=SAMPLES
     )
-    ctx = legacy_defaults() if legacy else contextlib.nullcontext()
+    scale = "clearance" if legacy else "contact"
     t0 = time.perf_counter()
-    with ctx:
-        if case.model == "rigid":
-            res = simulate_rigid(sc, options=IntegratorOptions(rtol=rtol, max_steps=200_000_000), **kw)
-        else:
-            links = FlexibleLinks(youngs_modulus=case.youngs_modulus)
-            res = simulate_flexible(
-                sc, links=links, options=FlexibleOptions(rtol=rtol, max_steps=50_000_000), **kw
-            )
+    if case.model == "rigid":
+        options = IntegratorOptions(rtol=rtol, max_steps=200_000_000, error_scale=scale)
+        res = simulate_rigid(sc, options=options, **kw)
+    else:
+        links = FlexibleLinks(youngs_modulus=case.youngs_modulus)
+        flex_options = FlexibleOptions(rtol=rtol, max_steps=50_000_000, error_scale=scale)
+        res = simulate_flexible(sc, links=links, options=flex_options, **kw)
     wall = time.perf_counter() - t0
     st = res.statistics
     return {
@@ -452,11 +408,10 @@ def accuracy_table(cws: dict[str, Counterweight]) -> list[dict[str, Any]]:
             ("new", FlexibleOptions().rtol, False),
             ("tight", FLEXIBLE_TIGHT[1], False),
         ):
-            ctx = legacy_defaults() if legacy else contextlib.nullcontext()
-            with ctx:
-                st = simulate_flexible(
-                    scd, links=FlexibleLinks(youngs_modulus=STIFF_E), options=FlexibleOptions(rtol=rtol)
-                ).statistics
+            options = FlexibleOptions(rtol=rtol, error_scale="clearance" if legacy else "contact")
+            st = simulate_flexible(
+                scd, links=FlexibleLinks(youngs_modulus=STIFF_E), options=options
+            ).statistics
             vals[tag] = st
         for key, label in (("max_contact_force", "Fmax"), ("min_contact_force", "Fmin")):
             ref = getattr(rig, key)
@@ -825,9 +780,7 @@ LONG_RUN_CASES = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m benchmarks.tolerance_study", description=__doc__.split("\n")[0]
-    )
+    ap = argparse.ArgumentParser(prog="python -m studies.tolerance_study", description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="a small grid (minutes)")
     ap.add_argument("--model", choices=("rigid", "flexible", "both"), default="both")
     ap.add_argument("--laws", default="kv,kv-eq32,ln", help="comma-separated contact laws (rigid)")
@@ -880,7 +833,7 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     data: dict[str, Any] = {
-        "command": "python -m benchmarks.tolerance_study "
+        "command": "python -m studies.tolerance_study "
         + " ".join(argv if argv is not None else sys.argv[1:]),
         "jobs": args.jobs,
         "defaults": {"rigid_rtol": IntegratorOptions().rtol, "flexible_rtol": FlexibleOptions().rtol},

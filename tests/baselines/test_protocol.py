@@ -1,0 +1,87 @@
+"""The protocol's runner pieces: the warm-started lockstep CMA-ES, and the report's arithmetic on stage files
+written by hand."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cma")
+
+
+@pytest.mark.slow  # 23 rigid simulations: about a minute on the loaded 2-core machine
+def test_warm_started_cma_es_starts_at_the_given_design_and_never_gets_worse() -> None:
+    from baselines.protocol import batched_cma_es, condition_sets, score_designs
+
+    conds = condition_sets("contextual")["test"][:2]
+    x0 = np.array([[-1.0, 0.0, 0.0], [0.2, 0.1, -0.3]])
+    out = batched_cma_es(conds, 8, seed=0, x0=x0, sigma0=0.15)
+    calls = [c for c, _ in out["history"]]
+    assert calls == [1, 8]
+    start = score_designs(x0, conds)["reward"]
+    assert out["history"][0][1] == start.tolist()  # the curve starts at the warm start's own score
+    best = np.array(out["history"][-1][1])
+    assert np.all(best >= start) and best.tolist() == out["reward"]
+    # the reported best design scores its reported reward (a deterministic simulator)
+    assert score_designs(np.array(out["units"]), conds)["reward"].tolist() == out["reward"]
+
+
+def _write(root: Path, stage: str, data: dict) -> None:
+    path = root / "contextual" / f"{stage}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data))
+
+
+def test_report_arithmetic_on_hand_written_stages(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import baselines.protocol as protocol
+    import baselines.protocol_report as report
+
+    monkeypatch.setattr(protocol, "RESULTS", tmp_path)
+    monkeypatch.setattr(report, "RESULTS", tmp_path)
+    four = {"units": [[0, 0, 0]] * 4, "reward": [-1.0] * 4, "lost": [False] * 4}
+    two = {"units": [[0, 0, 0]] * 2, "reward": [-1.0] * 2, "lost": [False] * 2}
+    _write(
+        tmp_path,
+        "optima",
+        {
+            "budget": 14,
+            "popsize": 7,
+            "test": {**four, "history": [[7, [-3.5] * 4], [14, [-1.0] * 4]]},
+            "outside": {**two, "history": []},
+            "train": two,
+            "original": {
+                "test": {"reward": [-6.0] * 4, "lost": [True] * 4},
+                "outside": {"reward": [-6.0] * 2, "lost": [True] * 2},
+            },
+        },
+    )
+    rule = {
+        "seed": 0,
+        "test": {"reward": [-3.5, -3.5, -2.25, -2.25], "lost": [True, False, False, False]},
+        "outside": {"reward": [-6.0, -1.0], "lost": [True, False]},
+    }
+    _write(
+        tmp_path,
+        "amortizers",
+        {"subset": 2, "optimum_budget": 14, "linear": [rule], "gp": [rule], "warm": [], "warm_budget": 8},
+    )
+    summary = report.summarize("contextual", reps=50)
+    rows = {r["method"]: r for r in summary["rows"]}
+    lin = rows["linear regression on optima"]
+    # normalized (r + 6) / 5: 0.5, 0.5, 0.75, 0.75 -> IQM of 4 values cuts one at each end: (0.5 + 0.75) / 2
+    assert lin["test_normalized"][0] == pytest.approx(0.625)
+    assert lin["test_loss_rate"][0] == 0.25 and lin["outside_normalized"][0] == pytest.approx(0.5)
+    # per-condition CMA-ES reaches 0.625 only at 14 calls; training cost 2 x 14 -> break-even at 28 / 14 = 2
+    assert (
+        lin["train_calls"] == 28 and lin["matching_cma_calls"] == 14 and lin["break_even_conditions"] == 2.0
+    )
+    assert rows["original mechanism (no counterweight)"]["test_normalized"] == (0.0, 0.0, 0.0)
+    assert rows["per-condition optimum (CMA-ES, 14 calls)"]["test_normalized"] == (1.0, 1.0, 1.0)
+    text = report.write_report("contextual", reps=50, figure=False)
+    assert (
+        "| linear regression on optima | 1 | 28 | 0 | 0.625" in text
+        and "Stages not run: fixed, agents" in text
+    )
