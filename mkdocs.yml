@@ -83,6 +83,7 @@ nav:
   - Environments: environments.md
   - Baselines: baselines.md
   - Evaluation protocol: evaluation-protocol.md
+  - Dataset of logged trials: dataset.md
   - Distributed runs: distributed.md
   - Reading the outputs: outputs.md
   - Differences from the seed: seed-differences.md

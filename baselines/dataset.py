@@ -728,7 +728,9 @@ def surrogate_check(
     Returns
     -------
     dict
-        ``target``, ``n_train``, ``n_test``, ``r2`` (name -> held-out R^2), ``rbf_smoothing``.
+        ``target``, ``n_train``, ``n_test``, ``r2`` (name -> held-out R^2), ``rbf_smoothing`` and
+        ``rbf_r2_by_behaviour`` (the RBF's R^2 on the test trials of each behaviour, each about its own mean;
+        None with fewer than 5 of them).
     """
     from scipy.interpolate import RBFInterpolator
     from scipy.spatial import cKDTree
@@ -774,7 +776,20 @@ def surrogate_check(
         f"knn{k}": _r2(y_te, knn(x_tr, y_tr, x_te)),
         "rbf": _r2(y_te, rbf(x_tr, y_tr, x_te, s_best)),
     }
-    return {"target": target, "n_train": len(train), "n_test": len(test), "r2": r2, "rbf_smoothing": s_best}
+    pred = rbf(x_tr, y_tr, x_te, s_best)
+    codes = ds["behaviour"][test]
+    by_behaviour = {
+        b: _r2(y_te[codes == i], pred[codes == i]) if np.sum(codes == i) >= 5 else None
+        for i, b in enumerate(BEHAVIOURS)
+    }
+    return {
+        "target": target,
+        "n_train": len(train),
+        "n_test": len(test),
+        "r2": r2,
+        "rbf_smoothing": s_best,
+        "rbf_r2_by_behaviour": by_behaviour,
+    }
 
 
 # -- command line --------------------------------------------------------------------------------------------------
@@ -819,17 +834,20 @@ def _readme(command: str, ds: TrialDataset, summary: Mapping[str, Any], files: S
         "",
         "Surrogate check (held-out R^2, 80/20 split of the evaluated trials, inputs: varying conditions and action):",
         "",
-        "| target | train | test | mean | linear | 5-NN | RBF (thin-plate, smoothing by 5-fold CV) |",
-        "|---|---|---|---|---|---|---|",
+        "| target | train | test | mean | linear | 5-NN | RBF (thin-plate, smoothing by 5-fold CV) "
+        "| RBF on uniform / reference / policy test trials |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for target, res in summary["surrogate"].items():
         if "r2" not in res:
-            lines.append(f"| `{target}` | {res['skipped']} | | | | | |")
+            lines.append(f"| `{target}` | {res['skipped']} | | | | | | |")
             continue
         r = res["r2"]
         lines.append(
             f"| `{target}` | {res['n_train']} | {res['n_test']} | {r['mean']:.3f} | {r['linear']:.3f} | "
-            f"{r['knn5']:.3f} | {r['rbf']:.3f} (s = {res['rbf_smoothing']:g}) |"
+            f"{r['knn5']:.3f} | {r['rbf']:.3f} (s = {res['rbf_smoothing']:g}) | "
+            + " / ".join("-" if v is None else f"{v:.3f}" for v in res["rbf_r2_by_behaviour"].values())
+            + " |"
         )
     return "\n".join(lines) + "\n"
 
