@@ -82,7 +82,8 @@ ENVS = {
 BEHAVIOURS = ("uniform", "reference", "policy")
 """Behaviour codes of the ``behaviour`` field: 0, 1, 2."""
 
-PROTOCOL = Path("results/protocol")
+_REPO = Path(__file__).resolve().parents[1]
+PROTOCOL = _REPO / "results" / "protocol"
 MINARI_RESET_STATUS = 1
 """``status`` in the reset row of a Minari episode's infos (no trial yet)."""
 
@@ -296,6 +297,14 @@ class TrialDataset:
 
 
 # -- behaviour policy ------------------------------------------------------------------------------------------
+def _display(path: Path) -> str:
+    """``path`` relative to the repository when inside it (metadata that does not depend on the checkout)."""
+    try:
+        return Path(path).resolve().relative_to(_REPO).as_posix()
+    except ValueError:
+        return str(path)
+
+
 def parse_mix(text: str) -> dict[str, float]:
     """``"uniform=0.6,reference=0.2,policy=0.2"`` -> fractions (normalized to sum 1); ValueError naming a bad one."""
     mix: dict[str, float] = {}
@@ -460,14 +469,14 @@ def collect(
             raise ValueError(f"mix: reference > 0 needs a protocol tier; {env_id} has none")
         ref = reference_unit(tier, root)
         behaviour_meta["reference_unit"] = ref.tolist()
-        behaviour_meta["reference_source"] = str(root / tier / "fixed.json") + " nominal seed 0"
+        behaviour_meta["reference_source"] = _display(root / tier / "fixed.json") + " nominal seed 0"
     policy = None
     if fractions["policy"] > 0.0:
         if tier is None and policy_file is None:
             raise ValueError(f"mix: policy > 0 needs policy_file; {env_id} has no protocol tier")
         path = Path(policy_file) if policy_file is not None else default_policy_file(tier, root)  # type: ignore[arg-type]
         policy = _load_policy(path, env_id)
-        behaviour_meta["policy_file"] = str(path)
+        behaviour_meta["policy_file"] = _display(path)
         behaviour_meta["policy_sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
 
     env = gym.make(env_id, **kwargs)

@@ -125,7 +125,7 @@ def test_reference_and_policy_behaviours_without_noise_give_their_designs() -> N
     from stable_baselines3 import TD3
 
     pol = collect(ENV, 3, seed=0, mix="policy=1", noise=0.0)
-    model = TD3.load(pol.metadata["behaviour"]["policy_file"], device="cpu")
+    model = TD3.load(ROOT / pol.metadata["behaviour"]["policy_file"], device="cpu")
     expected, _ = model.predict(pol["observations"], deterministic=True)
     np.testing.assert_allclose(pol["actions"], expected, rtol=1e-6, atol=1e-6)
     assert pol["behaviour"].tolist() == [2, 2, 2]
