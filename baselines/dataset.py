@@ -118,7 +118,14 @@ _INFO = (
     FieldSpec(
         "clearance", "float64", (), "m", "radial clearance of the clearance joint", "conditions.clearance"
     ),
-    FieldSpec("stiffness", "float64", (), "N/m", "contact stiffness", "conditions.stiffness"),
+    FieldSpec(
+        "stiffness",
+        "float64",
+        (),
+        "N/m",
+        "contact stiffness (N/m^n for the ln contact law)",
+        "conditions.stiffness",
+    ),
     FieldSpec("length_scale", "float64", (), "-", "factor on the link lengths", "conditions.length_scale"),
     FieldSpec("mass_scale", "float64", (), "-", "factor on the link masses", "conditions.mass_scale"),
     FieldSpec("out_of_envelope", "bool", (), "-", "a varying condition outside its range", "out_of_envelope"),

@@ -131,8 +131,10 @@ def test_reference_and_policy_behaviours_without_noise_give_their_designs() -> N
     assert pol["behaviour"].tolist() == [2, 2, 2]
 
 
-def test_minari_dataset_holds_the_same_transitions(small: TrialDataset, tmp_path: Path) -> None:
-    pytest.importorskip("minari")
+def test_minari_dataset_holds_the_same_transitions(
+    small: TrialDataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    minari = pytest.importorskip("minari")
     pytest.importorskip("h5py")
     from minari import MinariDataset
 
@@ -153,6 +155,11 @@ def test_minari_dataset_holds_the_same_transitions(small: TrialDataset, tmp_path
         assert ep.infos["contact_margin"][1] == small["contact_margin"][i]
         assert math.isnan(ep.infos["contact_margin"][0]) and ep.infos["status"][0] == 1  # the reset row
         assert ep.infos["omega"][0] == small["omega"][i]
+    # by id, as a Minari user finds it, with the environment it was logged on
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    by_id = minari.load_dataset(minari_dataset_id(ENV))
+    assert by_id.total_episodes == len(small)
+    assert by_id.recover_environment().spec.id == ENV
     # and every field through the loader
     back = load_dataset(path)
     _assert_same(small, back)
