@@ -346,9 +346,19 @@ def add_pinned_point_mass(
 
 
 def add_slider(
-    mbs: Any, ground_coordinate: int, scenario: Scenario, initial: InitialState, coupler_end: int
-) -> None:
-    """Slider: a point mass at B pinned to the coupler end ``coupler_end``, its y fixed (guide ``y = s``)."""
+    mbs: Any,
+    ground_coordinate: int,
+    scenario: Scenario,
+    initial: InitialState,
+    coupler_end: int,
+    contact: ResolvedContact | None = None,
+) -> int:
+    """Slider: a point mass at B joined to the coupler end ``coupler_end``, its y fixed (guide ``y = s``).
+
+    Joint B is an ideal revolute joint, or with ``contact`` the clearance connector of
+    :func:`add_clearance_connector` (the coupler end as the pin, the slider as the journal: ``x`` = slider
+    point minus coupler point, the package's convention at B). Returns the joint's object number.
+    """
     node = mbs.AddNode(
         eii.NodePoint2D(
             referenceCoordinates=list(initial.slider), initialVelocities=list(initial.slider_velocity)
@@ -356,8 +366,12 @@ def add_slider(
     )
     body = mbs.AddObject(eii.ObjectMassPoint2D(nodeNumber=node, mass=scenario.mechanism.slider_mass))
     marker = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[coupler_end, marker]))
+    if contact is None:
+        joint = int(mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[coupler_end, marker])))
+    else:
+        joint = add_clearance_connector(mbs, coupler_end, int(marker), contact)
     constrain_coordinate(mbs, ground_coordinate, node, 1)
+    return joint
 
 
 def add_clearance_connector(mbs: Any, pin: int, journal: int, contact: ResolvedContact) -> int:

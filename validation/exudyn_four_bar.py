@@ -76,7 +76,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -444,6 +444,27 @@ def build_model(
     contact: ResolvedContact | None,
 ) -> tuple[Any, Any, Sensors]:
     """Exudyn SystemContainer, MainSystem and force sensors; joint A ideal when ``contact`` is None."""
+    return build_joints_model(data, counterweight, omega, {} if contact is None else {"A": contact})
+
+
+CLEARANCE_JOINTS = ("A", "B", "O4")
+"""The four-bar's joints :func:`build_joints_model` can give a clearance (O2 carries the prescribed rotation)."""
+
+
+def build_joints_model(
+    data: FourBarData,
+    counterweight: Counterweight,
+    omega: float,
+    contacts: Mapping[str, ResolvedContact],
+) -> tuple[Any, Any, Sensors]:
+    """The model of :func:`build_model` with clearance at the joints named in ``contacts`` (any of
+    :data:`CLEARANCE_JOINTS`), each the Kelvin-Voigt connector of :mod:`validation.common` with its own law
+    between its first body's marker (the pin) and its second body's (the journal): A (crank, coupler),
+    B (coupler, rocker), O4 (ground, rocker). The other joints are ideal revolute joints. Every joint's force
+    sensor gives minus the force on its second body, as for :func:`build_model`."""
+    unknown = sorted(set(contacts) - set(CLEARANCE_JOINTS))
+    if unknown:
+        raise ValueError(f"contacts names the joints {unknown}: allowed {', '.join(CLEARANCE_JOINTS)}")
     kin = four_bar_kinematics(data, omega, np.array([0.0]))
     com3, com4 = data.coupler_com, data.rocker_com
     assert com3 is not None and com4 is not None
@@ -492,17 +513,20 @@ def build_model(
     m_ground_o4 = int(
         mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=[data.ground_length, 0.0, 0.0]))
     )
-    joint_b = mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[m_coupler_b, m_rocker_b]))
-    joint_o4 = mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[m_ground_o4, m_rocker_o4]))
+
+    def joint(name: str, first: int, second: int) -> int:
+        if name in contacts:
+            return add_clearance_connector(mbs, first, second, contacts[name])
+        return int(mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[first, second])))
+
+    joint_b = joint("B", m_coupler_b, m_rocker_b)
+    joint_o4 = joint("O4", m_ground_o4, m_rocker_o4)
 
     if cw.mass > 0.0:
         pos, vel, _ = kin.point("coupler", (com3[0] + cw.a, com3[1] + cw.b), omega)
         add_pinned_point_mass(mbs, marker(coupler, (cw.a, cw.b)), pos[0], vel[0], cw.mass)
 
-    if contact is None:
-        joint_a = mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[m_pin, m_journal]))
-    else:
-        joint_a = add_clearance_connector(mbs, m_pin, m_journal, contact)
+    joint_a = joint("A", m_pin, m_journal)
 
     def sensor(obj: int) -> int:
         return int(

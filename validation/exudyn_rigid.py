@@ -59,7 +59,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -179,6 +179,25 @@ class PackageRun:
 
 def build_model(scenario: Scenario, contact: ResolvedContact) -> tuple[Any, Any, int]:
     """Exudyn SystemContainer, MainSystem and the sensor number of the clearance connector's force."""
+    sc, mbs, sensors = build_joints_model(scenario, {"A": contact})
+    return sc, mbs, sensors["A"]
+
+
+def build_joints_model(
+    scenario: Scenario, contacts: Mapping[str, ResolvedContact]
+) -> tuple[Any, Any, dict[str, int]]:
+    """The model of :func:`build_model` with clearance at the joints named in ``contacts`` (``"A"``, ``"B"``).
+
+    Joint A (crank pin on the crank, journal on the coupler) and joint B (coupler end, slider) are each the
+    Kelvin-Voigt connector of :mod:`validation.common` with its own law where ``contacts`` names it, else an
+    ideal revolute joint. Returns the SystemContainer, the MainSystem and, per clearance joint, the sensor
+    number of its connector's force ``f`` (the joint's second body gets ``-f``).
+    """
+    unknown = sorted(set(contacts) - {"A", "B"})
+    if unknown or not contacts:
+        raise ValueError(
+            f"contacts names the joints {sorted(contacts)}: allowed a non-empty subset of 'A', 'B'"
+        )
     mech, cw = scenario.mechanism, scenario.counterweight
     l3 = mech.coupler_length
     ini = initial_state(scenario)
@@ -214,18 +233,28 @@ def build_model(scenario: Scenario, contact: ResolvedContact) -> tuple[Any, Any,
         )
         add_pinned_point_mass(mbs, m_cw_on_coupler, ini.counterweight, ini.counterweight_velocity, cw.mass)
 
-    # slider: point mass at B, pinned to the coupler, y displacement fixed (guide y = s)
-    add_slider(mbs, m_ground_coord, scenario, ini, m_coupler_b)
+    # slider: point mass at B, joined to the coupler (pinned, or the clearance connector), y fixed (guide y = s)
+    joints = {"B": add_slider(mbs, m_ground_coord, scenario, ini, m_coupler_b, contacts.get("B"))}
 
-    # clearance joint A: displacement = journal - pin = x; connector force f = F_n n (coupler gets -f)
-    joint_a = add_clearance_connector(mbs, m_pin, m_journal, contact)
-    sensor = mbs.AddSensor(
-        eii.SensorObject(
-            objectNumber=joint_a, outputVariableType=exu.OutputVariableType.Force, storeInternal=True
+    # joint A: with clearance, displacement = journal - pin = x; connector force f = F_n n (coupler gets -f)
+    if "A" in contacts:
+        joints["A"] = add_clearance_connector(mbs, m_pin, m_journal, contacts["A"])
+    else:
+        mbs.AddObject(eii.ObjectJointRevolute2D(markerNumbers=[m_pin, m_journal]))
+    sensors = {
+        name: int(
+            mbs.AddSensor(
+                eii.SensorObject(
+                    objectNumber=joints[name],
+                    outputVariableType=exu.OutputVariableType.Force,
+                    storeInternal=True,
+                )
+            )
         )
-    )
+        for name in sorted(contacts)
+    }
     mbs.Assemble()
-    return sc, mbs, int(sensor)
+    return sc, mbs, sensors
 
 
 def run_exudyn(scenario: Scenario, settings: ExudynSettings, revolutions: float, t_start: float) -> ExudynRun:
