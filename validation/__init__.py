@@ -25,6 +25,11 @@ statistics) and, for the flexible model, the coupler's midspan deflection:
   bodies; first, with every joint ideal, Exudyn's reactions at A, B and O4 against a closed-form inverse
   dynamics coded in the script (two-circle positions, differentiated loop equations, Newton-Euler per
   link), which fixes the reaction sign convention.
+* :mod:`validation.exudyn_two_joint`: clearance at A and B at once (the slider-crank's crank and wrist pins, the
+  four-bar's crank and coupler-rocker pins), :func:`clearance_env.rigid_multi.simulate_rigid_multi` against the
+  Exudyn models of the two scripts above with a Kelvin-Voigt connector at each of the two joints; per joint the
+  loss counts, first-loss angles, force extremes and force traces; the step-sensitive (chaotic) cases compared
+  by their statistics over long runs.
 * :mod:`validation.common`: what the scripts share: the contact law as Exudyn evaluates it and its check
   against :mod:`clearance_env.contact` (``docs/models/contact.md``), the nominal start state, the Exudyn
   building blocks (rigid crank, slider, pinned point mass, clearance connector), the solver settings, the
@@ -37,6 +42,7 @@ How to run (from the repository root, in a venv with the optional extras ``valid
     python -m validation.exudyn_flexible    # writes results/exudyn_flexible_comparison.{md,png}
     python -m validation.exudyn_counterweight  # writes results/exudyn_counterweight_comparison.{md,png}
     python -m validation.exudyn_four_bar       # writes results/exudyn_four_bar_comparison.{md,png}
+    python -m validation.exudyn_two_joint      # writes results/exudyn_two_joint_comparison.{md,png}
 
 Each takes several minutes on a 2-core machine; ``--help`` lists the options (designs, crank speed, run
 length, Exudyn steps, ``--no-write`` to print only). ``tests/validation`` builds both Exudyn models for the

@@ -48,6 +48,9 @@ The Exudyn model (:func:`build_model`)
   coupler minus pin centre on the crank, ``-F_n n`` on the coupler).
 * Start at ``theta = 0`` in the nominal configuration (journal centred on the pin) with the nominal
   velocities of the closed form.
+* Clearance at several joints (:func:`build_joints_model`, used by :mod:`validation.exudyn_two_joint`): each of
+  A, B, O4 named gets its own Kelvin-Voigt connector between its first body's marker (pin) and its second
+  body's (journal) instead of the revolute joint.
 
 Solved by Exudyn's generalized-alpha (index 3, ``rho_inf = 0.9``, modified Newton, fixed step with
 ``adaptiveStep`` as a safety net), as :mod:`validation.exudyn_rigid` does for the slider-crank; the steps

@@ -22,6 +22,9 @@ What is modeled in Exudyn, a planar multibody system (the package's model: ``doc
   coefficient (checked at start-up; ``docs/models/contact.md``).
 * No gravity, no friction. Initial state at ``theta = 0``: journal centred on the pin, every body with the
   nominal (zero-clearance) velocities (:func:`validation.common.initial_state`).
+* Clearance at B as well (:func:`build_joints_model`, used by :mod:`validation.exudyn_two_joint`): the slider
+  joined to the coupler end by a second Kelvin-Voigt connector (coupler end as the pin, slider as the journal)
+  instead of the revolute joint.
 
 How it is solved
 ----------------

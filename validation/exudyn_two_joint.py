@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -369,42 +370,46 @@ def package_traces(
 class PackageTwoJointRun:
     result: MultiJointResult
     """``simulate_rigid_multi`` with its default options (the compared statistics)."""
-    tight: MultiJointResult
-    """The same at rtol 1e-9 (the package's own convergence)."""
-    default_damping: MultiJointResult
-    """The same with the default damping (``zeta``): must equal ``result``."""
-    wall_time_s: float
-    """Median of three warm default calls [s]."""
     t: FloatArray
     normal_force: dict[str, FloatArray]
     """:func:`package_traces` over the steady revolutions."""
     trace_statistics: dict[str, ContactStatistics]
     """Statistics of those traces (a consistency check of the traces against ``result``)."""
+    tight: MultiJointResult | None = None
+    """The same at rtol 1e-9 (the package's own convergence); None where not run."""
+    default_damping: MultiJointResult | None = None
+    """The same with the default damping (``zeta``), which must equal ``result``; None where not run."""
+    wall_time_s: float = math.nan
+    """Median of three warm default calls [s] (NaN where not timed)."""
 
 
-def run_package(case: TwoJointCase, revolutions: float, transient: float, samples: int) -> PackageTwoJointRun:
-    """``simulate_rigid_multi`` on the case (default, tight, default damping) and its sampled traces."""
+def run_package(
+    case: TwoJointCase, revolutions: float, transient: float, samples: int, checks: bool = True
+) -> PackageTwoJointRun:
+    """``simulate_rigid_multi`` on the case and its sampled traces; with ``checks`` also at rtol 1e-9, with
+    the default damping, and timed (median of three warm calls)."""
     kwargs = {"revolutions": revolutions, "transient_revolutions": transient}
-    result = simulate_rigid_multi(case.scenario, case.joints, **kwargs)  # type: ignore[arg-type]
-    walls = []
-    for _ in range(3):
-        w0 = time.perf_counter()
-        simulate_rigid_multi(case.scenario, case.joints, **kwargs)  # type: ignore[arg-type]
-        walls.append(time.perf_counter() - w0)
-    tight = simulate_rigid_multi(
-        case.scenario,
-        case.joints,
-        options=IntegratorOptions(rtol=1e-9),
-        **kwargs,  # type: ignore[arg-type]
-    )
-    default = simulate_rigid_multi(case.scenario, case.default_joints, **kwargs)  # type: ignore[arg-type]
-    for res in (result, tight, default):
+
+    def run(joints: tuple[ClearanceJoint, ...], **options: Any) -> MultiJointResult:
+        res = simulate_rigid_multi(case.scenario, joints, **kwargs, **options)  # type: ignore[arg-type]
         if res.status != 0:
             raise RuntimeError(f"{case.name}: simulate_rigid_multi failed: {res.message}")
+        return res
+
+    result = run(case.joints)
     t_start = transient * case.period
     t, fn = package_traces(case, t_start, revolutions * case.period, samples)
     stats = {name: statistics_from_trace(t, f, case.omega, t_start) for name, f in fn.items()}
-    return PackageTwoJointRun(result, tight, default, float(np.median(walls)), t, fn, stats)
+    if not checks:
+        return PackageTwoJointRun(result, t, fn, stats)
+    walls = []
+    for _ in range(3):
+        w0 = time.perf_counter()
+        run(case.joints)
+        walls.append(time.perf_counter() - w0)
+    tight = run(case.joints, options=IntegratorOptions(rtol=1e-9))
+    default = run(case.default_joints)
+    return PackageTwoJointRun(result, t, fn, stats, tight, default, float(np.median(walls)))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -437,7 +442,8 @@ class CaseComparison:
         out = {}
         for j in self.case.joints:
             counts = {loss_count(run.joints[j.name].statistics) for run in self.levels}
-            pk = {loss_count(r.joints[j.name]) for r in (self.package.result, self.package.tight)}
+            runs = (self.package.result, self.package.tight or self.package.result)
+            pk = {loss_count(r.joints[j.name]) for r in runs}
             out[j.name] = len(counts) > 1 or len(pk) > 1
         return out
 
@@ -611,6 +617,8 @@ def consistency_table(comparisons: Sequence[CaseComparison]) -> str:
     rows = []
     for cmp in comparisons:
         pk = cmp.package
+        if pk.tight is None or pk.default_damping is None:
+            continue
         for j in cmp.case.joints:
             a, d, tr, ti = (
                 pk.result.joints[j.name],
@@ -631,6 +639,7 @@ def consistency_table(comparisons: Sequence[CaseComparison]) -> str:
                     f"{a.loss_events_per_rev:.2f} / {ti.loss_events_per_rev:.2f} / {tr.loss_events_per_rev:.2f}",
                     f"{a.max_contact_force:.1f} / {ti.max_contact_force:.1f} / {tr.max_contact_force:.1f}",
                     f"{a.min_contact_force:.1f} / {ti.min_contact_force:.1f} / {tr.min_contact_force:.1f}",
+                    f"{pk.wall_time_s:.2f}" if j is cmp.case.joints[0] else "",
                 ]
             )
     return markdown_table(
@@ -641,6 +650,7 @@ def consistency_table(comparisons: Sequence[CaseComparison]) -> str:
             "losses / rev: default / rtol 1e-9 / sampled trace",
             "max F [N]: same order",
             "min F [N]: same order",
+            "wall, default run [s]",
         ],
         rows,
     )
@@ -734,17 +744,23 @@ def verdict(comparisons: Sequence[CaseComparison], force_tolerance: float) -> st
         parts = []
         for j in cmp.case.joints:
             g = joint_agreement(cmp, j.name)
-            same = abs(g.losses_package - g.losses_exudyn) < 1e-9
+            same = loss_count(cmp.package.result.joints[j.name]) == loss_count(
+                cmp.exudyn.joints[j.name].statistics
+            )
             text = f"{j.name}: losses / rev {'equal' if same else 'DIFFERENT'}"
             text += f", max F {_pct(g.relative_max)}, RMS dF {100 * g.relative_rms_difference:.2f} %"
+            if g.min_package > 0.0:
+                text += f", min F {_pct((g.min_exudyn - g.min_package) / g.min_package)}"
             if g.first_loss_package is not None and g.first_loss_exudyn is not None:
                 text += f", first loss {g.first_loss_exudyn - g.first_loss_package:+.3f} deg apart"
             parts.append(text)
-        tag = (
-            "step-sensitive (chaotic): statistics, not traces, are comparable"
-            if cmp.chaotic
-            else ("not step-sensitive")
-        )
+        if cmp.chaotic:
+            tag = "step-sensitive (chaotic): statistics, not traces, are comparable"
+        else:
+            steps = " and ".join(f"{run.settings.step:.3g}" for run in cmp.levels)
+            tag = (
+                f"not step-sensitive: the same loss counts at Exudyn h = {steps} s and at rtol 1e-7 and 1e-9"
+            )
         lines.append(f"* {cmp.case.name} ({tag}): " + "; ".join(parts) + ".")
     lines.append(
         f"* Tolerance of the non-chaotic cases: loss counts equal, max / min force and RMS within "
@@ -833,6 +849,13 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument(
         "--force-tolerance", type=float, default=0.02, help="relative force tolerance of the verdict (0.02)"
     )
+    p.add_argument(
+        "--docs-figure",
+        type=Path,
+        default=None,
+        help="also copy the figure here (default: docs/figures/<name>.png when --out-dir is results/; "
+        "'-' for no copy)",
+    )
     add_output_arguments(p, "exudyn_two_joint_comparison")
     args = p.parse_args(argv)
     if args.levels < 1:
@@ -912,7 +935,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         "Default damping ratio (the package resolves c itself) against the explicit c both codes got; the "
         "default run against rtol 1e-9 and against the sampled trace (`package_traces`, whose loss counts and "
-        "extremes come from its samples).",
+        "extremes come from its samples: a loss whose free flight is shorter than a sample, or an impact peak "
+        "narrower than one, can be missed there; the compared statistics are the event-located ones). Wall: "
+        "median of three warm default calls of `simulate_rigid_multi`.",
         "",
         consistency_table(comparisons),
         "",
@@ -944,7 +969,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_report(
             text, args.out_dir, args.name, "contact force at A and B", lambda path: plot(comparisons, path)
         )
+        target = docs_figure_path(args)
+        if target is not None:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(args.out_dir / f"{args.name}.png", target)
+            print(f"copied the figure to {target}")
     return 0
+
+
+DOCS_FIGURES = ROOT / "docs" / "figures"
+"""Where the validation page (``docs/validation.md``) finds its figures."""
+
+
+def docs_figure_path(args: argparse.Namespace) -> Path | None:
+    """``--docs-figure``; by default ``docs/figures/<name>.png`` for a run that writes to ``results/``."""
+    if args.docs_figure is not None:
+        return None if str(args.docs_figure) == "-" else Path(args.docs_figure)
+    if Path(args.out_dir).resolve() == (ROOT / "results").resolve():
+        return DOCS_FIGURES / f"{args.name}.png"
+    return None
 
 
 if __name__ == "__main__":
