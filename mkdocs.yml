@@ -140,6 +140,7 @@ nav:
       - clearance_env.haines.flypast_margin: api/haines.flypast_margin.md
       - clearance_env.haines.validity: api/haines.validity.md
       - clearance_env.haines.validity_report: api/haines.validity_report.md
+      - clearance_env.haines.per_joint: api/haines.per_joint.md
       - clearance_env.design: api/design.md
       - clearance_env.optimize: api/optimize.md
       - clearance_env.robust: api/robust.md
