@@ -298,13 +298,13 @@ def report(summary: dict[str, Any], meta: dict[str, Any], timing: dict[str, dict
         "prediction against the joint's verdict in the multi-joint run (`together`) and in its single-joint run "
         "(`alone`). Induced: designs where the joint keeps contact alone but loses it together, of the designs it "
         "keeps contact alone; split by whether every other joint of the case keeps contact in its own single-joint run "
-        "(others kept) or some other joint loses it (others lost); the last column: induced losses the chart calls "
-        "safe.",
+        "(others kept) or some other joint loses it (others lost); induced, predicted safe: the induced losses the "
+        "chart calls safe; recovered: designs where the joint loses contact alone but keeps it together.",
         "",
         "| case | joint | chart | designs | agree together | missed | false alarms | agree alone | missed alone "
         "| false alarms alone | kept alone | induced losses | induced, others kept | induced, others lost "
-        "| induced, predicted safe |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| induced, predicted safe | recovered |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for case, e in summary.items():
         for n, charts in e["joints"].items():
@@ -315,7 +315,8 @@ def report(summary: dict[str, Any], meta: dict[str, Any], timing: dict[str, dict
                     f"{t['false_alarm']} | {_pct(a['agreement'])} | {a['missed']} | {a['false_alarm']} | "
                     f"{s['kept_alone']} | {s['induced']} ({_pct(s['of_kept_alone'])}) | "
                     f"{s['induced_others_kept']} / {s['others_kept']} | "
-                    f"{s['induced_others_lost']} / {s['others_lost']} | {s['induced_predicted_safe']} |"
+                    f"{s['induced_others_lost']} / {s['others_lost']} | {s['induced_predicted_safe']} | "
+                    f"{s['recovered']} |"
                 )
     lines += [
         "",
@@ -339,7 +340,13 @@ def report(summary: dict[str, Any], meta: dict[str, Any], timing: dict[str, dict
     for mech, t in timing.items():
         lines.append(f"- {mech}: " + ", ".join(f"{k} {v:.3f}" for k, v in t.items()))
     if meta["wall_s"] is not None:
-        lines += ["", f"Total wall time of the run: {meta['wall_s']:.0f} s with {meta['workers']} worker(s)."]
+        resumed = meta.get("rows_from_checkpoint", 0)
+        lines += [
+            "",
+            f"Wall time of the run: {meta['wall_s']:.0f} s with {meta['workers']} worker(s) on two cores shared with "
+            "other jobs"
+            + (f" ({resumed} designs were read from an earlier run's checkpoint)." if resumed else "."),
+        ]
     lines.append("")
     return "\n".join(lines)
 
@@ -392,6 +399,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", default=str(RESULTS / "multi_joint_validity"))
     args = ap.parse_args(argv)
     fb = args.four_bar_designs
+    resumed = 0
+    if args.rows is not None and Path(args.rows).exists():
+        from clearance_env.sweep import read_rows
+
+        resumed = len(read_rows(args.rows))
     wall = time.perf_counter()
     if args.report_only:
         from clearance_env.sweep import read_rows
@@ -413,6 +425,7 @@ def main(argv: list[str] | None = None) -> None:
         "designs": {m: sum(r["mechanism"] == m for r in rows) for m in CASES},
         "workers": args.workers,
         "wall_s": None if args.report_only else wall,
+        "rows_from_checkpoint": resumed,
         "compliant_criterion": COMPLIANT,
     }
     timing = _timing(rows)

@@ -27,13 +27,18 @@ coupler counterweights (uniform in the design box) at the reference (50 um, Kelv
 100 rad/s), against the steady rigid multi-joint simulation (:func:`clearance_env.rigid_multi.simulate_rigid_multi`)
 and each joint's single-joint simulation:
 
-* slider-crank, clearance at A and B (500 designs): a joint that keeps contact alone loses it with the other
-  joint's clearance present in most such designs; the per-joint prediction is then too optimistic;
-* four-bar, clearance at A and B, and at A, B and O4: the same effect (numbers in the results file).
+* slider-crank, clearance at A and B (500 designs): of the 181 designs whose A keeps contact alone, 104 (57 %)
+  lose contact at A once B is worn too, every one of them a design whose B rattles when worn alone (104 of 150);
+  of the 31 designs where both joints keep contact alone, none loses contact with both worn. The mechanism
+  predicted safe when every joint is: 97.4 % agreement with the multi-joint run for the rigid chart (1 missed,
+  12 false alarms), 94.0 % for the compliant chart (0 missed, 30 false alarms). A worn A also keeps B in
+  contact in 25 designs whose B loses it alone.
+* four-bar, clearance at A and B, and at A, B and O4: B and O4 lose contact alone in every design of the
+  coupler-counterweight box, and FOUR_BAR_A_TEXT
 
-The per-joint chart therefore certifies a joint only when every other clearance joint is itself certified safe
-(no rattle to excite it); where any joint is predicted to lose contact, the whole mechanism should be treated as
-losing contact (docs: models/haines).
+The per-joint chart therefore certifies a joint only when every other clearance joint is certified too (no rattle
+to excite it); a joint's predicted loss is a loss of the mechanism. Where any joint is predicted to lose contact,
+the verdicts "safe" of the others say nothing (docs: models/haines, "Several clearance joints").
 """
 
 from __future__ import annotations
