@@ -2,7 +2,14 @@
 
     python -m studies.multi_joint_validity [--designs N] [--four-bar-designs N] [--seed S] [--workers W]
 
-Writes ``results/multi_joint_validity.md`` and ``.json`` (``--out`` changes the stem).
+Writes ``results/multi_joint_validity.md`` and ``.json`` (``--out`` changes the stem); ``--rows F.jsonl`` keeps
+the rows as they finish, and a rerun with the same file resumes (or, with more designs, extends: the first designs
+of a seed's stream do not depend on how many are drawn).
+
+Cost. Median per design, two workers on two cores shared with other jobs: 2.4 s for the slider-crank (predictions
+0.35 s, single-joint runs 0.9 s, the A+B run 1.1 s), 4.8 s for the four-bar (predictions 0.85 s, single-joint runs
+1.6 s, A+B 0.9 s, A+B+O4 1.4 s). The default (500 slider-crank and 200 four-bar designs) took 19 min; the results
+file holds ``--four-bar-designs 500`` (32 min in all).
 
 What is run. Random coupler counterweights ``(m, a, b)``, uniform in the design box (slider-crank:
 :meth:`clearance_env.robust.mechanism_file.CounterweightSpace.coupler`, the defaults of

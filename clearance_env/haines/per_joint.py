@@ -33,12 +33,15 @@ and each joint's single-joint simulation:
   predicted safe when every joint is: 97.4 % agreement with the multi-joint run for the rigid chart (1 missed,
   12 false alarms), 94.0 % for the compliant chart (0 missed, 30 false alarms). A worn A also keeps B in
   contact in 25 designs whose B loses it alone.
-* four-bar, clearance at A and B, and at A, B and O4: B and O4 lose contact alone in every design of the
-  coupler-counterweight box, and FOUR_BAR_A_TEXT
+* four-bar, clearance at A and B, and at A, B and O4 (500 designs): B and O4 lose contact alone in every design
+  of the coupler-counterweight box (every design is rightly predicted to lose contact somewhere); of the 142
+  designs whose A keeps contact alone, 78 (55 %) lose contact at A with B worn too, 64 (45 %) with B and O4.
 
-The per-joint chart therefore certifies a joint only when every other clearance joint is certified too (no rattle
-to excite it); a joint's predicted loss is a loss of the mechanism. Where any joint is predicted to lose contact,
-the verdicts "safe" of the others say nothing (docs: models/haines, "Several clearance joints").
+Against the joint's own single-joint run the charts agree at A in 89-98 % of the designs: most missed losses at
+A are B's rattle, not the chart's error about A. The per-joint chart therefore certifies a joint only when every
+other clearance joint is certified too (no rattle to excite it): judge the mechanism, contact kept only when
+every joint's chart says so. A predicted loss at a joint is a loss of the mechanism in nearly every design
+(docs: models/haines, "Several clearance joints").
 """
 
 from __future__ import annotations
