@@ -131,3 +131,27 @@ def test_small_study_run_is_deterministic_with_the_seed() -> None:
     assert runs[0][1] == runs[1][1]
     assert runs[0][1]["slider-crank A+B"]["used"] == 2
     assert [r["design"] for r in strip[0]] == x.tolist()
+
+
+def _verdicts(row: dict) -> tuple:  # type: ignore[type-arg]
+    pred = {
+        n: (p["rigid_loss"], p["compliant_loss"], p["flypasts_deg"]) for n, p in row["prediction"].items()
+    }
+    alone = {n: (a["lost"], a["losses_per_rev"]) for n, a in row["alone"].items()}
+    together = {
+        c: {n: (s["lost"], s["losses_per_rev"]) for n, s in t["joints"].items()}
+        for c, t in row["together"].items()
+    }
+    return pred, alone, together
+
+
+@pytest.mark.parametrize("mechanism", ["slider-crank", "four-bar"])
+def test_first_design_of_the_shipped_study_is_reproduced(mechanism: str) -> None:
+    """Regression against ``results/multi_joint_validity.json`` (``python -m studies.multi_joint_validity
+    --designs 500 --four-bar-designs 500 --seed 0``): its first design of each mechanism, rerun, gives the same
+    verdicts, flypast angles and loss counts."""
+    doc = json.loads((study.RESULTS / "multi_joint_validity.json").read_text())
+    shipped = next(r for r in doc["rows"] if r["mechanism"] == mechanism)
+    task = study.tasks(mechanism, 1, doc["meta"]["seed"], doc["meta"]["revolutions"])[0]
+    assert task["design"] == shipped["design"]
+    assert _verdicts(study.design_task(task)) == _verdicts(shipped)
