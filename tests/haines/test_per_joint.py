@@ -6,7 +6,8 @@ statistics.
 * physics at B of the slider-crank: every flypast is a local minimum of the nominal reaction at B computed by
   :func:`clearance_env.mechanism.analysis.nominal_solution` (the force direction u is that reaction's), and the
   clearance enters only as Haines' scaling ``h1 ~ e^(-1/3)`` (angles, h2, h3 unchanged);
-* the study's confusion counts on hand-made arrays, and a small run repeated with the same seed.
+* the study's confusion counts on hand-made arrays, a small run repeated with the same seed, and the first design
+  of each mechanism in ``results/multi_joint_validity.json`` rerun.
 """
 
 from __future__ import annotations
