@@ -126,6 +126,7 @@ nav:
       - clearance_env.fem.assembly: api/fem.assembly.md
       - clearance_env.fem.reduction: api/fem.reduction.md
       - clearance_env.flexible: api/flexible.md
+      - clearance_env.flexible_multi: api/flexible_multi.md
       - clearance_env.haines.hparams: api/haines.hparams.md
       - clearance_env.haines.compliant_criteria: api/haines.compliant_criteria.md
       - clearance_env.haines.search: api/haines.search.md

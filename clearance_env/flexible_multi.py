@@ -527,7 +527,12 @@ def _integrate_k(
             for j in range(k):
                 y0, y1, yd0, yd1 = _joint_at_k(th_o, h, U, V, Un, Vn, jdofs[j])
                 fx, fy, fnn, ftt = contact_force(y0, y1, yd0, yd1, cps[j], v_imp[j], active[j], 0.0)
-                out_f[j_out, j, 0], out_f[j_out, j, 1], out_f[j_out, j, 2], out_f[j_out, j, 3] = fx, fy, fnn, ftt
+                out_f[j_out, j, 0], out_f[j_out, j, 1], out_f[j_out, j, 2], out_f[j_out, j, 3] = (
+                    fx,
+                    fy,
+                    fnn,
+                    ftt,
+                )
                 out_mode[j_out, j] = active[j]
             j_out += 1
         nacc += 1
@@ -558,7 +563,9 @@ def _integrate_k(
             for j in range(k):  # a switch at one joint kinks every joint's force: restart every sampler
                 reset_force_samples(fbuf[j])
                 x0, x1, xd0, xd1 = _joint_state(U, V, jdofs[j])
-                push_force_sample(fbuf[j], t, contact_force(x0, x1, xd0, xd1, cps[j], v_imp[j], active[j], 0.0)[2])
+                push_force_sample(
+                    fbuf[j], t, contact_force(x0, x1, xd0, xd1, cps[j], v_imp[j], active[j], 0.0)[2]
+                )
         else:
             h *= min(2.0, max(0.2, 0.9 * (err if err > 1e-12 else 1e-12) ** (-1.0 / 3.0)))
     return status, t, nsol, nacc, nrej, j_out, out_u, out_v, out_a, out_f, out_mode
