@@ -422,7 +422,6 @@ def _integrate_k(
     v_imp = np.zeros(k)
     hyst = np.zeros(k)
     tol = np.zeros(k)
-    th_root = np.zeros(k)
     for j in range(k):
         hyst[j] = SWITCH_HYSTERESIS * joint_scale[j] / cps[j].clearance
         tol[j] = rtol * joint_scale[j]
@@ -502,7 +501,6 @@ def _integrate_k(
                     y0, y1, yd0, yd1 = _joint_at_k(th_m, h, U, V, Un, Vn, jdofs[j])
                     g_m = _psi_of(y0, y1, yd0, yd1, cps[j], v_imp[j]) - target
                     br = event_bracket_update(br, th_m, g_m, _switched(g_m, active[j]))
-                th_root[j] = br.hi
                 if first < 0 or br.hi < th_end:
                     first = j
                     th_end = br.hi

@@ -4,7 +4,8 @@
   equations; only the small solve differs: LU against Cramer's rule, so agreement to rounding).
 * Rigid limit: with links 1e4 times stiffer than steel the A + B statistics of the seed's margin-1.4 design are those
   of the rigid multi-joint simulator (:func:`clearance_env.rigid_multi.simulate_rigid_multi`, an independent model:
-  rigid bodies, Dormand-Prince) - loss counts and their crank angles, peak forces within 1 %.
+  rigid bodies, Dormand-Prince) - loss counts and their crank angles, peak forces within 1 %; with clearance at B
+  alone on the original mechanism (rattling), the rigid model's losses, peak force and free-flight time.
 * Newton's second law of the slider, a body of its own once B has a clearance: its momentum change in the fixed
   frame equals the impulse of the contact force at B (on the slider: -F_B), over every window of a run with
   flexible steel links; in free flight at B its velocity is constant.
@@ -64,6 +65,27 @@ def test_rigid_limit_two_joints() -> None:
         assert np.allclose(f.loss_crank_angles_deg, r.loss_crank_angles_deg, atol=0.5)
         assert f.max_contact_force == pytest.approx(r.max_contact_force, rel=0.01)
         assert f.free_flight_fraction == pytest.approx(r.free_flight_fraction, rel=0.1)
+
+
+def test_rigid_limit_wrist_pin_alone() -> None:
+    # the original mechanism with clearance at B only (A ideal) rattles 7-8 times a revolution: the rigid model's
+    # losses each recur in the stiff flexible one (one more, at 332.6 deg, in some revolutions), the same peak force
+    # and free-flight time
+    sc = _scenario("original")
+    b = dataclasses.replace(sc.joint, name="B")
+    rigid = simulate_rigid_multi(sc, (b,), revolutions=3.0)
+    flex = simulate_flexible_multi(
+        sc, (b,), revolutions=3.0, samples_per_revolution=360, links=FlexibleLinks(youngs_modulus=207e13)
+    )
+    assert rigid.status == 0 and flex.status == 0
+    r, f = rigid.joints["B"], flex.joints["B"]
+    assert r.loss_events_per_rev >= 5
+    angles = np.asarray(f.loss_crank_angles_deg)
+    for a in r.loss_crank_angles_deg:
+        assert np.min(np.abs(angles - a)) < 0.3
+    assert r.loss_events_per_rev <= f.loss_events_per_rev <= r.loss_events_per_rev + 1
+    assert f.max_contact_force == pytest.approx(r.max_contact_force, rel=0.01)
+    assert f.free_flight_fraction == pytest.approx(r.free_flight_fraction, rel=0.03)
 
 
 def _slider_velocity(sc, t: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
