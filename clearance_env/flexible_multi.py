@@ -23,22 +23,28 @@ nominal motion only.
   cycle-mean Haines inertia ``M0`` and its offset error scale ``d_ref`` from its mean nominal reaction, as the rigid
   multi-joint simulator gives them (:func:`clearance_env.rigid._nominal_scales`,
   :func:`clearance_env.rigid_multi.simulate_rigid_multi`).
-* Not carried: the friction moment ``r_p F_t`` (a joint with friction and a pin radius is refused; friction with
-  ``r_p = 0`` acts through the translational sliding velocity only, as in the single-joint model), warm starts.
+* Joint friction (optional, :mod:`clearance_env.contact`): the tangential force is part of each joint's force; with
+  a pin radius ``r_p`` its moment ``r_p F_t`` acts on the second body's section rotation and the opposite moment on
+  the first body's: at A on the coupler A slope and the crank tip slope (as in the single-joint model), at B on the
+  coupler B slope and on the slider, which does not rotate (the guide takes it). The sliding velocity of the
+  relative rotation is ``r_p ((phi' + slope_A') - (omega + slope_tip'))`` at A and ``r_p (phi' + slope_B')`` at B.
+  With modal reduction the coupler's B slope is not a coordinate, so a friction moment at B needs the full model
+  (refused otherwise).
+* Not carried: warm starts and resumed runs (every run starts centred and undeformed).
 
 Integration
 -----------
 Generalized-alpha as in :mod:`clearance_env.flexible`. Each step solves ``S Q''_{n+1} = r + sum_j D_j^T F_j`` for
-the residual and the ``2k`` unit joint loads (one elimination with ``2k + 1`` right-hand sides), so every joint
-state is affine in the loads, ``x_j = x0_j + sum_i A_ji F_i``, ``x_j' = xd0_j + sum_i B_ji F_i`` (the joints are
-coupled through the structure). The ``2k`` unknown loads (those of the joints out of contact are zero) close by a
-Newton iteration on ``F_j = law_j(x_j, x_j')``, its ``2k x 2k`` Jacobian by finite differences, solved by the
-pivoted LU of :mod:`clearance_env.mechanism._linalg` (no BLAS). The step-size control is that of the single-joint
-model with the DOF scales taken for the smallest clearance and every joint offset against its own
-``rtol d_ref,j``. Events: one switching function per joint (hysteresis ``SWITCH_HYSTERESIS d_ref,j``) on the cubic
-Hermite interpolant of its joint state; the first quarter of the step where any joint switches is searched, each
-switching joint's crossing located (:mod:`clearance_env.simulation.rootfind`), the step cut at the earliest one and
-only that joint's mode flipped; the integrator restarts with consistent accelerations. Statistics: one
+the residual and the unit joint loads (one elimination with ``2k + 1`` or ``3k + 1`` right-hand sides), so every
+joint state is affine in the loads, ``x_j = x0_j + sum_i A_ji F_i``, ``x_j' = xd0_j + sum_i B_ji F_i`` (the joints
+are coupled through the structure). The ``2k`` unknown loads (``3k`` with friction moments; those of the joints out
+of contact are zero) close by a Newton iteration on ``F_j = law_j(x_j, x_j', slip_j)``, its Jacobian by finite
+differences, solved by the pivoted LU of :mod:`clearance_env.mechanism._linalg` (no BLAS). The step-size control is
+that of the single-joint model with the DOF scales taken for the smallest clearance and every joint offset against
+its own ``rtol d_ref,j``. Events: one switching function per joint (hysteresis ``SWITCH_HYSTERESIS d_ref,j``) on the
+cubic Hermite interpolant of its joint state; the first quarter of the step where any joint switches is searched,
+each switching joint's crossing located (:mod:`clearance_env.simulation.rootfind`), the step cut at the earliest one
+and only that joint's mode flipped; the integrator restarts with consistent accelerations. Statistics: one
 :class:`~clearance_env.simulation.statistics.ContactStatistics` per joint, the top level the worst joint's.
 
 With ``joints = (A,)`` the model and the equations are those of :func:`clearance_env.flexible.simulate_flexible`; only
@@ -118,6 +124,12 @@ class FlexibleMultiModel:
     joint_dofs: np.ndarray = field(repr=False)
     """(k, 4) reduced DOFs (second body x, y, first body x, y) of each joint's offset ``x = U_second - U_first``
     (A: coupler A node - crank tip; B: coupler B node - slider); -1 a DOF held at zero (the slider's y)."""
+    slope_dofs: np.ndarray = field(repr=False)
+    """(k, 2) reduced DOFs of the second and the first body's section rotation at each joint (A: coupler A slope,
+    crank tip slope; B: coupler B slope, -1 for the slider, which does not rotate)."""
+    crank_rate: np.ndarray = field(repr=False)
+    """(k,) the first body's nominal rotation rate at each joint in units of omega (A: 1, the crank; B: 0); the
+    second body is the coupler (rate phi')."""
 
 
 def build_flexible_multi_model(
@@ -135,7 +147,13 @@ def build_flexible_multi_model(
     sc_a = replace(scenario, joint=replace(scenario.joint, name="A"))
     base = build_flexible_model(sc_a, replace(links, clearance="A" in names))
     if "B" not in names:
-        return FlexibleMultiModel(base, tuple(names), base.joint_dofs.reshape(1, 4).astype(np.int64))
+        return FlexibleMultiModel(
+            base,
+            tuple(names),
+            base.joint_dofs.reshape(1, 4).astype(np.int64),
+            base.slope_dofs.reshape(1, 2).astype(np.int64),
+            np.ones(1),
+        )
     # untie B: number every coupler DOF (B's guided y included), the slider last
     n_crank = int(base.crank_map.max()) + 1
     coupler_map = -np.ones_like(base.coupler_map)
@@ -165,8 +183,17 @@ def build_flexible_multi_model(
         dof_scale=scale,
     )
     rows = {"A": jd_a, "B": np.array([coupler_map[bx], coupler_map[by], slider, -1])}
+    # the coupler's B slope is a DOF of the full model only (a modal coordinate's share with modes)
+    b_slope = coupler_map[base.guide_row + 1] if links.modes is None else -1
+    slopes = {"A": model.slope_dofs, "B": np.array([b_slope, -1])}
     table = np.stack([rows[j] for j in names]).astype(np.int64)
-    return FlexibleMultiModel(model, tuple(names), table)
+    return FlexibleMultiModel(
+        model,
+        tuple(names),
+        table,
+        np.stack([slopes[j] for j in names]).astype(np.int64),
+        np.array([1.0 if j == "A" else 0.0 for j in names]),
+    )
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -206,19 +233,33 @@ def _add_unit(sol, row, col, sign):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _loads_into(jdofs, F, rhs):  # type: ignore[no-untyped-def]
-    """Add each joint's load ``(F_2j, F_2j+1)``: + on its second body's DOFs, - on its first body's."""
-    for j in range(jdofs.shape[0]):
+def _loads_into(jdofs, slopes, F, rhs):  # type: ignore[no-untyped-def]
+    """Add each joint's loads ``(F_x, F_y[, M])`` (stride ``F.size // k``): + on its second body's DOFs, - on its
+    first body's."""
+    k = jdofs.shape[0]
+    nf = F.size // k
+    for j in range(k):
         jd = jdofs[j]
         for c in range(2):
             if jd[c] >= 0:
-                rhs[jd[c], 0] += F[2 * j + c]
+                rhs[jd[c], 0] += F[nf * j + c]
             if jd[2 + c] >= 0:
-                rhs[jd[2 + c], 0] -= F[2 * j + c]
+                rhs[jd[2 + c], 0] -= F[nf * j + c]
+        if nf > 2:
+            if slopes[j, 0] >= 0:
+                rhs[slopes[j, 0], 0] += F[nf * j + 2]
+            if slopes[j, 1] >= 0:
+                rhs[slopes[j, 1], 0] -= F[nf * j + 2]
 
 
 @njit(cache=True)
-def _consistent_acceleration_k(U, V, mats, jdofs, F, out):  # type: ignore[no-untyped-def]
+def _slip_k(V, slopes, crank_rate, j, cp, phid, omega):  # type: ignore[no-untyped-def]
+    """Sliding velocity of joint ``j``'s relative rotation, ``r_p (phi' + slope_2' - (rate_1 + slope_1'))``."""
+    return cp.pin_radius * (phid + _dof(V, slopes[j, 0]) - crank_rate[j] * omega - _dof(V, slopes[j, 1]))
+
+
+@njit(cache=True)
+def _consistent_acceleration_k(U, V, mats, jdofs, slopes, F, out):  # type: ignore[no-untyped-def]
     Mr, Cr, Kr, fr = mats
     n = U.size
     rhs = np.zeros((n, 1))
@@ -229,7 +270,7 @@ def _consistent_acceleration_k(U, V, mats, jdofs, F, out):  # type: ignore[no-un
             r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
             S[i, j] = Mr[i, j]
         rhs[i, 0] = r
-    _loads_into(jdofs, F, rhs)
+    _loads_into(jdofs, slopes, F, rhs)
     if not _solve_dense(S, rhs):
         return False
     for i in range(n):
@@ -239,32 +280,38 @@ def _consistent_acceleration_k(U, V, mats, jdofs, F, out):  # type: ignore[no-un
 
 @njit(cache=True)
 def _law_k(base, G, f, cps, active, v_imp, y, law):  # type: ignore[no-untyped-def]
-    """Each joint's contact-law loads at the joint states ``y = base + G f`` (zero out of contact)."""
+    """Each joint's contact-law loads at the joint states ``y = base + G f`` (5 rows a joint: offset, rate, slip;
+    zero out of contact)."""
     k = active.size
-    for r in range(4 * k):
+    nf = f.size // k
+    for r in range(5 * k):
         v = base[r]
-        for c in range(2 * k):
+        for c in range(f.size):
             v += G[r, c] * f[c]
         y[r] = v
     for j in range(k):
+        fx, fy, ft = 0.0, 0.0, 0.0
         if active[j]:
-            fx, fy, _fn, _ft = contact_force(
-                y[4 * j], y[4 * j + 1], y[4 * j + 2], y[4 * j + 3], cps[j], v_imp[j], True, 0.0
+            fx, fy, _fn, ft = contact_force(
+                y[5 * j], y[5 * j + 1], y[5 * j + 2], y[5 * j + 3], cps[j], v_imp[j], True, y[5 * j + 4]
             )
-            law[2 * j], law[2 * j + 1] = fx, fy
-        else:
-            law[2 * j], law[2 * j + 1] = 0.0, 0.0
+        law[nf * j], law[nf * j + 1] = fx, fy
+        if nf > 2:
+            law[nf * j + 2] = cps[j].pin_radius * ft
 
 
 @njit(cache=True)
-def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout, ws):  # type: ignore[no-untyped-def]
-    """One generalized-alpha step with the ``2k`` joint loads condensed (module docstring); returns success."""
+def _step_k(
+    h, U, V, Acc, a, mats, jdofs, slopes, crank_rate, omega, cps, active, v_imp, F, sch, phid, new, Fout, ws
+):  # type: ignore[no-untyped-def]
+    """One generalized-alpha step with the joint loads condensed (module docstring); returns success."""
     Mr, Cr, Kr, fr = mats
     Un, Vn, An, an = new
     S, sol, d, qs, vs, J, piv = ws
     n = U.size
     k = jdofs.shape[0]
-    m = 2 * k
+    m = F.size
+    nf = m // k
     cb = h * h * sch.beta * sch.c1
     cg = h * sch.gamma * sch.c1
     for i in range(n):
@@ -281,8 +328,11 @@ def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout,
             sol[i, 1 + c] = 0.0
     for j in range(k):
         for c in range(2):
-            _add_unit(sol, jdofs[j, c], 1 + 2 * j + c, 1.0)
-            _add_unit(sol, jdofs[j, 2 + c], 1 + 2 * j + c, -1.0)
+            _add_unit(sol, jdofs[j, c], 1 + nf * j + c, 1.0)
+            _add_unit(sol, jdofs[j, 2 + c], 1 + nf * j + c, -1.0)
+        if nf > 2:
+            _add_unit(sol, slopes[j, 0], 1 + nf * j + 2, 1.0)
+            _add_unit(sol, slopes[j, 1], 1 + nf * j + 2, -1.0)
     if not _solve_dense(S, sol):
         return False
     f = np.zeros(m)
@@ -290,12 +340,15 @@ def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout,
     for j in range(k):
         any_active = any_active or active[j]
     if any_active:
-        base = np.empty(4 * k)
-        G = np.empty((4 * k, m))
+        base = np.empty(5 * k)
+        G = np.empty((5 * k, m))
         for j in range(k):
-            jd = jdofs[j]
-            for c in range(2):
-                p, q = jd[c], jd[2 + c]
+            # offset and rate (rows 0-3), then the slip (row 4), affine in the loads
+            for c in range(3):
+                if c < 2:
+                    p, q = jdofs[j, c], jdofs[j, 2 + c]
+                else:
+                    p, q = slopes[j, 0], slopes[j, 1]
                 dq = _dof(qs, p) - _dof(qs, q)
                 dv = _dof(vs, p) - _dof(vs, q)
                 dz = 0.0
@@ -303,22 +356,26 @@ def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout,
                     dz += sol[p, 0]
                 if q >= 0:
                     dz -= sol[q, 0]
-                base[4 * j + c] = dq + cb * dz
-                base[4 * j + 2 + c] = dv + cg * dz
+                if c < 2:
+                    base[5 * j + c] = dq + cb * dz
+                    base[5 * j + 2 + c] = dv + cg * dz
+                else:
+                    r_p = cps[j].pin_radius
+                    base[5 * j + 4] = r_p * (phid - crank_rate[j] * omega + dv + cg * dz)
                 for col in range(m):
                     dc = 0.0
                     if p >= 0:
                         dc += sol[p, 1 + col]
                     if q >= 0:
                         dc -= sol[q, 1 + col]
-                    G[4 * j + c, col] = cb * dc
-                    G[4 * j + 2 + c, col] = cg * dc
+                    if c < 2:
+                        G[5 * j + c, col] = cb * dc
+                        G[5 * j + 2 + c, col] = cg * dc
+                    else:
+                        G[5 * j + 4, col] = cg * cps[j].pin_radius * dc
         for c in range(m):
-            f[c] = F[c]
-        for j in range(k):
-            if not active[j]:
-                f[2 * j], f[2 * j + 1] = 0.0, 0.0
-        y = np.empty(4 * k)
+            f[c] = F[c] if active[c // nf] else 0.0
+        y = np.empty(5 * k)
         res = np.empty(m)
         law = np.empty(m)
         df = np.empty(m)
@@ -337,7 +394,7 @@ def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout,
                 break
             eps = 1e-7 * scale
             for c in range(m):
-                if not active[c // 2]:
+                if not active[c // nf]:
                     for r in range(m):
                         J[r, c] = 1.0 if r == c else 0.0
                     continue
@@ -367,11 +424,16 @@ def _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fout,
 
 
 @njit(cache=True)
-def _loads_at_switch_k(U, V, jdofs, cps, active, v_imp, F):  # type: ignore[no-untyped-def]
-    for j in range(jdofs.shape[0]):
+def _loads_at_switch_k(U, V, jdofs, slopes, crank_rate, omega, phid, cps, active, v_imp, F):  # type: ignore[no-untyped-def]
+    k = jdofs.shape[0]
+    nf = F.size // k
+    for j in range(k):
         x0, x1, xd0, xd1 = _joint_state(U, V, jdofs[j])
-        fx, fy, _fn, _ft = contact_force(x0, x1, xd0, xd1, cps[j], v_imp[j], active[j], 0.0)
-        F[2 * j], F[2 * j + 1] = fx, fy
+        slip = _slip_k(V, slopes, crank_rate, j, cps[j], phid, omega)
+        fx, fy, _fn, ft = contact_force(x0, x1, xd0, xd1, cps[j], v_imp[j], active[j], slip)
+        F[nf * j], F[nf * j + 1] = fx, fy
+        if nf > 2:
+            F[nf * j + 2] = cps[j].pin_radius * ft
 
 
 @njit(cache=True)
@@ -381,16 +443,19 @@ def _switched(s, active):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _integrate_k(
-    model, jdofs, cps, sch, t1, t_start, h0, rtol, dof_clearance, joint_scale, max_step, max_steps,
-    t_out, log_t, log_kind, accs,
+    model, jdofs, slopes, crank_rate, nf, cps, sch, t1, t_start, h0, rtol, dof_clearance, joint_scale, max_step,
+    max_steps, t_out, log_t, log_kind, accs,
 ):  # type: ignore[no-untyped-def]  # fmt: skip
     """A run from the centred, undeformed start with clearance at the joints ``jdofs`` (contact laws ``cps``).
 
-    ``joint_scale`` (k,) each joint's ``d_ref``; ``accs`` (k, n_acc) and the logs ``log_t, log_kind`` (k, L) are
-    filled per joint. Returns ``(status, t, nsol, nacc, nrej, n_done, out_u, out_v, out_a, out_f, out_mode)``;
-    ``out_f`` (n_out, k, 4) each joint's ``(F_x, F_y, F_n, F_t)`` on its second body, ``out_mode`` (n_out, k)."""
+    ``slopes``, ``crank_rate``: :class:`FlexibleMultiModel`; ``nf`` the loads a joint (2, or 3 with the friction
+    moment); ``joint_scale`` (k,) each joint's ``d_ref``; ``accs`` (k, n_acc) and the logs ``log_t, log_kind``
+    (k, L) are filled per joint. Returns
+    ``(status, t, nsol, nacc, nrej, n_done, out_u, out_v, out_a, out_f, out_mode)``; ``out_f`` (n_out, k, 4) each
+    joint's ``(F_x, F_y, F_n, F_t)`` on its second body, ``out_mode`` (n_out, k)."""
     k = jdofs.shape[0]
-    m = 2 * k
+    m = nf * k
+    omega = model.kinematics[1]
     n = model.dof_scale.size
     scale = model.dof_scale
     nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
@@ -426,8 +491,8 @@ def _integrate_k(
         hyst[j] = SWITCH_HYSTERESIS * joint_scale[j] / cps[j].clearance
         tol[j] = rtol * joint_scale[j]
     t = 0.0
-    _assemble(t, model, wk, *mats)
-    _consistent_acceleration_k(U, V, mats, jdofs, F, Acc)
+    phid = _assemble(t, model, wk, *mats)
+    _consistent_acceleration_k(U, V, mats, jdofs, slopes, F, Acc)
     a[:] = Acc
     for j in range(k):
         push_force_sample(fbuf[j], t, 0.0)
@@ -445,8 +510,28 @@ def _integrate_k(
         if h < 1e-15 * max(1.0, t):
             status = STEP_UNDERFLOW
             break
-        _assemble(t + h, model, wk, *mats)
-        ok = _step_k(h, U, V, Acc, a, mats, jdofs, cps, active, v_imp, F, sch, new, Fn, ws)
+        phid_new = _assemble(t + h, model, wk, *mats)
+        ok = _step_k(
+            h,
+            U,
+            V,
+            Acc,
+            a,
+            mats,
+            jdofs,
+            slopes,
+            crank_rate,
+            omega,
+            cps,
+            active,
+            v_imp,
+            F,
+            sch,
+            phid_new,
+            new,
+            Fn,
+            ws,
+        )
         nsol += 1
         if not ok:
             h *= 0.25
@@ -524,7 +609,10 @@ def _integrate_k(
                 out_a[j_out, i] = (1.0 - th_o) * Acc[i] + th_o * An[i]
             for j in range(k):
                 y0, y1, yd0, yd1 = _joint_at_k(th_o, h, U, V, Un, Vn, jdofs[j])
-                fx, fy, fnn, ftt = contact_force(y0, y1, yd0, yd1, cps[j], v_imp[j], active[j], 0.0)
+                slip = (1.0 - th_o) * _slip_k(V, slopes, crank_rate, j, cps[j], phid, omega) + th_o * _slip_k(
+                    Vn, slopes, crank_rate, j, cps[j], phid_new, omega
+                )
+                fx, fy, fnn, ftt = contact_force(y0, y1, yd0, yd1, cps[j], v_imp[j], active[j], slip)
                 out_f[j_out, j, 0], out_f[j_out, j, 1], out_f[j_out, j, 2], out_f[j_out, j, 3] = (
                     fx,
                     fy,
@@ -553,9 +641,9 @@ def _integrate_k(
             if not record_transition(accs[first], log_t[first], log_kind[first], t, t_start, kind):
                 status = EVENT_LOG_FULL
                 break
-            _assemble(t, model, wk, *mats)
-            _loads_at_switch_k(U, V, jdofs, cps, active, v_imp, F)
-            _consistent_acceleration_k(U, V, mats, jdofs, F, Acc)
+            phid = _assemble(t, model, wk, *mats)
+            _loads_at_switch_k(U, V, jdofs, slopes, crank_rate, omega, phid, cps, active, v_imp, F)
+            _consistent_acceleration_k(U, V, mats, jdofs, slopes, F, Acc)
             nsol += 1
             a[:] = Acc
             for j in range(k):  # a switch at one joint kinks every joint's force: restart every sampler
@@ -565,6 +653,7 @@ def _integrate_k(
                     fbuf[j], t, contact_force(x0, x1, xd0, xd1, cps[j], v_imp[j], active[j], 0.0)[2]
                 )
         else:
+            phid = phid_new
             h *= min(2.0, max(0.2, 0.9 * (err if err > 1e-12 else 1e-12) ** (-1.0 / 3.0)))
     return status, t, nsol, nacc, nrej, j_out, out_u, out_v, out_a, out_f, out_mode
 
@@ -650,13 +739,15 @@ def simulate_flexible_multi(
     )
     omega = float(scenario.omega)
     cps, refs, contacts, scales, w_max = [], [], [], [], omega
-    for joint in joints:
-        if joint.contact.friction > 0.0 and joint.pin_radius > 0.0:
+    moment = [j.contact.friction > 0.0 and j.pin_radius > 0.0 for j in joints]
+    for joint, has_moment, slope in zip(joints, moment, mm.slope_dofs[:, 0], strict=True):
+        if has_moment and slope < 0:
             raise ValueError(
                 f"joint {joint.name!r}: friction = {joint.contact.friction!r} with pin_radius = "
-                f"{joint.pin_radius!r} > 0 needs the friction moment, which the multi-joint flexible model does not "
-                "carry: use pin_radius = 0 or the single-joint model (clearance_env.flexible)"
+                f"{joint.pin_radius!r} > 0 puts its friction moment on the coupler's B slope, a DOF of the full FE "
+                f"model only: use links.modes = None (here {links.modes!r}) or pin_radius = 0"
             )
+    for joint in joints:
         sc = replace(scenario, joint=joint)
         reference_force, m0 = _rigid._nominal_scales(sc)
         contact = resolve_contact(joint.contact, joint.clearance, m0, joint.pin_radius)
@@ -677,6 +768,9 @@ def simulate_flexible_multi(
     status, t_reached, nsol, nacc, nrej, n_done, out_u, out_v, out_a, out_f, out_mode = _integrate_k(
         kmodel,
         mm.joint_dofs,
+        mm.slope_dofs,
+        mm.crank_rate,
+        3 if any(moment) else 2,
         tuple(cps),
         GeneralizedAlpha.from_spectral_radius(float(options.spectral_radius)),
         grid.t_end,

@@ -7,8 +7,10 @@
   rigid bodies, Dormand-Prince) - loss counts and their crank angles, peak forces within 1 %; with clearance at B
   alone on the original mechanism (rattling), the rigid model's losses, peak force and free-flight time.
 * Newton's second law of the slider, a body of its own once B has a clearance: its momentum change in the fixed
-  frame equals the impulse of the contact force at B (on the slider: -F_B), over every window of a run with
-  flexible steel links; in free flight at B its velocity is constant.
+  frame equals the impulse of the contact force at B (on the slider: -F_B, with or without friction), over every
+  window of a run with flexible steel links; in free flight at B its velocity is constant.
+* One joint with friction and a pin radius (the friction moment on both sections) reproduces the single-joint
+  model as well.
 """
 
 from __future__ import annotations
@@ -29,8 +31,12 @@ def _scenario(design: str = "original"):  # type: ignore[no-untyped-def]
     return dataclasses.replace(preset("paper"), counterweight=REFERENCE_DESIGNS[design])
 
 
-def test_one_joint_reproduces_the_single_joint_model() -> None:
+@pytest.mark.parametrize("friction", [0.0, 0.1])
+def test_one_joint_reproduces_the_single_joint_model(friction: float) -> None:
     sc = _scenario()
+    if friction:  # the friction moment on the two slopes, the slip of the sections' relative rotation
+        contact = dataclasses.replace(sc.joint.contact, friction=friction)
+        sc = dataclasses.replace(sc, joint=dataclasses.replace(sc.joint, contact=contact, pin_radius=0.01))
     kw = dict(revolutions=1.5, transient_revolutions=0.5, samples_per_revolution=720)
     single = simulate_flexible(sc, **kw)
     multi = simulate_flexible_multi(sc, (sc.joint,), **kw)
@@ -48,6 +54,9 @@ def test_one_joint_reproduces_the_single_joint_model() -> None:
     s, m = single.statistics, multi.statistics
     assert m.loss_events_per_rev == s.loss_events_per_rev
     assert m.max_contact_force == pytest.approx(s.max_contact_force, rel=1e-9)
+    ft = single.extras["tangential_force"]
+    assert np.max(np.abs(multi.joint_forces["A"][:, 3] - ft)) <= 1e-9 * f_ref
+    assert (np.max(np.abs(ft)) > 0.05 * f_ref) == bool(friction)
 
 
 def test_rigid_limit_two_joints() -> None:
@@ -99,9 +108,13 @@ def _slider_velocity(sc, t: np.ndarray) -> np.ndarray:  # type: ignore[no-untype
     return -l2 * sc.omega * np.sin(th) - l3 * sphi * phid
 
 
-def test_slider_momentum_equals_the_impulse_at_b() -> None:
+@pytest.mark.parametrize("friction", [0.0, 0.1])
+def test_slider_momentum_equals_the_impulse_at_b(friction: float) -> None:
     sc = _scenario("margin-1.4")
-    joints = (sc.joint, dataclasses.replace(sc.joint, name="B"))
+    a = dataclasses.replace(
+        sc.joint, contact=dataclasses.replace(sc.joint.contact, friction=friction), pin_radius=0.01
+    )
+    joints = (a, dataclasses.replace(a, name="B"))
     res = simulate_flexible_multi(
         sc, joints, revolutions=1.5, transient_revolutions=0.5, samples_per_revolution=14400
     )
@@ -141,10 +154,10 @@ def test_joint_dof_table() -> None:
     [
         ((ClearanceJoint(name="O2"),), "joints"),
         ((ClearanceJoint(), ClearanceJoint()), "distinct"),
-        ((ClearanceJoint(contact=ContactModel(friction=0.1), pin_radius=0.01),), "friction"),
+        ((ClearanceJoint(contact=ContactModel(friction=0.1), pin_radius=0.01, name="B"),), "modes"),
         ((), "non-empty"),
     ],
 )
 def test_refusals(joints, match) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(ValueError, match=match):
-        simulate_flexible_multi(_scenario(), joints, revolutions=2.0)
+        simulate_flexible_multi(_scenario(), joints, revolutions=2.0, links=FlexibleLinks(modes=3))
