@@ -576,6 +576,12 @@ class Scenario:
     within ``MAX_COUNTERWEIGHT_MASS_RATIO`` (100) times the moving mass except the crank (slider-crank: coupler +
     slider) and within ``MAX_COUNTERWEIGHT_ARM_RATIO`` (10) lengths of its body from the body's centre of mass.
     The clearance joint ``joint.name`` must be a revolute joint of the mechanism.
+
+    ``extra_joints`` are further clearance joints beside ``joint`` (each its own clearance, contact law and pin
+    radius; every one on a revolute joint of the mechanism, all names distinct). Only the rigid simulator takes
+    them (:mod:`clearance_env.rigid_multi`); the other models refuse them. :attr:`clearance_joints` is
+    ``(joint, *extra_joints)``. The ``with_*`` helpers change ``joint`` alone, the top-level :attr:`clearance`
+    is ``joint``'s.
     """
 
     mechanism: SliderCrank | FourBar = field(default_factory=SliderCrank)
@@ -585,6 +591,9 @@ class Scenario:
     operating: OperatingConditions = field(default_factory=OperatingConditions)
     extra_counterweights: tuple[Counterweight, ...] = ()
     """Fixed counterweights besides the design one, on any moving body."""
+    extra_joints: tuple[ClearanceJoint, ...] = ()
+    """Further clearance joints beside ``joint`` (rigid simulator only), names distinct from each other and from
+    ``joint.name``; empty (the default): the single clearance joint ``joint``."""
 
     def __post_init__(self) -> None:
         info = _mechanism_info(self.mechanism)
@@ -613,6 +622,36 @@ class Scenario:
                 f"ClearanceJoint.name = {self.joint.name!r} is not a revolute joint of the "
                 f"{type(mech).__name__}; allowed: {joints}"
             )
+        more = self.extra_joints
+        if not isinstance(more, (tuple, list)) or not all(isinstance(j, ClearanceJoint) for j in more):
+            raise ValueError(
+                f"Scenario.extra_joints = {more!r} must be a tuple of ClearanceJoint (further clearance joints; "
+                f"allowed names: {joints})"
+            )
+        _set(self, "extra_joints", tuple(more))
+        seen = [self.joint.name]
+        for i, j in enumerate(self.extra_joints):
+            if j.name not in joints:
+                raise ValueError(
+                    f"Scenario.extra_joints[{i}].name = {j.name!r} is not a revolute joint of the "
+                    f"{type(mech).__name__}; allowed: {joints}"
+                )
+            if j.name in seen:
+                raise ValueError(
+                    f"Scenario.extra_joints[{i}].name = {j.name!r} repeats a clearance joint (names in use: "
+                    f"{tuple(seen)}); each revolute joint has at most one clearance, allowed: {joints}"
+                )
+            seen.append(j.name)
+
+    @property
+    def clearance_joints(self) -> tuple[ClearanceJoint, ...]:
+        """Every clearance joint: ``joint`` first, then ``extra_joints``."""
+        return (self.joint, *self.extra_joints)
+
+    @property
+    def clearance_joint_names(self) -> tuple[str, ...]:
+        """Names of :attr:`clearance_joints`, in their order."""
+        return tuple(j.name for j in self.clearance_joints)
 
     @property
     def counterweights(self) -> tuple[Counterweight, ...]:
@@ -628,6 +667,14 @@ class Scenario:
     def clearance(self) -> float:
         """Radial clearance e [m]."""
         return self.joint.clearance
+
+    def only_joint(self, name: str) -> Scenario:
+        """A copy with clearance at the clearance joint ``name`` alone (the others ideal): ``joint`` that one of
+        :attr:`clearance_joints`, ``extra_joints`` empty."""
+        for j in self.clearance_joints:
+            if j.name == name:
+                return replace(self, joint=j, extra_joints=())
+        raise ValueError(f"joint = {name!r} is not a clearance joint of the scenario; allowed: {self.clearance_joint_names}")
 
     def with_design(self, mass: float, a: float, b: float) -> Scenario:
         """A copy with the design counterweight ``(mass, a, b)`` (on the same body; the coupler by default)."""

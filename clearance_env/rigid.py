@@ -64,7 +64,7 @@ from __future__ import annotations
 import math
 import time
 import types
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -803,6 +803,9 @@ class RigidSummary:
     statistics: ContactStatistics
     nfev: int
     nsteps: int
+    joint_statistics: dict[str, ContactStatistics] | None = None
+    """Each clearance joint's statistics (``statistics`` the worst joint's), as
+    :attr:`SimulationResult.joint_statistics`."""
 
     @property
     def success(self) -> bool:
@@ -921,6 +924,29 @@ def simulate_rigid_batch(
     options = options or IntegratorOptions()
     if not scenarios:
         return []
+    several = [i for i, sc in enumerate(scenarios) if sc.extra_joints]
+    if several:  # clearance at several joints: the multi-joint kernel, one run each; the others batched
+        single = [i for i in range(len(scenarios)) if i not in set(several)]
+        out: list[RigidSummary | None] = [None] * len(scenarios)
+        for i in several:
+            r = simulate_rigid(
+                scenarios[i],
+                revolutions=revolutions,
+                transient_revolutions=transient_revolutions,
+                options=options,
+            )
+            out[i] = RigidSummary(r.status, r.message, r.statistics, r.nfev, r.nsteps, r.joint_statistics)
+        rest = simulate_rigid_batch(
+            [scenarios[i] for i in single],
+            revolutions=revolutions,
+            transient_revolutions=transient_revolutions,
+            options=options,
+            max_events=max_events,
+            threads=threads,
+        )
+        for i, r in zip(single, rest, strict=True):
+            out[i] = r
+        return out  # type: ignore[return-value]
     max_events = min(int(max_events), options.event_capacity(revolutions))
     grids = [run_grid(sc.omega, revolutions, transient_revolutions, 8, 1) for sc in scenarios]
     setups = [
@@ -966,6 +992,7 @@ def simulate_rigid_batch(
                 st,
                 int(counts[i, 0]),
                 int(counts[i, 1]),
+                {sc.joint.name: st},
             )
         )
     return out
@@ -1050,7 +1077,11 @@ def simulate_rigid(
     Returns
     -------
     SimulationResult
-        Sampled histories, event-located statistics, ``status`` 0 or -1 with ``message``.
+        Sampled histories, event-located statistics, ``status`` 0 or -1 with ``message``. With
+        ``scenario.extra_joints`` (clearance at several joints) the run is that of
+        :func:`clearance_env.rigid_multi.simulate_rigid_multi` on ``scenario.clearance_joints``:
+        ``joint_statistics`` holds each joint's statistics, ``statistics`` the worst joint's, and the time
+        histories are not recorded (reading one raises a ``ValueError``); ``effective_mass`` must then be None.
 
     Examples
     --------
@@ -1059,6 +1090,10 @@ def simulate_rigid(
     5.0
     """
     options = options or IntegratorOptions()
+    if scenario.extra_joints:
+        return _simulate_several(
+            scenario, revolutions, transient_revolutions, samples_per_revolution, options, effective_mass
+        )
     grid = run_grid(
         scenario.omega,
         revolutions,
@@ -1071,6 +1106,78 @@ def simulate_rigid(
     )
     return _run(
         scenario, cm, contact, run, reference_force, m_eff, grid.t_out, grid.log_t, grid.log_kind, progress
+    )
+
+
+def _no_histories(joints: tuple[str, ...], name: str) -> np.ndarray:
+    raise ValueError(
+        f"SimulationResult.{name}: a rigid run with clearance at several joints {joints} records statistics only "
+        "(joint_statistics, statistics), no time histories; simulate one joint at a time "
+        "(Scenario.only_joint(name)) for its histories"
+    )
+
+
+def _simulate_several(
+    scenario: Scenario,
+    revolutions: float,
+    transient_revolutions: float,
+    samples_per_revolution: int,
+    options: IntegratorOptions,
+    effective_mass: float | None,
+) -> SimulationResult:
+    """:func:`simulate_rigid` with clearance at every joint of ``scenario.clearance_joints`` (k > 1): the run of
+    :func:`clearance_env.rigid_multi.simulate_rigid_multi`, its statistics as a SimulationResult."""
+    from .rigid_multi import simulate_rigid_multi
+
+    names = scenario.clearance_joint_names
+    if effective_mass is not None:
+        raise ValueError(
+            f"effective_mass = {effective_mass!r}: with clearance at several joints {names} each joint takes the "
+            "cycle mean of its own M0 (give each ClearanceJoint's contact an explicit damping instead); "
+            "effective_mass must be None"
+        )
+    check_run_arguments(revolutions, transient_revolutions, samples_per_revolution)
+    wall = time.perf_counter()
+    res = simulate_rigid_multi(
+        replace(scenario, extra_joints=()),
+        scenario.clearance_joints,
+        revolutions=revolutions,
+        transient_revolutions=transient_revolutions,
+        options=options,
+    )
+    wall = time.perf_counter() - wall
+    worst = res.worst_joint
+    period = 2.0 * math.pi / scenario.omega
+    missing = {
+        name: Deferred(_no_histories, (names, name))
+        for name in (
+            "t",
+            "crank_angle",
+            "contact_force",
+            "normal_force",
+            "penetration",
+            "in_contact",
+            "journal_offset",
+            "driving_torque",
+            "slider_force",
+            "event_times",
+            "event_kinds",
+        )
+    }
+    return SimulationResult(
+        model="rigid",
+        status=0 if res.status == 0 else -1,
+        message=res.message,
+        nfev=res.nfev,
+        nsteps=res.n_accepted,
+        nrejected=res.n_rejected,
+        **missing,
+        statistics=res.statistics,
+        steady_start=float(transient_revolutions) * period,
+        extras={"wall_time_s": wall, "clearance_joints": names},
+        mechanism=mechanism_type(scenario.mechanism),
+        joint=worst,
+        joint_statistics=dict(res.joints),
     )
 
 
@@ -1112,6 +1219,11 @@ def simulate_rigid_window(
         ``steady_start = start_time``.
     """
     options = options or IntegratorOptions()
+    if scenario.extra_joints:
+        raise ValueError(
+            f"Scenario.extra_joints: simulate_rigid_window takes one clearance joint, not "
+            f"{scenario.clearance_joint_names} (use simulate_rigid, or Scenario.only_joint(name))"
+        )
     t0, t1 = (float(v) for v in (start_time, end_time))
     period = 2.0 * math.pi / scenario.omega
     if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1 <= t0 + MAX_REVOLUTIONS * period):

@@ -420,7 +420,8 @@ def simulate_rigid_multi(
 ) -> MultiJointResult:
     """Simulate the rigid mechanism of ``scenario`` (mechanism, counterweights, ``omega``) with clearance at every
     joint of ``joints`` (each its own clearance, contact law, pin radius; named by ``ClearanceJoint.name``) from
-    the centred start. ``scenario.joint`` is not used. Each joint's error scales and default damping are those the
+    the centred start. ``scenario.joint`` and ``scenario.extra_joints`` are not used (a scenario whose
+    ``clearance_joints`` are ``joints`` runs the same through :func:`clearance_env.rigid.simulate_rigid`). Each joint's error scales and default damping are those the
     single-joint simulator gives it (:func:`clearance_env.rigid._setup`: its nominal reaction, its cycle-mean M0).
     """
     options = options or IntegratorOptions()
@@ -428,7 +429,7 @@ def simulate_rigid_multi(
         raise ValueError(f"joints = {joints!r} must be a non-empty tuple of ClearanceJoint")
     if len(joints) == 1:  # one joint: the single-joint simulator itself (its closed forms, its numbers)
         res = _R.simulate_rigid(
-            replace(scenario, joint=joints[0]),
+            replace(scenario, joint=joints[0], extra_joints=()),
             revolutions=revolutions,
             transient_revolutions=transient_revolutions,
             options=options,
@@ -458,7 +459,7 @@ def _simulate_multi(scenario, joints, revolutions, transient_revolutions, option
     rtol, atol = np.zeros(2 * m), np.zeros(2 * m)
     cps, refs, w_max = [], [], float(scenario.omega)
     for i, joint in enumerate(joints):
-        sc = replace(scenario, joint=joint)
+        sc = replace(scenario, joint=joint, extra_joints=())
         reference_force, m0 = _R._nominal_scales(sc)
         contact = resolve_contact(joint.contact, joint.clearance, m0, joint.pin_radius)
         r, a, w_c = _R._tolerances(sc, contact, m0, float(options.rtol), reference_force, options.error_scale)

@@ -9,7 +9,7 @@ numpy code and inputs as an eager evaluation, so the values are identical.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -54,7 +54,9 @@ class SimulationResult:
     """Result of a clearance-joint simulation, shaped like SciPy's ``OdeResult``.
 
     Arrays are sampled uniformly in time (``samples_per_revolution``); statistics and events are
-    computed by the integrator itself (event-located), not from the samples.
+    computed by the integrator itself (event-located), not from the samples. A rigid run with several clearance
+    joints (:mod:`clearance_env.rigid_multi`) records statistics only: reading one of its time histories raises a
+    ``ValueError`` saying so; :attr:`joint_statistics` holds every joint's statistics.
     """
 
     model: str
@@ -67,19 +69,19 @@ class SimulationResult:
     nsteps: int
     """Accepted steps."""
     nrejected: int
-    t: FloatArray
+    t: FloatArray = _DeferredField()  # type: ignore[assignment]
     """Time [s]."""
-    crank_angle: FloatArray
+    crank_angle: FloatArray = _DeferredField()  # type: ignore[assignment]
     """omega t [rad] (not wrapped)."""
-    contact_force: FloatArray
+    contact_force: FloatArray = _DeferredField()  # type: ignore[assignment]
     """Contact force at the clearance joint on its second body from its first [N], ``(n, 2)`` (at A: on the
     coupler from the crank pin)."""
-    normal_force: FloatArray
+    normal_force: FloatArray = _DeferredField()  # type: ignore[assignment]
     """F_n [N]."""
     penetration: FloatArray = _DeferredField()  # type: ignore[assignment]
     """delta = |x| - e [m] (negative: inside the clearance; may be given as a :class:`Deferred`)."""
-    in_contact: NDArray[np.bool_]
-    journal_offset: FloatArray
+    in_contact: NDArray[np.bool_] = _DeferredField()  # type: ignore[assignment]
+    journal_offset: FloatArray = _DeferredField()  # type: ignore[assignment]
     """x: journal centre (on the joint's second body) minus pin centre (on its first) [m], ``(n, 2)``."""
     driving_torque: FloatArray = _DeferredField()  # type: ignore[assignment]
     """Motor torque on the crank [N m] (may be given as a :class:`Deferred`)."""
@@ -90,9 +92,10 @@ class SimulationResult:
     statistics: ContactStatistics
     steady_start: float
     """Start of the steady window [s]: samples with ``t >= steady_start`` are the ones statistics describe."""
-    event_times: FloatArray = field(repr=False)
-    """Every transition of the run [s]."""
-    event_kinds: NDArray[np.int64] = field(repr=False)
+    event_times: FloatArray = _DeferredField()  # type: ignore[assignment]
+    """Every transition of the run [s] (its clearance joint's; a run with several clearance joints: the worst
+    joint's, see :attr:`joint_statistics`)."""
+    event_kinds: NDArray[np.int64] = _DeferredField()  # type: ignore[assignment]
     """+1 impact, -1 contact loss."""
     extras: dict[str, Any] = field(default_factory=dict, repr=False)
     """Model-specific outputs (e.g. elastic deflections)."""
@@ -101,7 +104,31 @@ class SimulationResult:
     TOML file)."""
     joint: str = "A"
     """Name of the clearance joint (``O2``, ``A``, ``B``, ``O4`` or a linkage's joint name). The joint arrays
-    (``contact_force``, ``journal_offset``...) are those of this joint, as seen by its second body."""
+    (``contact_force``, ``journal_offset``...) are those of this joint, as seen by its second body. With several
+    clearance joints: the worst joint (the one of ``statistics``)."""
+    joint_statistics: dict[str, ContactStatistics] = field(default_factory=dict, repr=False)
+    """Each clearance joint's statistics (its name -> statistics), in the scenario's order
+    (:attr:`clearance_env.params.Scenario.clearance_joints`); one entry, ``{joint: statistics}``, with one
+    clearance joint (filled in when not given). ``statistics`` is the worst joint's: the most losses per
+    revolution, ties broken by the smaller contact margin (:attr:`clearance_env.rigid_multi.MultiJointResult.
+    worst_joint`)."""
+
+    def __post_init__(self) -> None:
+        if not self.joint_statistics:
+            object.__setattr__(self, "joint_statistics", {self.joint: self.statistics})
+
+    def __repr__(self) -> str:
+        parts = []
+        for f in fields(self):
+            if not f.repr or f.name in ("event_times", "event_kinds"):
+                continue
+            try:
+                value = getattr(self, f.name)
+            except ValueError:  # a history this run did not record (several clearance joints)
+                parts.append(f"{f.name}=<not recorded>")
+                continue
+            parts.append(f"{f.name}={value!r}")
+        return f"{type(self).__name__}({', '.join(parts)})"
 
     @property
     def success(self) -> bool:
