@@ -223,6 +223,12 @@ class DesignEvaluation:
     physical_margin (h1 / h1* - 1)."""
     result: SimulationResult | None = field(default=None, repr=False, compare=False)
     """The simulation itself (time histories), when one was run."""
+    joint: str = ""
+    """The clearance joint that decides: the worst joint of the simulation, or for the chart fidelity the joint
+    with the smallest chart margin (``haines`` and ``chart`` are that joint's)."""
+    joint_margins: dict[str, float] = field(default_factory=dict)
+    """Each clearance joint's contact margin (simulated ``contact_margin``, or the chart's physical margin with
+    the other joints ideal for ``"chart"``)."""
 
     @property
     def success(self) -> bool:
@@ -427,7 +433,7 @@ class CounterweightProblem:
         fid = self._check_fidelity(fidelity or self.fidelity)
         x = self._design(x)
         sc = self.scenario_for(x)
-        ha = haines_parameters(sc)
+        joint, ha, margins = self._worst_chart_joint(sc, [haines_parameters(s) for s in _joint_scenarios(sc)])
         chart = self._chart_quantities(ha)
         design = tuple(float(v) for v in x)
         base = dict(
@@ -444,19 +450,58 @@ class CounterweightProblem:
                 raise ValueError(
                     "the chart fidelity needs the shipped Haines chart (clearance_env.haines.chart_data)"
                 )
-            return DesignEvaluation(contact_lost=bool(chart["physical_margin"] < 0.0), **base)
+            return DesignEvaluation(
+                contact_lost=bool(chart["physical_margin"] < 0.0), joint=joint, joint_margins=margins, **base
+            )
         res = self.simulate(x, fid)
+        sim_margins = {k: float(v.contact_margin) for k, v in res.joint_statistics.items()}
         if not res.success:
             return DesignEvaluation(
-                contact_lost=True, statistics=None, status=-1, message=res.message, result=res, **base
+                contact_lost=True,
+                statistics=None,
+                status=-1,
+                message=res.message,
+                result=res,
+                joint=res.joint,
+                joint_margins=sim_margins,
+                **base,
             )
         return DesignEvaluation(
             contact_lost=res.statistics.contact_lost,
             statistics=res.statistics,
             message=res.message,
             result=res,
+            joint=res.joint,
+            joint_margins=sim_margins,
             **base,
         )
+
+    @staticmethod
+    def _worst_chart_joint(
+        sc: Scenario, analyses: Sequence[HainesAnalysis]
+    ) -> tuple[str, HainesAnalysis, dict[str, float]]:
+        """The clearance joint of ``sc`` with the smallest chart physical margin (``analyses``: one per joint of
+        ``sc.clearance_joints``, each with the others ideal), its analysis and every joint's margin."""
+        names = sc.clearance_joint_names
+        margins = {}
+        for name, ha in zip(names, analyses, strict=True):
+            fp = ha.critical_flypast
+            margins[name] = float(fp.physical_margin) if math.isfinite(fp.h1_threshold) else math.nan
+        finite = [n for n in names if math.isfinite(margins[n])]
+        worst = min(finite, key=lambda n: margins[n]) if finite else names[0]
+        return worst, analyses[names.index(worst)], margins
+
+    def joint_problems(self) -> dict[str, CounterweightProblem]:
+        """One problem per clearance joint, that joint's clearance alone (the others ideal, as the chart sees
+        them), sharing this problem's evaluation counts; ``{joint: self}`` with one clearance joint."""
+        if not self.scenario.extra_joints:
+            return {self.scenario.joint.name: self}
+        out = {}
+        for name in self.scenario.clearance_joint_names:
+            sub = self.with_scenario(self.scenario.only_joint(name))
+            sub.evaluation_counts = self.evaluation_counts
+            out[name] = sub
+        return out
 
     def evaluate_batch(
         self,
@@ -485,22 +530,30 @@ class CounterweightProblem:
             scs = [sc.with_design(*x) for sc, x in zip(base, xs, strict=True)]
         else:
             scs = [self.space.scenario_for(sc, x) for sc, x in zip(base, xs, strict=True)]
-        analyses = haines_parameters_batch(scs)
+        per_joint = [_joint_scenarios(sc) for sc in scs]
+        flat = haines_parameters_batch([s for group in per_joint for s in group])
+        worst_charts, i = [], 0
+        for sc, group in zip(scs, per_joint, strict=True):
+            worst_charts.append(self._worst_chart_joint(sc, flat[i : i + len(group)]))
+            i += len(group)
         common = [
             dict(
                 design=tuple(float(v) for v in x),
                 fidelity=fid,
                 objective=self.objective(x),
                 balancing_inertia=sc.counterweight.balancing_inertia,
-                haines=ha,
-                chart=self._chart_quantities(ha),
+                haines=wc[1],
+                chart=self._chart_quantities(wc[1]),
             )
-            for x, sc, ha in zip(xs, scs, analyses, strict=True)
+            for x, sc, wc in zip(xs, scs, worst_charts, strict=True)
         ]
         self.evaluation_counts[fid] += len(xs)
         if fid == "chart":
             return [
-                DesignEvaluation(contact_lost=bool(c["chart"]["physical_margin"] < 0.0), **c) for c in common
+                DesignEvaluation(
+                    contact_lost=bool(c["chart"]["physical_margin"] < 0.0), joint=wc[0], joint_margins=wc[2], **c
+                )
+                for c, wc in zip(common, worst_charts, strict=True)
             ]
         sim = get_simulator(fid)
         kw = sim.batch_arguments(self.simulation_options)
@@ -514,8 +567,9 @@ class CounterweightProblem:
                     status=r.status,
                     message=r.message,
                     **c,
+                    **_joint_fields(r, sc),
                 )
-                for r, c in zip(runs, common, strict=True)
+                for r, c, sc in zip(runs, common, scs, strict=True)
             ]
         out = []
         for sc, c in zip(scs, common, strict=True):
@@ -527,6 +581,7 @@ class CounterweightProblem:
                     status=res.status,
                     message=res.message,
                     **c,
+                    **_joint_fields(res, sc),
                 )
             )
         return out
@@ -611,6 +666,10 @@ class CounterweightProblem:
         """
         self.require_coupler_design("chart_margin")
         ch, surf = self._resolve(kind, chart, surface)
+        if self.scenario.extra_joints:  # every clearance joint with the others ideal: the smallest margin
+            return min(
+                p.chart_margin(x, kind, chart=chart, surface=surface) for p in self.joint_problems().values()
+            )
         x = self._design(x)
         ha = self._chart_haines(x)
         if ch == "rigid":
@@ -641,6 +700,12 @@ class CounterweightProblem:
 
         self.require_coupler_design("chart_margin_gradient")
         ch, surf = self._resolve(kind, chart, surface)
+        if self.scenario.extra_joints:  # the gradient of the joint whose margin is the smallest (the active one)
+            probs = list(self.joint_problems().values())
+            worst = min(probs, key=lambda p: p.chart_margin(x, kind, chart=chart, surface=surface))
+            return worst.chart_margin_gradient(
+                x, kind, chart=chart, surface=surface, step=step, central=central
+            )
         x = self._design(x)
         ha = self._chart_haines(x)
 
@@ -756,6 +821,23 @@ class CounterweightProblem:
 
     def reset_counts(self) -> None:
         self.evaluation_counts.clear()
+
+
+def _joint_scenarios(scenario: Scenario) -> list[Scenario]:
+    """``scenario`` once per clearance joint, that joint alone (the others ideal): what the chart sees; the
+    scenario itself when it has one clearance joint."""
+    if not scenario.extra_joints:
+        return [scenario]
+    return [scenario.only_joint(name) for name in scenario.clearance_joint_names]
+
+
+def _joint_fields(run: Any, scenario: Scenario) -> dict[str, Any]:
+    """``joint`` and ``joint_margins`` of a DesignEvaluation from a simulation (a SimulationResult or a
+    batched summary)."""
+    stats = getattr(run, "joint_statistics", None) or {scenario.joint.name: run.statistics}
+    margins = {k: float(v.contact_margin) for k, v in stats.items()}
+    worst = max(stats, key=lambda j: (stats[j].loss_events_per_rev, -stats[j].contact_margin))
+    return {"joint": worst, "joint_margins": margins}
 
 
 def _half_design_body_length(scenario: Scenario) -> float:

@@ -445,7 +445,7 @@ def _sparse_stack(matrices: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 def require_flexible_scenario(scenario: Scenario) -> None:
     """Refuse, in one line, what the flexible model does not carry: a mechanism other than the slider-crank, a
-    clearance joint other than A, or a counterweight on a body other than the coupler."""
+    clearance joint other than A, clearance at further joints (``Scenario.extra_joints``), or a counterweight on a body other than the coupler."""
     if not isinstance(scenario.mechanism, SliderCrank):
         raise ValueError(
             f"the flexible model is the slider-crank's; mechanism = {type(scenario.mechanism).__name__} needs the "
@@ -455,6 +455,11 @@ def require_flexible_scenario(scenario: Scenario) -> None:
     if joint != "A":
         raise ValueError(
             f"the flexible model has its clearance at A; joint = {joint!r} needs the rigid model"
+        )
+    if getattr(scenario, "extra_joints", ()):
+        raise ValueError(
+            f"the flexible model has one clearance joint (A); clearance at the joints "
+            f"{scenario.clearance_joint_names} (Scenario.extra_joints) needs the rigid model"
         )
     for cw in scenario.counterweights:
         if cw.mass > 0.0 and getattr(cw, "body", "coupler") != "coupler":

@@ -205,10 +205,13 @@ def run(args: argparse.Namespace) -> int:
                     "revolutions",
                     "converged",
                     "passed",
+                    "joint",
+                    "joint_margins",
                 )
             }
             for row in verification.table()
         ],
+        "joints": _joint_worst_margins(verification),
         "method": method,
         "method_success": bool(res.success),
         "method_message": str(res.message),
@@ -219,6 +222,7 @@ def run(args: argparse.Namespace) -> int:
         "config": str(args.config),
         "mechanism": study.mechanism_type,
         "joint": study.joint,
+        "clearance_joints": list(study.scenario.clearance_joint_names),
         "verification_model": study.verification_model,
     }
     if args.out is not None:
@@ -285,6 +289,17 @@ def _run_pareto(args: argparse.Namespace, study: Any) -> int:
     return 0
 
 
+def _joint_worst_margins(verification: Any) -> dict[str, dict[str, Any]]:
+    """Each clearance joint's worst steady margin over the verified points and where (the point's omega,
+    clearance, stiffness)."""
+    out: dict[str, dict[str, Any]] = {}
+    for p in verification.points:
+        for name, m in (p.joint_margins or {p.joint or "": p.margin}).items():
+            if name not in out or m < out[name]["worst_margin"]:
+                out[name] = {"worst_margin": float(m), "worst_point": p.point.as_dict()}
+    return out
+
+
 def _print_text(payload: dict[str, Any], verification: Any) -> None:
     d = payload["design"]
     verdict = "PASSED" if payload["passed"] else "FAILED"
@@ -310,6 +325,12 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
         print(f"WARNING: {w}")
     print(_coverage_text(payload["coverage"]))
     need = payload["min_force_ratio_required"]
+    several = len(payload.get("clearance_joints", ())) > 1
+    if several:
+        print(
+            "clearance joints (worst steady margin of each over the verified points): "
+            + ", ".join(f"{k} {v['worst_margin']:+.3f}" for k, v in payload["joints"].items())
+        )
 
     def rows(items: list[dict[str, Any]]) -> list[list[str]]:
         return [
@@ -323,12 +344,17 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
                 f"{r['revolutions']}" + ("" if r.get("converged", True) else "*"),
                 "yes"
                 if r.get("status", 0) == 0 and r["loss_events_per_rev"] == 0 and r["min_force_ratio"] >= need
+                else f"NO ({r.get('joint', '')})"
+                if several
                 else "NO",
             ]
+            + ([str(r.get("joint", ""))] if several else [])
             for r in items
         ]
 
     head = ["omega", "clearance", "stiffness", "min F [N]", "min F ratio", "losses/rev", "revs", "pass"]
+    if several:
+        head.append("worst joint")
     print("dips found (refined local minima of the steady min force along omega, worst first):")
     print(format_table(head, rows(payload["dips"][:12])))
     print("the worst point and its neighbourhood:")

@@ -265,11 +265,22 @@ class EnvelopeChartConstraint:
             )
             reduced.setdefault((q.omega, q.clearance, q.stiffness), q)
         self.points: tuple[EnvelopePoint, ...] = tuple(reduced.values())
+        names = problem.scenario.clearance_joint_names
+        self.joints: tuple[str, ...] = names
+        """The clearance joints; with several, each is charted with the others ideal and the constraint is the
+        smallest margin over (point, joint, flypast)."""
+        self._targets: tuple[tuple[EnvelopePoint, str | None], ...] = tuple(
+            (p, None if len(names) == 1 else n) for p in self.points for n in names
+        )
         self.counts: Counter[str] = Counter()
         self._cache: tuple[bytes, Any] | None = None
 
-    def _flypasts(self, x: FloatArray, point: EnvelopePoint) -> tuple[tuple[Flypast, ...], Scenario]:
+    def _flypasts(
+        self, x: FloatArray, point: EnvelopePoint, joint: str | None = None
+    ) -> tuple[tuple[Flypast, ...], Scenario]:
         sc = self.envelope.scenario_at(self.problem.scenario_for(x), point)
+        if joint is not None:
+            sc = sc.only_joint(joint)
         self.problem.evaluation_counts["chart"] += 1
         self.counts["chart"] += 1
         return haines_parameters(sc).flypasts, sc
@@ -280,8 +291,8 @@ class EnvelopeChartConstraint:
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
         best: tuple[float, int, Flypast, FloatArray, FloatArray] | None = None
-        for i, pt in enumerate(self.points):
-            fps, sc = self._flypasts(x, pt)
+        for i, (pt, joint) in enumerate(self._targets):
+            fps, sc = self._flypasts(x, pt, joint)
             for fp in fps:
                 q = self.margin.coordinates(fp, sc)
                 if not np.all(np.isfinite(q)):
@@ -304,7 +315,12 @@ class EnvelopeChartConstraint:
 
     def active_point(self, x: ArrayLike) -> EnvelopePoint:
         """The envelope point where the smallest margin occurs."""
-        return self.points[self._evaluate(self.problem._design(x))[1]]
+        return self._targets[self._evaluate(self.problem._design(x))[1]][0]
+
+    def active_joint(self, x: ArrayLike) -> str:
+        """The clearance joint where the smallest margin occurs."""
+        joint = self._targets[self._evaluate(self.problem._design(x))[1]][1]
+        return self.joints[0] if joint is None else joint
 
     def gradient(self, x: ArrayLike) -> FloatArray:
         """d(smallest margin)/dx by the seed's chain rule at the active point and flypast (module
@@ -319,7 +335,7 @@ class EnvelopeChartConstraint:
             if xp[j] > self.problem.bounds.upper[j]:  # step inwards at the upper bound
                 xp[j] = x[j] - self.step * widths[j]
             xp[0] = max(xp[0], 0.0)
-            fps, sc = self._flypasts(xp, self.points[i])
+            fps, sc = self._flypasts(xp, *self._targets[i])
             near = min(fps, key=lambda f: abs(np.angle(np.exp(1j * (f.crank_angle - fp.crank_angle)))))
             diff = self.margin.coordinates(near, sc) - q0
             for k in self.margin.angle_coordinates:

@@ -16,9 +16,14 @@ except the four-bar's lengths and masses. Unknown sections and keys are refused.
     [links]          youngs_modulus, crank_youngs_modulus [Pa]; density [kg/m^3]; depth [m] (in-plane section
                      depth); elements_crank, elements_coupler; structural_damping [-]; rotary_inertia (bool)
     [operating]      omega [rad/s]: a number or [low, high]
-    [clearance]      joint (the clearance joint: "A", or another revolute joint); radius [m] (radial
+    [clearance]      joint (the clearance joint: "A", or another revolute joint) or joints = ["A", "B"]
+                     (several clearance joints, rigid model only); radius [m] (radial
                      clearance e): a number or [low, high] (wear); contact ("kv", "ln", "kv-eq32"); stiffness: a
                      number or [low, high]; damping_ratio; friction; restitution and exponent ("ln"); pin_radius
+    [clearance.NAME] one per clearance joint, optional: numbers overriding the [clearance] defaults for that
+                     joint (radius, contact, stiffness, damping_ratio, friction, restitution, exponent,
+                     pin_radius); an overridden key stays at its value over the envelope, the others follow the
+                     envelope's ranges at every joint (:attr:`OperatingEnvelope.fixed`)
     [counterweight]  mass [kg], a [m], b [m]: [low, high] bounds of the coupler counterweight's design variables
     [[counterweight]] one table per counterweight: body; mass, a, b each a number (fixed) or [low, high]
                      (a design variable)
@@ -92,6 +97,26 @@ from .methods import METHODS
 
 __all__ = ["SCHEMA", "DesignStudy", "load_study", "parse_study"]
 
+JOINT_OVERRIDE_KEYS = (
+    "radius",
+    "contact",
+    "stiffness",
+    "damping_ratio",
+    "friction",
+    "restitution",
+    "exponent",
+    "pin_radius",
+)
+"""Keys of a per-joint table ``[clearance.NAME]`` (each a number, ``contact`` a law name): that joint's own
+value instead of the ``[clearance]`` default, fixed over the envelope."""
+_OVERRIDE_TO_ENVELOPE = {
+    "radius": "clearance",
+    "stiffness": "stiffness",
+    "contact": "law",
+    "damping_ratio": "damping_ratio",
+    "friction": "friction",
+}
+
 _NUMBER = "a number"
 _RANGE = "a number or a pair [low, high]"
 _PAIR = "a pair [low, high]"
@@ -146,6 +171,9 @@ SCHEMA: dict[str, dict[str, str]] = {
         "restitution": f"coefficient of restitution of ln [-], in {RESTITUTION_RANGE}",
         "exponent": f"force exponent of ln [-], in {EXPONENT_RANGE}",
         "pin_radius": f"crank pin radius [m] (friction moment), in {PIN_RADIUS_RANGE}",
+        "joints": 'several clearance joints, a list of revolute joint names (e.g. ["A", "B"]; the first is the '
+        "scenario's joint), instead of joint; the keys above are every joint's defaults, and a table "
+        "[clearance.NAME] (keys: " + ", ".join(JOINT_OVERRIDE_KEYS) + ", numbers) overrides them for NAME",
     },
     "counterweight": {
         **COUNTERWEIGHT_KEYS,
@@ -541,6 +569,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             if not isinstance(value, dict):
                 raise _fail(source, key, f"must be a table [{key}]")
             allowed = _allowed_keys(key, value)
+            if key == "clearance":  # per-joint tables [clearance.NAME]: checked when the joints are read
+                allowed = (*allowed, *(k for k, v in value.items() if isinstance(v, dict)))
             unknown = sorted(set(value) - set(allowed))
             if unknown:
                 kind = f" for type = {value.get('type', 'slider-crank')!r}" if key == "mechanism" else ""
@@ -599,13 +629,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         envelope = OperatingEnvelope(**env_kw)
     except ValueError as exc:
         raise _remap(source, exc, "clearance") from None
-    joint = cl.get("joint", "A")
-    if not isinstance(joint, str) or joint not in REVOLUTE_JOINTS[kind]:
-        raise _fail(
-            source,
-            "[clearance] joint",
-            f"{joint!r} must be a revolute joint of the {kind}, one of {', '.join(REVOLUTE_JOINTS[kind])}",
-        )
+    joint_names = _clearance_joint_names(source, kind, cl)
+    joint = joint_names[0]
     try:
         centre = envelope.centre
         design_body = mechanism_types()[kind].design_body
@@ -622,6 +647,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             scenario = scenario.with_pin_radius(_number(source, "[clearance] pin_radius", cl["pin_radius"]))
     except ValueError as exc:
         raise _remap(source, exc, "clearance") from None
+    scenario, envelope = _with_joint_overrides(source, kind, scenario, envelope, joint_names, cl)
 
     # counterweights and the design box
     entries = _parse_counterweights(source, kind, data.get("counterweight"))
@@ -688,16 +714,17 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
     flexible_ok = (
-        kind == "slider-crank" and joint == "A"
-    )  # the flexible links: the slider-crank, clearance at A
+        kind == "slider-crank" and joint_names == ["A"]
+    )  # the flexible links: the slider-crank, clearance at A alone
     models = ("flexible", "rigid") if flexible_ok else ("rigid",)
     model = ve.get("model", models[0])
     if model not in models:
         raise _fail(
             source,
             "[verification] model",
-            f"{model!r} must be one of {', '.join(models)} for the {kind} with its clearance at {joint}"
-            + ("" if flexible_ok else " (the flexible links model the slider-crank with its clearance at A)"),
+            f"{model!r} must be one of {', '.join(models)} for the {kind} with its clearance at "
+            f"{', '.join(joint_names)}"
+            + ("" if flexible_ok else " (the flexible links model the slider-crank with its clearance at A alone)"),
         )
     if model != "flexible" and "links" in data:
         raise _fail(
@@ -735,6 +762,118 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         counterweights=tuple(entries),
         pareto=pareto,
     )
+
+
+def _clearance_joint_names(source: str, kind: str, cl: dict[str, Any]) -> list[str]:
+    """The clearance joints of ``[clearance]``: ``joint = "A"`` (default A) or ``joints = ["A", "B"]``."""
+    allowed = REVOLUTE_JOINTS[kind]
+    if "joint" in cl and "joints" in cl:
+        raise _fail(
+            source,
+            "[clearance] joints",
+            f"give joint = {cl['joint']!r} or joints = {cl['joints']!r}, not both (joints lists every clearance "
+            "joint)",
+        )
+    if "joints" in cl:
+        names = cl["joints"]
+        if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+            raise _fail(
+                source,
+                "[clearance] joints",
+                f"{names!r} must be a non-empty list of revolute joint names of the {kind}, from "
+                f"{', '.join(allowed)}",
+            )
+        where = "[clearance] joints"
+    else:
+        names = [cl.get("joint", "A")]
+        where = "[clearance] joint"
+    for n in names:
+        if not isinstance(n, str) or n not in allowed:
+            raise _fail(
+                source, where, f"{n!r} must be a revolute joint of the {kind}, one of {', '.join(allowed)}"
+            )
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise _fail(source, where, f"{names!r} names {dup[0]!r} twice; each joint has at most one clearance")
+    tables = [k for k, v in cl.items() if isinstance(v, dict)]
+    for t in tables:
+        if t not in names:
+            raise _fail(
+                source,
+                f"[clearance.{t}]",
+                f"{t!r} is not a clearance joint of this file (clearance joints: {', '.join(names)}; a per-joint "
+                "table overrides the [clearance] defaults of a joint listed in joints)",
+            )
+    return list(names)
+
+
+def _with_joint_overrides(
+    source: str,
+    kind: str,
+    scenario: _Scenario,
+    envelope: OperatingEnvelope,
+    names: list[str],
+    cl: dict[str, Any],
+) -> tuple[_Scenario, OperatingEnvelope]:
+    """Every clearance joint of ``names`` with the ``[clearance]`` defaults (``scenario.joint``, at the
+    envelope's centre) and its ``[clearance.NAME]`` overrides; the envelope marks the overridden fields fixed
+    for that joint (:attr:`OperatingEnvelope.fixed`: the envelope's ranges apply to the joints that follow the
+    defaults)."""
+    if len(names) == 1 and not isinstance(cl.get(names[0]), dict):
+        return scenario, envelope
+    defaults = scenario.joint
+    joints = []
+    fixed = []
+    for name in names:
+        table = cl.get(name, {})
+        label = f"[clearance.{name}]"
+        unknown = sorted(set(table) - set(JOINT_OVERRIDE_KEYS))
+        if unknown:
+            raise _fail(source, f"{label} {unknown[0]}", f"unknown key; allowed: {', '.join(JOINT_OVERRIDE_KEYS)}")
+        contact_kw: dict[str, Any] = {}
+        joint_kw: dict[str, Any] = {"name": name}
+        for key, value in table.items():
+            where = f"{label} {key}"
+            if key == "contact":
+                if not isinstance(value, str) or value not in CONTACT_LAWS:
+                    raise _fail(source, where, f"{value!r} must be one of {', '.join(CONTACT_LAWS)}")
+                contact_kw["law"] = value
+                if "stiffness" not in table:
+                    contact_kw["stiffness"] = None  # the law's default stiffness
+                continue
+            if isinstance(value, list):
+                raise _fail(
+                    source,
+                    where,
+                    f"{value!r}: a per-joint value is a number, fixed over the envelope (a range [low, high] "
+                    "belongs to [clearance], where it applies to every joint that does not override the key)",
+                )
+            v = _number(source, where, value)
+            if key == "radius":
+                joint_kw["clearance"] = v
+            elif key == "pin_radius":
+                joint_kw["pin_radius"] = v
+            else:
+                contact_kw[key] = v
+        try:
+            j = replace(defaults, **joint_kw, contact=replace(defaults.contact, **contact_kw))
+        except ValueError as exc:
+            text = " ".join(str(exc).split())
+            found = re.search(r"\b(?:ContactModel|ClearanceJoint)\.([a-z_]+) = ", text)
+            key = {"clearance": "radius", "law": "contact"}.get(found.group(1), found.group(1)) if found else ""
+            raise _fail(source, f"{label} {key}".rstrip(), text) from None
+        joints.append(j)
+        keep = {_OVERRIDE_TO_ENVELOPE[k] for k in table if k in _OVERRIDE_TO_ENVELOPE}
+        if "law" in keep:
+            keep.add("stiffness")  # another law: its own stiffness, not the envelope's
+        if keep:
+            fixed.append((name, tuple(sorted(keep))))
+    try:
+        scenario = replace(scenario, joint=joints[0], extra_joints=tuple(joints[1:]))
+        envelope = replace(envelope, fixed=tuple(fixed))
+    except ValueError as exc:
+        raise _remap(source, exc, "clearance") from None
+    return scenario, envelope
 
 
 def _parse_pareto(source: str, table: dict[str, Any]) -> dict[str, Any] | None:

@@ -46,7 +46,7 @@ import math
 import time
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -69,6 +69,9 @@ __all__ = [
     "evaluate_envelope",
     "evaluate_point",
 ]
+
+ENVELOPE_JOINT_FIELDS = ("clearance", "stiffness", "law", "damping_ratio", "friction")
+"""The envelope's fields that a clearance joint follows (or keeps fixed, :attr:`OperatingEnvelope.fixed`)."""
 
 FAILED_MARGIN = -1.0
 """Contact margin charged to a point whose simulation failed (a full revolution of free flight)."""
@@ -129,9 +132,29 @@ class OperatingEnvelope:
     """zeta [-] of the Kelvin-Voigt laws, in [0, 10]."""
     friction: float = 0.0
     """Coulomb friction coefficient mu [-] of the joint, in [0, 2]."""
+    fixed: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """Clearance joints that do not follow some of the envelope's contact fields: pairs ``(joint name, fields)``,
+    the fields among ``ENVELOPE_JOINT_FIELDS`` (``clearance``, ``stiffness``, ``law``, ``damping_ratio``,
+    ``friction``) that keep that joint's own value at every point. A clearance joint not named here (all of them
+    by default) takes every field at every point: several clearance joints wear, and are as stiff, together."""
 
     def __post_init__(self) -> None:
         own = type(self).__name__
+        try:
+            fixed = tuple((str(n), tuple(str(f) for f in fs)) for n, fs in dict(self.fixed).items())
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{own}.fixed = {self.fixed!r} must be pairs (joint name, fields) with fields among "
+                f"{ENVELOPE_JOINT_FIELDS}"
+            ) from None
+        for name, fs in fixed:
+            bad = [f for f in fs if f not in ENVELOPE_JOINT_FIELDS]
+            if bad:
+                raise ValueError(
+                    f"{own}.fixed[{name!r}] = {fs!r}: {bad[0]!r} is not an envelope field; allowed: "
+                    f"{ENVELOPE_JOINT_FIELDS}"
+                )
+        object.__setattr__(self, "fixed", fixed)
         if not isinstance(self.law, str) or self.law not in _LAW_TABLE:
             raise ValueError(f"{own}.law = {self.law!r} is not a known contact law; allowed: {CONTACT_LAWS}")
         object.__setattr__(self, "omega", _range(own, "omega", self.omega, 1e-300, MAX_OMEGA))
@@ -186,11 +209,31 @@ class OperatingEnvelope:
         )
 
     def scenario_at(self, base: Scenario, point: EnvelopePoint) -> Scenario:
-        """``base`` at envelope point ``point`` with the envelope's contact law, damping and friction."""
+        """``base`` at envelope point ``point`` with the envelope's contact law, damping and friction.
+
+        Every clearance joint of ``base`` (``base.clearance_joints``) takes the point's clearance and stiffness
+        and the envelope's law, damping ratio and friction, except the fields :attr:`fixed` names for it."""
         sc = base.with_omega(point.omega).with_clearance(point.clearance)
-        return sc.with_contact(
-            law=self.law, stiffness=point.stiffness, damping_ratio=self.damping_ratio, friction=self.friction
-        )
+        if not self.fixed and not base.extra_joints:
+            return sc.with_contact(
+                law=self.law, stiffness=point.stiffness, damping_ratio=self.damping_ratio, friction=self.friction
+            )
+        fixed = dict(self.fixed)
+        joints = []
+        for j in base.clearance_joints:
+            keep = fixed.get(j.name, ())
+            c = j.contact
+            changes = {
+                "law": self.law,
+                "stiffness": point.stiffness,
+                "damping_ratio": self.damping_ratio,
+                "friction": self.friction,
+            }
+            contact = replace(c, **{k: v for k, v in changes.items() if k not in keep})
+            joints.append(
+                replace(j, clearance=j.clearance if "clearance" in keep else point.clearance, contact=contact)
+            )
+        return replace(sc, joint=joints[0], extra_joints=tuple(joints[1:]))
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -200,6 +243,7 @@ class OperatingEnvelope:
             "law": self.law,
             "damping_ratio": self.damping_ratio,
             "friction": self.friction,
+            **({"fixed": {n: list(fs) for n, fs in self.fixed}} if self.fixed else {}),
         }
 
 
@@ -257,6 +301,11 @@ class PointResult:
     status: int = 0
     message: str = ""
     statistics: ContactStatistics | None = field(default=None, repr=False, compare=False)
+    joint: str = ""
+    """The clearance joint of these numbers: the worst one (the scenario's single joint with one)."""
+    joint_margins: dict[str, float] = field(default_factory=dict, compare=False)
+    """Each clearance joint's margin at this point (simulated contact margin, or the chart's physical margin
+    with the other joints ideal)."""
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -268,6 +317,8 @@ class PointResult:
             "reference_force": self.reference_force,
             "status": self.status,
             "message": self.message,
+            "joint": self.joint,
+            "joint_margins": dict(self.joint_margins),
         }
 
 
@@ -347,8 +398,12 @@ def evaluate_point(
             **(simulation_options or {}),
         )
     except (ValueError, ArithmeticError) as exc:
-        return PointResult(point, FAILED_MARGIN, 0.0, 0.0, math.inf, math.nan, status=-1, message=str(exc))
+        return PointResult(
+            point, FAILED_MARGIN, 0.0, 0.0, math.inf, math.nan, status=-1, message=str(exc), joint=sc.joint.name
+        )
     st = res.statistics
+    joint = str(res.joint)
+    margins = {k: float(v.contact_margin) for k, v in res.joint_statistics.items()}
     if not res.success:
         return PointResult(
             point,
@@ -360,6 +415,8 @@ def evaluate_point(
             status=-1,
             message=res.message,
             statistics=st,
+            joint=joint,
+            joint_margins={k: FAILED_MARGIN for k in margins},
         )
     return PointResult(
         point,
@@ -370,22 +427,33 @@ def evaluate_point(
         float(st.reference_force),
         message=res.message,
         statistics=st,
+        joint=joint,
+        joint_margins=margins,
     )
 
 
 def _chart_point(
     base: Scenario, envelope: OperatingEnvelope, design: ArrayLike, point: EnvelopePoint, space: Any = None
 ) -> PointResult:
-    """The chart's prediction at one point: the smallest physical margin h1 / h1* - 1 over the flypasts."""
+    """The chart's prediction at one point: the smallest physical margin h1 / h1* - 1 over the flypasts; with
+    several clearance joints, each joint's with the other joints ideal, the smallest over the joints."""
     from ..haines._mechanism import mean_joint_load
     from ..haines.hparams import haines_parameters
 
-    sc = envelope.scenario_at(_designed(base, design, space), point)
-    ha = haines_parameters(sc)
-    pm = min(fp.physical_margin for fp in ha.flypasts)
-    ref = float(mean_joint_load(sc))
-    ru = ha.critical_flypast.Ru
-    return PointResult(point, float(pm), float(ru), float(ru / ref), 1.0 if pm < 0 else 0.0, ref)
+    full = envelope.scenario_at(_designed(base, design, space), point)
+    results = []
+    for name in full.clearance_joint_names:
+        sc = full.only_joint(name) if full.extra_joints else full
+        ha = haines_parameters(sc)
+        pm = min(fp.physical_margin for fp in ha.flypasts)
+        ref = float(mean_joint_load(sc))
+        ru = ha.critical_flypast.Ru
+        results.append((float(pm), name, float(ru), ref))
+    margins = {name: pm for pm, name, _, _ in results}
+    pm, name, ru, ref = min(results, key=lambda r: r[0])
+    return PointResult(
+        point, pm, ru, ru / ref, 1.0 if pm < 0 else 0.0, ref, joint=name, joint_margins=margins
+    )
 
 
 def _designed(base: Scenario, design: ArrayLike, space: Any) -> Scenario:

@@ -55,7 +55,7 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -155,6 +155,10 @@ class SteadyPoint:
     """Start-up revolutions (the first excluded) with a contact loss."""
     status: int = 0
     message: str = ""
+    joint: str = ""
+    """The clearance joint of these numbers: the worst one (the scenario's single joint with one)."""
+    joint_margins: dict[str, float] = field(default_factory=dict, compare=False)
+    """Each clearance joint's steady contact margin at this point."""
 
     def passes(self, requirement: RobustRequirement) -> bool:
         return (
@@ -177,6 +181,8 @@ class SteadyPoint:
             "startup_loss_revolutions": self.startup_loss_revolutions,
             "status": self.status,
             "message": self.message,
+            "joint": self.joint,
+            "joint_margins": dict(self.joint_margins),
         }
 
 
@@ -224,7 +230,9 @@ def steady_point(
         st = res.statistics
         ref = float(st.reference_force)
         if not res.success:
-            return _failed(point, revs, res.message, ref)
+            return replace(_failed(point, revs, res.message, ref), joint=str(res.joint))
+        if sc.extra_joints:
+            return _several_joints_point(point, res, revs, crit)
         f = np.asarray(res.normal_force)
         contact = np.asarray(res.in_contact).astype(bool)
         per = []
@@ -252,6 +260,32 @@ def steady_point(
         startup_min_force_ratio=float(min(startup)) if startup else math.nan,
         startup_loss_revolutions=int(sum(lost[1 : revs - crit.window])),
         message=res.message,
+        joint=str(res.joint),
+        joint_margins={str(res.joint): float(st.contact_margin)},
+    )
+
+
+def _several_joints_point(point: EnvelopePoint, res: Any, revs: int, crit: SteadyState) -> SteadyPoint:
+    """A point with clearance at several joints: the rigid multi-joint run records statistics only (no
+    per-revolution minima), so the steady window is the run's last ``crit.window`` revolutions after
+    ``crit.revolutions - crit.window`` discarded ones, and the spread criterion is not applied (``converged``
+    False, said in ``message``). The numbers are the worst joint's; every joint's margin is kept."""
+    st = res.statistics
+    return SteadyPoint(
+        point=point,
+        margin=float(st.contact_margin),
+        min_force=float(st.min_contact_force),
+        min_force_ratio=float(st.min_force_ratio),
+        loss_events_per_rev=float(st.loss_events_per_rev),
+        reference_force=float(st.reference_force),
+        revolutions=int(revs),
+        converged=False,
+        message=(
+            f"clearance at {', '.join(res.joint_statistics)}: statistics of the last {crit.window} of {revs} "
+            "revolutions (no per-revolution minima with several clearance joints; steady-state spread not checked)"
+        ),
+        joint=str(res.joint),
+        joint_margins={k: float(v.contact_margin) for k, v in res.joint_statistics.items()},
     )
 
 
