@@ -229,6 +229,9 @@ class DesignEvaluation:
     joint_margins: dict[str, float] = field(default_factory=dict)
     """Each clearance joint's contact margin (simulated ``contact_margin``, or the chart's physical margin with
     the other joints ideal for ``"chart"``)."""
+    joint_statistics: dict[str, ContactStatistics] = field(default_factory=dict, repr=False)
+    """Each clearance joint's simulated statistics (empty for ``"chart"``); ``statistics`` is the worst
+    joint's."""
 
     @property
     def success(self) -> bool:
@@ -473,6 +476,7 @@ class CounterweightProblem:
             result=res,
             joint=res.joint,
             joint_margins=sim_margins,
+            joint_statistics=dict(res.joint_statistics),
             **base,
         )
 
@@ -551,7 +555,10 @@ class CounterweightProblem:
         if fid == "chart":
             return [
                 DesignEvaluation(
-                    contact_lost=bool(c["chart"]["physical_margin"] < 0.0), joint=wc[0], joint_margins=wc[2], **c
+                    contact_lost=bool(c["chart"]["physical_margin"] < 0.0),
+                    joint=wc[0],
+                    joint_margins=wc[2],
+                    **c,
                 )
                 for c, wc in zip(common, worst_charts, strict=True)
             ]
@@ -700,7 +707,9 @@ class CounterweightProblem:
 
         self.require_coupler_design("chart_margin_gradient")
         ch, surf = self._resolve(kind, chart, surface)
-        if self.scenario.extra_joints:  # the gradient of the joint whose margin is the smallest (the active one)
+        if (
+            self.scenario.extra_joints
+        ):  # the gradient of the joint whose margin is the smallest (the active one)
             probs = list(self.joint_problems().values())
             worst = min(probs, key=lambda p: p.chart_margin(x, kind, chart=chart, surface=surface))
             return worst.chart_margin_gradient(
@@ -837,7 +846,7 @@ def _joint_fields(run: Any, scenario: Scenario) -> dict[str, Any]:
     stats = getattr(run, "joint_statistics", None) or {scenario.joint.name: run.statistics}
     margins = {k: float(v.contact_margin) for k, v in stats.items()}
     worst = max(stats, key=lambda j: (stats[j].loss_events_per_rev, -stats[j].contact_margin))
-    return {"joint": worst, "joint_margins": margins}
+    return {"joint": worst, "joint_margins": margins, "joint_statistics": dict(stats)}
 
 
 def _half_design_body_length(scenario: Scenario) -> float:

@@ -445,7 +445,8 @@ def _sparse_stack(matrices: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 def require_flexible_scenario(scenario: Scenario) -> None:
     """Refuse, in one line, what the flexible model does not carry: a mechanism other than the slider-crank, a
-    clearance joint other than A, clearance at further joints (``Scenario.extra_joints``), or a counterweight on a body other than the coupler."""
+    clearance joint other than A, clearance at further joints (``Scenario.extra_joints``), or a counterweight on
+    a body other than the coupler."""
     if not isinstance(scenario.mechanism, SliderCrank):
         raise ValueError(
             f"the flexible model is the slider-crank's; mechanism = {type(scenario.mechanism).__name__} needs the "

@@ -674,7 +674,9 @@ class Scenario:
         for j in self.clearance_joints:
             if j.name == name:
                 return replace(self, joint=j, extra_joints=())
-        raise ValueError(f"joint = {name!r} is not a clearance joint of the scenario; allowed: {self.clearance_joint_names}")
+        raise ValueError(
+            f"joint = {name!r} is not a clearance joint of the scenario; allowed: {self.clearance_joint_names}"
+        )
 
     def with_design(self, mass: float, a: float, b: float) -> Scenario:
         """A copy with the design counterweight ``(mass, a, b)`` (on the same body; the coupler by default)."""

@@ -21,6 +21,11 @@ A design ``x = (m, a, b)`` evaluated at some fidelity (:class:`clearance_env.des
   speed, no gravity, so the ratio does not depend on the speed). It is 1 for the bare mechanism and 0 for a
   fully force-balanced one (Berkof-Lowen, :mod:`clearance_env.balancing`). ``w_B`` (``balance_weight``) is 0 by
   default, and then the term is exactly 0 and the ratio is not computed: the default reward is unchanged.
+* Several clearance joints (``Scenario.extra_joints``): ``L`` is the sum of every joint's losses per revolution
+  (a loss at any joint is charged), ``F`` the largest free-flight fraction and ``M`` the smallest contact margin
+  over the joints (the worst joint's); with the chart fidelity ``L`` counts the joints whose chart (each joint
+  with the others ideal) predicts a loss, ``F`` and ``M`` from the smallest physical margin. With one joint
+  these are that joint's numbers, as above.
 * A design whose evaluation failed (the simulation did not finish, or raised) is charged ``L = failure_loss``,
   ``F = failure_flight`` and ``M = -failure_flight``: a bounded, strongly penalized score, never NaN.
 
@@ -103,8 +108,22 @@ def contact_quantities(
     if evaluation is None or not evaluation.success:
         return weights.failure_loss, weights.failure_flight, -weights.failure_flight
     st = evaluation.statistics
+    joints = getattr(evaluation, "joint_statistics", None) or {}
+    if st is not None and len(joints) > 1:  # several clearance joints: every joint's losses count
+        return (
+            float(sum(s.loss_events_per_rev for s in joints.values())),
+            float(max(s.free_flight_fraction for s in joints.values())),
+            float(min(s.contact_margin for s in joints.values())),
+        )
     if st is not None:
         return st.loss_events_per_rev, st.free_flight_fraction, st.contact_margin
+    margins = getattr(evaluation, "joint_margins", None) or {}
+    if len(margins) > 1 and all(math.isfinite(m) for m in margins.values()):  # chart, several joints
+        return (
+            float(sum(1.0 for m in margins.values() if m < 0.0)),
+            max(0.0, -min(margins.values())),
+            min(margins.values()),
+        )
     pm = evaluation.chart.get("physical_margin", math.nan)
     if not math.isfinite(pm):  # no chart prediction available: a failure, not a NaN
         return weights.failure_loss, weights.failure_flight, -weights.failure_flight

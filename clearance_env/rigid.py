@@ -1117,6 +1117,12 @@ def _no_histories(joints: tuple[str, ...], name: str) -> np.ndarray:
     )
 
 
+def _resolved_contact(scenario: Scenario) -> Any:
+    """The contact law of the scenario's joint as the kernel resolves it (default damping from its M0)."""
+    _, m0 = _nominal_scales(scenario)
+    return resolve_contact(scenario.joint.contact, scenario.clearance, m0, scenario.joint.pin_radius)
+
+
 def _simulate_several(
     scenario: Scenario,
     revolutions: float,
@@ -1174,7 +1180,11 @@ def _simulate_several(
         **missing,
         statistics=res.statistics,
         steady_start=float(transient_revolutions) * period,
-        extras={"wall_time_s": wall, "clearance_joints": names},
+        extras={
+            "wall_time_s": wall,
+            "clearance_joints": names,
+            "contact": _resolved_contact(scenario.only_joint(worst)),
+        },
         mechanism=mechanism_type(scenario.mechanism),
         joint=worst,
         joint_statistics=dict(res.joints),

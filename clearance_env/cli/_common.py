@@ -102,6 +102,44 @@ def add_scenario_options(parser: argparse.ArgumentParser, clearance: bool = True
         )
 
 
+def add_clearance_joints_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """--clearance-joints A,B: clearance at several revolute joints (rigid model)."""
+    parser.add_argument(
+        "--clearance-joints",
+        type=parse_joint_names,
+        metavar="A,B",
+        help="clearance at each of these revolute joints (comma-separated; the first is the scenario's joint, "
+        "the others copy its clearance and contact unless the mechanism file's [clearance.NAME] table gives "
+        "their own); rigid model only. JSON output: 'joints' holds each joint's statistics, the top-level "
+        "keys are the worst joint's",
+    )
+
+
+def parse_joint_names(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(","))
+    if not names or any(not n for n in names):
+        raise argparse.ArgumentTypeError(
+            f"--clearance-joints expects comma-separated joint names such as A,B, got {text!r}"
+        )
+    return names
+
+
+def with_clearance_joints(sc: Scenario, names: tuple[str, ...] | None) -> Scenario:
+    """``sc`` with clearance at the joints ``names`` (None: unchanged): a joint already among
+    ``sc.clearance_joints`` keeps its settings, a new one copies ``sc.joint``'s (clearance, contact, pin radius).
+    CliError naming the joint and the allowed names on a bad name."""
+    if names is None:
+        return sc
+    from dataclasses import replace
+
+    have = {j.name: j for j in sc.clearance_joints}
+    joints = [have.get(n, replace(sc.joint, name=n)) for n in names]
+    try:
+        return replace(sc, joint=joints[0], extra_joints=tuple(joints[1:]))
+    except ValueError as exc:
+        raise CliError(f"--clearance-joints {','.join(names)}: {' '.join(str(exc).split())}") from None
+
+
 def study_from_args(args: argparse.Namespace) -> Any:
     """The :class:`clearance_env.robust.config.DesignStudy` of --config (read once), or None."""
     config = getattr(args, "config", None)
@@ -147,6 +185,11 @@ def check_model_supports(sc: Scenario, model: str, flag: str = "--model") -> Non
             f"{flag} flexible models the slider-crank only (this mechanism is a {kind}): use rigid"
         )
     joint = str(getattr(sc.joint, "name", "A"))
+    if model != "rigid" and getattr(sc, "extra_joints", ()):
+        raise CliError(
+            f"{flag} {model} has one clearance joint; clearance at {', '.join(sc.clearance_joint_names)} "
+            "(--clearance-joints or [clearance] joints) needs --model rigid"
+        )
     if model == "flexible" and joint != "A":
         raise CliError(
             f"{flag} flexible has its clearance at A, the crank pin (the mechanism file's [clearance] joint is "
@@ -162,6 +205,7 @@ def scenario_summary(sc: Scenario) -> dict[str, Any]:
     return {
         "mechanism": mechanism_type(sc.mechanism),
         "joint": str(getattr(sc.joint, "name", "A")),
+        **({"clearance_joints": list(sc.clearance_joint_names)} if getattr(sc, "extra_joints", ()) else {}),
         "counterweights": [
             {"body": getattr(c, "body", "coupler"), "mass": c.mass, "a": c.a, "b": c.b}
             for c in cws
@@ -201,7 +245,7 @@ def contact_scenario(args: argparse.Namespace) -> Scenario:
     if args.pin_radius is not None:
         sc = sc.with_pin_radius(args.pin_radius)
     _refuse_unused_contact_options(args, sc.joint.contact.law)
-    return sc
+    return with_clearance_joints(sc, getattr(args, "clearance_joints", None))
 
 
 def _refuse_unused_contact_options(args: argparse.Namespace, law: str) -> None:

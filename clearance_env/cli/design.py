@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from .._io import atomic_outputs, check_output_dir, ensure_dir
-from ._common import CliError, _finite_or_none, format_table, print_json
+from ._common import CliError, _finite_or_none, add_clearance_joints_option, format_table, print_json
 
 FIGURES = ("design_chart.png", "worst_point_force.png", "min_force_vs_omega.png")
 
@@ -68,6 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, metavar="DIR", help="write design.json and the figures into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    add_clearance_joints_option(p)
     p.set_defaults(func=run)
 
 
@@ -134,6 +135,13 @@ def run(args: argparse.Namespace) -> int:
     from ..robust.config import load_study
 
     study = load_study(args.config)
+    if args.clearance_joints is not None:
+        try:
+            study = study.with_clearance_joints(args.clearance_joints)
+        except ValueError as exc:
+            raise CliError(
+                f"--clearance-joints {','.join(args.clearance_joints)}: {' '.join(str(exc).split())}"
+            ) from None
     if args.out is not None:
         check_output_dir(args.out)
         from ..render import require_matplotlib

@@ -261,6 +261,11 @@ def _analyse(args: argparse.Namespace, sc: Scenario, criterion: Any, where: str 
 def run(args: argparse.Namespace) -> int:
     criterion = _criterion(args)
     base = contact_scenario(args)
+    if base.extra_joints:
+        raise CliError(
+            f"the chart predicts one clearance joint with the others ideal; the scenario has clearance at "
+            f"{', '.join(base.clearance_joint_names)} ([clearance] joints): give one joint ([clearance] joint)"
+        )
     if args.designs_file is not None:
         if args.design is not None:
             raise CliError("--design and --designs-file exclude each other")

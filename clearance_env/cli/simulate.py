@@ -17,6 +17,7 @@ from ..simulation.registry import get_simulator, simulator_names
 from ..simulation.result import SimulationResult
 from ._common import (
     CliError,
+    add_clearance_joints_option,
     add_contact_options,
     add_scenario_options,
     add_simulator_options,
@@ -40,6 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--model", choices=simulator_names(), default="rigid", help="link model / simulator (default: rigid)"
     )
     add_scenario_options(p)
+    add_clearance_joints_option(p)
     g = p.add_argument_group("simulation")
     g.add_argument(
         "--revolutions",
@@ -106,8 +108,12 @@ def summary(res: SimulationResult) -> dict[str, object]:
         "nsteps": res.nsteps,
         "wall_time_s": res.extras["wall_time_s"],
     }
+    several = len(res.joint_statistics) > 1
     if res.success:
         data.update(res.statistics.as_dict())
+        data["joints"] = {name: st.as_dict() for name, st in res.joint_statistics.items()}
+        data["worst_joint"] = res.joint
+    if res.success and not several:
         steady = res.steady
         if "midspan_deflection" in res.extras:
             defl = res.extras["midspan_deflection"][steady]
@@ -175,6 +181,11 @@ def run(args: argparse.Namespace) -> int:
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     check_model_supports(sc, args.model)
+    if sc.extra_joints and outputs:
+        raise CliError(
+            f"--csv/--plot: a run with clearance at {', '.join(sc.clearance_joint_names)} records statistics "
+            "only (no time histories); drop --clearance-joints (one joint) for them"
+        )
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)

@@ -245,6 +245,8 @@ class DesignTrials:
                     min_force_ratio=st.min_force_ratio,
                     loss_events_per_rev_stderr=st.loss_events_per_rev_stderr,
                 )
+            info["worst_joint"] = ev.joint or None
+        info["joints"] = {} if ev is None or failure else _joint_info(ev)
         reward = terms.pop("reward")
         info.update(terms)
         if ev is not None and ev.statistics is None and not failure:  # chart: no simulation
@@ -257,3 +259,22 @@ class DesignTrials:
         if not (isinstance(value, int | float) and math.isfinite(value)):
             raise ValueError(f"{name} = {value!r} must be a finite number")
         return float(value)
+
+
+def _joint_info(ev: DesignEvaluation) -> dict[str, dict[str, Any]]:
+    """``info["joints"]``: each clearance joint's losses per revolution, free-flight fraction, contact margin and
+    minimum force ratio (simulation), or its chart physical margin (the chart fidelity, the others ideal)."""
+    if ev.joint_statistics:
+        return {
+            name: {
+                "loss_events_per_rev": float(st.loss_events_per_rev),
+                "free_flight_fraction": float(st.free_flight_fraction),
+                "contact_margin": float(st.contact_margin),
+                "min_force_ratio": float(st.min_force_ratio),
+            }
+            for name, st in ev.joint_statistics.items()
+        }
+    return {
+        name: {"physical_margin": None if not math.isfinite(m) else float(m)}
+        for name, m in ev.joint_margins.items()
+    }

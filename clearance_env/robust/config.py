@@ -363,6 +363,23 @@ class DesignStudy:
             reference_length=self.reference_length,
         )
 
+    def with_clearance_joints(self, names: tuple[str, ...]) -> DesignStudy:
+        """The study with clearance at the joints ``names`` (the first the scenario's joint): a joint already
+        among the scenario's clearance joints keeps its settings, a new one takes the first's (the
+        ``[clearance]`` defaults); the envelope keeps the fixed fields of the joints that remain. Several joints
+        need the rigid verification (ValueError otherwise)."""
+        sc = self.scenario
+        have = {j.name: j for j in sc.clearance_joints}
+        joints = [have.get(n, replace(sc.joint, name=n)) for n in names]
+        scenario = replace(sc, joint=joints[0], extra_joints=tuple(joints[1:]))
+        envelope = replace(self.envelope, fixed=tuple((n, f) for n, f in self.envelope.fixed if n in names))
+        if len(names) > 1 and self.verification_model != "rigid":
+            raise ValueError(
+                f"{self.source}: clearance at {', '.join(names)} needs the rigid verification ([verification] "
+                f"model = 'rigid'); this study verifies on the {self.verification_model} model"
+            )
+        return replace(self, scenario=scenario, envelope=envelope)
+
     def simulation_options(self, fidelity: str) -> dict[str, Any]:
         """Simulator arguments of ``fidelity`` (the flexible links' settings for ``"flexible"``)."""
         return {"links": self.links} if fidelity == "flexible" else {}
@@ -713,9 +730,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
-    flexible_ok = (
-        kind == "slider-crank" and joint_names == ["A"]
-    )  # the flexible links: the slider-crank, clearance at A alone
+    flexible_ok = kind == "slider-crank" and joint_names == [
+        "A"
+    ]  # the flexible links: the slider-crank, clearance at A alone
     models = ("flexible", "rigid") if flexible_ok else ("rigid",)
     model = ve.get("model", models[0])
     if model not in models:
@@ -724,7 +741,11 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             "[verification] model",
             f"{model!r} must be one of {', '.join(models)} for the {kind} with its clearance at "
             f"{', '.join(joint_names)}"
-            + ("" if flexible_ok else " (the flexible links model the slider-crank with its clearance at A alone)"),
+            + (
+                ""
+                if flexible_ok
+                else " (the flexible links model the slider-crank with its clearance at A alone)"
+            ),
         )
     if model != "flexible" and "links" in data:
         raise _fail(
@@ -829,7 +850,9 @@ def _with_joint_overrides(
         label = f"[clearance.{name}]"
         unknown = sorted(set(table) - set(JOINT_OVERRIDE_KEYS))
         if unknown:
-            raise _fail(source, f"{label} {unknown[0]}", f"unknown key; allowed: {', '.join(JOINT_OVERRIDE_KEYS)}")
+            raise _fail(
+                source, f"{label} {unknown[0]}", f"unknown key; allowed: {', '.join(JOINT_OVERRIDE_KEYS)}"
+            )
         contact_kw: dict[str, Any] = {}
         joint_kw: dict[str, Any] = {"name": name}
         for key, value in table.items():
@@ -860,7 +883,9 @@ def _with_joint_overrides(
         except ValueError as exc:
             text = " ".join(str(exc).split())
             found = re.search(r"\b(?:ContactModel|ClearanceJoint)\.([a-z_]+) = ", text)
-            key = {"clearance": "radius", "law": "contact"}.get(found.group(1), found.group(1)) if found else ""
+            key = (
+                {"clearance": "radius", "law": "contact"}.get(found.group(1), found.group(1)) if found else ""
+            )
             raise _fail(source, f"{label} {key}".rstrip(), text) from None
         joints.append(j)
         keep = {_OVERRIDE_TO_ENVELOPE[k] for k in table if k in _OVERRIDE_TO_ENVELOPE}

@@ -216,7 +216,10 @@ class OperatingEnvelope:
         sc = base.with_omega(point.omega).with_clearance(point.clearance)
         if not self.fixed and not base.extra_joints:
             return sc.with_contact(
-                law=self.law, stiffness=point.stiffness, damping_ratio=self.damping_ratio, friction=self.friction
+                law=self.law,
+                stiffness=point.stiffness,
+                damping_ratio=self.damping_ratio,
+                friction=self.friction,
             )
         fixed = dict(self.fixed)
         joints = []
@@ -399,7 +402,15 @@ def evaluate_point(
         )
     except (ValueError, ArithmeticError) as exc:
         return PointResult(
-            point, FAILED_MARGIN, 0.0, 0.0, math.inf, math.nan, status=-1, message=str(exc), joint=sc.joint.name
+            point,
+            FAILED_MARGIN,
+            0.0,
+            0.0,
+            math.inf,
+            math.nan,
+            status=-1,
+            message=str(exc),
+            joint=sc.joint.name,
         )
     st = res.statistics
     joint = str(res.joint)
