@@ -422,7 +422,8 @@ def simulate_rigid_multi(
     joint of ``joints`` (each its own clearance, contact law, pin radius; named by ``ClearanceJoint.name``) from
     the centred start. ``scenario.joint`` and ``scenario.extra_joints`` are not used (a scenario whose
     ``clearance_joints`` are ``joints`` runs the same through :func:`clearance_env.rigid.simulate_rigid`). Each
-    joint's error scales and default damping are those the single-joint simulator gives it (:func:`clearance_env.rigid._setup`: its nominal reaction, its cycle-mean M0).
+    joint's error scales and default damping are those the single-joint simulator gives it
+    (:func:`clearance_env.rigid._setup`: its nominal reaction, its cycle-mean M0).
     """
     options = options or IntegratorOptions()
     if not joints or not all(isinstance(j, ClearanceJoint) for j in joints):

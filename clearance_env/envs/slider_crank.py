@@ -285,6 +285,13 @@ class SliderCrankClearanceEnv(_ClearanceDesignEnv):
     revolution). A failed simulation scores ``L = 10, F = 1, M = -1`` with the reason in ``info["failure"]``; a
     step never raises because of the physics.
 
+    Several clearance joints (a scenario with ``extra_joints``, e.g. a mechanism file's ``[clearance] joints``):
+    ``L`` is the sum of every joint's losses per revolution (a loss at any joint is charged), ``F`` the largest
+    free-flight fraction and ``M`` the smallest contact margin, the worst joint's (chart fidelity: ``L`` counts
+    the joints whose chart, the others ideal, predicts a loss). ``info["joints"]`` holds each joint's losses,
+    free-flight fraction, contact margin and minimum force ratio, ``info["worst_joint"]`` the worst one; the
+    ``clearance`` and ``stiffness`` conditions set the first clearance joint (``joint``) only.
+
     ## Starting State
     ``reset`` draws the operating conditions listed in ``randomize`` from ``self.np_random`` (one uniform number
     per condition of the table); ``reset(options={"conditions": {"omega": 95.0, "clearance": 6e-5}})`` sets
