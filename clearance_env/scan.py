@@ -25,6 +25,8 @@ Row (besides ``index`` and ``task_hash``)::
     {"design": {"m", "a", "b"[, "name"]}, "condition": {omega, clearance, ...}, "fidelity",
      "status": 0 | -1, "message",
      "statistics": ContactStatistics.as_dict() | None, "nsteps"          (simulators)
+     "joints": {name: ContactStatistics.as_dict()}   (a mechanism file with several clearance joints: each
+               joint's; "statistics" is then the worst joint's)
      "chart": {"contact_lost_predicted", "critical", "margin", "physical_margin", "flypasts": [...]}  (chart)
      "wall_time_s"}
 
@@ -316,6 +318,10 @@ def scan_task(task: Mapping[str, Any]) -> dict[str, Any]:
             statistics=res.statistics.as_dict() if res.success else None,
             nsteps=res.nsteps,
         )
+        if sc.extra_joints:  # several clearance joints: each joint's statistics, ``statistics`` the worst's
+            row["joints"] = (
+                {k: v.as_dict() for k, v in res.joint_statistics.items()} if res.success else None
+            )
     row["wall_time_s"] = time.perf_counter() - t0
     return row
 

@@ -293,3 +293,29 @@ def test_env_reward_charges_the_losses_at_the_second_joint() -> None:
     assert i2["reward_loss"] == pytest.approx(-losses)
     assert i2["contact_margin"] == min(v["contact_margin"] for v in i2["joints"].values())
     assert r2 < r1
+
+
+def test_verification_names_the_failing_joint() -> None:
+    from clearance_env.robust.verify import SteadyState, verify_design
+
+    x = np.array([MARGIN_14.mass, MARGIN_14.a, MARGIN_14.b])
+    sc = _seed_design(("A", "B"))
+    problem = CounterweightProblem(sc)
+    with pytest.warns(UserWarning, match="single point"):
+        v = verify_design(
+            problem,
+            OperatingEnvelope.around(sc),
+            x,
+            fidelity="rigid",
+            clearances=1,
+            stiffnesses=1,
+            neighbourhood=False,
+            workers=1,
+            criterion=SteadyState(revolutions=5, max_revolutions=5),
+            stop_at_failure=True,
+        )
+    assert not v.passed
+    failing = v.failing[0]
+    assert failing.joint in ("A", "B") and set(failing.joint_margins) == {"A", "B"}
+    assert failing.margin == min(failing.joint_margins.values()) < 0
+    assert "not checked" in failing.message  # statistics only: the spread criterion is not applied
