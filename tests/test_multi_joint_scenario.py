@@ -319,3 +319,25 @@ def test_verification_names_the_failing_joint() -> None:
     assert failing.joint in ("A", "B") and set(failing.joint_margins) == {"A", "B"}
     assert failing.margin == min(failing.joint_margins.values()) < 0
     assert "not checked" in failing.message  # statistics only: the spread criterion is not applied
+
+
+def test_env_from_a_mechanism_file_with_two_joints() -> None:
+    from pathlib import Path
+
+    from clearance_env.envs.slider_crank import SliderCrankClearanceEnv
+    from clearance_env.robust.config import load_study
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "four_bar_two_joints.toml"
+    sc = load_study(path).scenario
+    assert sc.clearance_joint_names == ("A", "B")
+    for fidelity in ("chart", "rigid"):
+        env = SliderCrankClearanceEnv(sc, fidelity=fidelity, revolutions=REVS)
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.zeros(3))
+        assert info["failure"] == "" and set(info["joints"]) == {"A", "B"}
+        if fidelity == "chart":  # each joint charted with the other ideal: the smallest margin decides
+            margins = [v["physical_margin"] for v in info["joints"].values()]
+            assert info["contact_margin"] == min(margins)
+            assert info["reward_loss"] == -sum(m < 0 for m in margins)
+        else:
+            assert info["contact_margin"] == min(v["contact_margin"] for v in info["joints"].values())
