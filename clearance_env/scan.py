@@ -319,9 +319,7 @@ def scan_task(task: Mapping[str, Any]) -> dict[str, Any]:
             nsteps=res.nsteps,
         )
         if sc.extra_joints:  # several clearance joints: each joint's statistics, ``statistics`` the worst's
-            row["joints"] = (
-                {k: v.as_dict() for k, v in res.joint_statistics.items()} if res.success else None
-            )
+            row["joints"] = {k: v.as_dict() for k, v in res.joint_statistics.items()} if res.success else None
     row["wall_time_s"] = time.perf_counter() - t0
     return row
 

@@ -730,9 +730,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
-    flexible_ok = kind == "slider-crank" and joint_names == [
-        "A"
-    ]  # the flexible links: the slider-crank, clearance at A alone
+    # the flexible links: the slider-crank, clearance at A alone
+    flexible_ok = kind == "slider-crank" and joint_names == ["A"]
     models = ("flexible", "rigid") if flexible_ok else ("rigid",)
     model = ve.get("model", models[0])
     if model not in models:
