@@ -352,8 +352,6 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
                 f"{r['revolutions']}" + ("" if r.get("converged", True) else "*"),
                 "yes"
                 if r.get("status", 0) == 0 and r["loss_events_per_rev"] == 0 and r["min_force_ratio"] >= need
-                else f"NO ({r.get('joint', '')})"
-                if several
                 else "NO",
             ]
             + ([str(r.get("joint", ""))] if several else [])

@@ -620,6 +620,12 @@ def verify_design(
             )
     for n in notes:
         warnings.warn(n, stacklevel=2)
+    if base.extra_joints:  # said in the output, not as a Python warning (it is how such a run is judged)
+        notes.append(
+            f"clearance at {', '.join(base.clearance_joint_names)}: each point is judged on the statistics of its "
+            f"last {(criterion or SteadyState()).window} revolutions (the multi-joint run records no per-revolution "
+            "minima, so the steady-state spread is not checked and no point counts as settled)"
+        )
     own = evaluator is None
     crit = criterion or SteadyState()
     ev: PointEvaluator = evaluator or SimulatorEvaluator(
