@@ -341,3 +341,13 @@ def test_env_from_a_mechanism_file_with_two_joints() -> None:
             assert info["reward_loss"] == -sum(m < 0 for m in margins)
         else:
             assert info["contact_margin"] == min(v["contact_margin"] for v in info["joints"].values())
+
+
+def test_cli_design_verify_design_refuses_a_bad_design(capsys: pytest.CaptureFixture[str]) -> None:
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "four_bar_two_joints.toml"
+    code, _, err = cli(capsys, "design", "--config", str(path), "--verify-design", "-0.1,0,0", "--json")
+    assert code == 2 and "--verify-design" in err and "-0.1" in err
+    code, _, err = cli(capsys, "design", "--config", str(path), "--clearance-joints", "A,Q", "--json")
+    assert code == 2 and "'Q'" in err and "O2" in err

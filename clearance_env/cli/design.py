@@ -19,7 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from .._io import atomic_outputs, check_output_dir, ensure_dir
-from ._common import CliError, _finite_or_none, add_clearance_joints_option, format_table, print_json
+from ._common import (
+    CliError,
+    _finite_or_none,
+    add_clearance_joints_option,
+    format_table,
+    parse_design,
+    print_json,
+)
 
 FIGURES = ("design_chart.png", "worst_point_force.png", "min_force_vs_omega.png")
 
@@ -69,6 +76,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     add_clearance_joints_option(p)
+    p.add_argument(
+        "--verify-design",
+        type=parse_design,
+        metavar="m,a,b",
+        help="no search: verify this design of the coupler's counterweight (mass [kg], a, b [m]) over the file's "
+        "envelope (e.g. a design found for other clearance joints)",
+    )
     p.set_defaults(func=run)
 
 
@@ -167,18 +181,42 @@ def run(args: argparse.Namespace) -> int:
         f"stiffness {study.envelope.stiffness}; the costliest {study.verification_model} verification run "
         f"(omega {point.omega:g} rad/s) takes about {steps:.2g} steps"
     )
-    res = robust_design(
-        problem,
-        study.envelope,
-        method,
-        budget=budget,
-        seed=seed,
-        requirement=study.requirement,
-        options=_method_options(study, method),
-        callback=None
-        if args.quiet or args.json or not _simulator_driven(method)
-        else _ProgressLog(log, budget),
-    )
+    if args.verify_design is not None:  # no search: verify the given design
+        import numpy as np
+        from scipy.optimize import OptimizeResult
+
+        if problem.names != ("m", "a", "b"):
+            raise CliError(
+                f"--verify-design m,a,b: this file's design vector is ({', '.join(problem.names)}), not the "
+                "coupler's (m, a, b)"
+            )
+        x = np.array(args.verify_design, dtype=float)
+        try:
+            fun = problem.objective(x)
+        except ValueError as exc:
+            raise CliError(f"--verify-design: {exc}") from None
+        method = "given"
+        res = OptimizeResult(
+            x=x,
+            fun=fun,
+            success=True,
+            message="the given design (--verify-design), no search",
+            wall_time_s=0.0,
+        )
+        res.simulator_calls = {}
+    else:
+        res = robust_design(
+            problem,
+            study.envelope,
+            method,
+            budget=budget,
+            seed=seed,
+            requirement=study.requirement,
+            options=_method_options(study, method),
+            callback=None
+            if args.quiet or args.json or not _simulator_driven(method)
+            else _ProgressLog(log, budget),
+        )
     log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the {study.verification_model} model")
     verification = res.get("verification")
     if verification is None:
