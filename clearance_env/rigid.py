@@ -1133,8 +1133,10 @@ def _simulate_several(
 ) -> SimulationResult:
     """:func:`simulate_rigid` with clearance at every joint of ``scenario.clearance_joints`` (k > 1): the run of
     :func:`clearance_env.rigid_multi.simulate_rigid_multi`, its statistics as a SimulationResult."""
-    from .rigid_multi import simulate_rigid_multi
+    from .simulation.registry import get_simulator
 
+    # the multi-joint kernel builds on this module: found through the registry, not imported (no import circle)
+    simulate_rigid_multi = get_simulator("rigid").several_joints_function_object()
     names = scenario.clearance_joint_names
     if effective_mass is not None:
         raise ValueError(

@@ -12,6 +12,11 @@ A simulator may also offer a *batch* function: the statistics of many scenarios 
 ``message`` and ``statistics``, each identical to those of its simulate function with the same arguments; the
 design problem's batched evaluation uses it (:meth:`Simulator.batch_arguments` says when it can).
 
+A simulator may also name its run with clearance at several joints (:attr:`Simulator.several_joints`): the rigid
+simulator's is the multi-joint kernel of :mod:`clearance_env.rigid_multi`, which builds on
+:mod:`clearance_env.rigid` (its integrator tableau, its error scales), so :func:`clearance_env.rigid.simulate_rigid`
+finds it here rather than importing it (no import circle).
+
 Adding a fidelity: write its module, add one :class:`Simulator` entry to :data:`SIMULATORS`. Entries name their
 functions as ``"module:attribute"`` strings, imported on first use, so this module imports no simulator.
 """
@@ -55,6 +60,10 @@ class Simulator:
     batch_ignores: tuple[str, ...] = ()
     """Keyword arguments of the simulate function that change no statistic (e.g. the output sampling), which the
     batch function therefore does not take."""
+    several_joints: str | None = None
+    """``"module:function"`` of its run with clearance at several joints (``Scenario.extra_joints``), the
+    signature of :func:`clearance_env.rigid_multi.simulate_rigid_multi` (its simulate function hands such a
+    scenario to it), or None: the simulator models one clearance joint and refuses more."""
 
     def simulate(self, scenario: Any, **kwargs: Any) -> SimulationResult:
         """Run the simulator (keyword arguments as its simulate function takes them)."""
@@ -62,6 +71,9 @@ class Simulator:
 
     def function_object(self) -> Callable[..., SimulationResult]:
         return _load(self.function)
+
+    def several_joints_function_object(self) -> Callable[..., Any] | None:
+        return None if self.several_joints is None else _load(self.several_joints)
 
     def batch_function_object(self) -> Callable[..., list[Any]] | None:
         return None if self.batch is None else _load(self.batch)
@@ -120,6 +132,7 @@ SIMULATORS: dict[str, Simulator] = {
             "clearance_env.rigid:IntegratorOptions",
             batch="clearance_env.rigid:simulate_rigid_batch",
             batch_ignores=("samples_per_revolution", "progress"),
+            several_joints="clearance_env.rigid_multi:simulate_rigid_multi",
         ),
         Simulator(
             "flexible",
