@@ -19,7 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from .._io import atomic_outputs, check_output_dir, ensure_dir
-from ._common import CliError, _finite_or_none, format_table, print_json
+from ._common import (
+    CliError,
+    _finite_or_none,
+    add_clearance_joints_option,
+    format_table,
+    parse_design,
+    print_json,
+)
 
 FIGURES = ("design_chart.png", "worst_point_force.png", "min_force_vs_omega.png")
 
@@ -68,6 +75,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, metavar="DIR", help="write design.json and the figures into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    add_clearance_joints_option(p)
+    p.add_argument(
+        "--verify-design",
+        type=parse_design,
+        metavar="m,a,b",
+        help="no search: verify this design of the coupler's counterweight (mass [kg], a, b [m]) over the file's "
+        "envelope (e.g. a design found for other clearance joints)",
+    )
     p.set_defaults(func=run)
 
 
@@ -134,6 +149,13 @@ def run(args: argparse.Namespace) -> int:
     from ..robust.config import load_study
 
     study = load_study(args.config)
+    if args.clearance_joints is not None:
+        try:
+            study = study.with_clearance_joints(args.clearance_joints)
+        except ValueError as exc:
+            raise CliError(
+                f"--clearance-joints {','.join(args.clearance_joints)}: {' '.join(str(exc).split())}"
+            ) from None
     if args.out is not None:
         check_output_dir(args.out)
         from ..render import require_matplotlib
@@ -159,18 +181,42 @@ def run(args: argparse.Namespace) -> int:
         f"stiffness {study.envelope.stiffness}; the costliest {study.verification_model} verification run "
         f"(omega {point.omega:g} rad/s) takes about {steps:.2g} steps"
     )
-    res = robust_design(
-        problem,
-        study.envelope,
-        method,
-        budget=budget,
-        seed=seed,
-        requirement=study.requirement,
-        options=_method_options(study, method),
-        callback=None
-        if args.quiet or args.json or not _simulator_driven(method)
-        else _ProgressLog(log, budget),
-    )
+    if args.verify_design is not None:  # no search: verify the given design
+        import numpy as np
+        from scipy.optimize import OptimizeResult
+
+        if problem.names != ("m", "a", "b"):
+            raise CliError(
+                f"--verify-design m,a,b: this file's design vector is ({', '.join(problem.names)}), not the "
+                "coupler's (m, a, b)"
+            )
+        x = np.array(args.verify_design, dtype=float)
+        try:
+            fun = problem.objective(x)
+        except ValueError as exc:
+            raise CliError(f"--verify-design: {exc}") from None
+        method = "given"
+        res = OptimizeResult(
+            x=x,
+            fun=fun,
+            success=True,
+            message="the given design (--verify-design), no search",
+            wall_time_s=0.0,
+        )
+        res.simulator_calls = {}
+    else:
+        res = robust_design(
+            problem,
+            study.envelope,
+            method,
+            budget=budget,
+            seed=seed,
+            requirement=study.requirement,
+            options=_method_options(study, method),
+            callback=None
+            if args.quiet or args.json or not _simulator_driven(method)
+            else _ProgressLog(log, budget),
+        )
     log(f"design: {res.message} ({res.wall_time_s:.1f} s); verifying on the {study.verification_model} model")
     verification = res.get("verification")
     if verification is None:
@@ -205,10 +251,13 @@ def run(args: argparse.Namespace) -> int:
                     "revolutions",
                     "converged",
                     "passed",
+                    "joint",
+                    "joint_margins",
                 )
             }
             for row in verification.table()
         ],
+        "joints": _joint_worst_margins(verification),
         "method": method,
         "method_success": bool(res.success),
         "method_message": str(res.message),
@@ -219,6 +268,7 @@ def run(args: argparse.Namespace) -> int:
         "config": str(args.config),
         "mechanism": study.mechanism_type,
         "joint": study.joint,
+        "clearance_joints": list(study.scenario.clearance_joint_names),
         "verification_model": study.verification_model,
     }
     if args.out is not None:
@@ -285,6 +335,17 @@ def _run_pareto(args: argparse.Namespace, study: Any) -> int:
     return 0
 
 
+def _joint_worst_margins(verification: Any) -> dict[str, dict[str, Any]]:
+    """Each clearance joint's worst steady margin over the verified points and where (the point's omega,
+    clearance, stiffness)."""
+    out: dict[str, dict[str, Any]] = {}
+    for p in verification.points:
+        for name, m in (p.joint_margins or {p.joint or "": p.margin}).items():
+            if name not in out or m < out[name]["worst_margin"]:
+                out[name] = {"worst_margin": float(m), "worst_point": p.point.as_dict()}
+    return out
+
+
 def _print_text(payload: dict[str, Any], verification: Any) -> None:
     d = payload["design"]
     verdict = "PASSED" if payload["passed"] else "FAILED"
@@ -310,6 +371,12 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
         print(f"WARNING: {w}")
     print(_coverage_text(payload["coverage"]))
     need = payload["min_force_ratio_required"]
+    several = len(payload.get("clearance_joints", ())) > 1
+    if several:
+        print(
+            "clearance joints (worst steady margin of each over the verified points): "
+            + ", ".join(f"{k} {v['worst_margin']:+.3f}" for k, v in payload["joints"].items())
+        )
 
     def rows(items: list[dict[str, Any]]) -> list[list[str]]:
         return [
@@ -325,10 +392,13 @@ def _print_text(payload: dict[str, Any], verification: Any) -> None:
                 if r.get("status", 0) == 0 and r["loss_events_per_rev"] == 0 and r["min_force_ratio"] >= need
                 else "NO",
             ]
+            + ([str(r.get("joint", ""))] if several else [])
             for r in items
         ]
 
     head = ["omega", "clearance", "stiffness", "min F [N]", "min F ratio", "losses/rev", "revs", "pass"]
+    if several:
+        head.append("worst joint")
     print("dips found (refined local minima of the steady min force along omega, worst first):")
     print(format_table(head, rows(payload["dips"][:12])))
     print("the worst point and its neighbourhood:")
