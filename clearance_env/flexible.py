@@ -127,7 +127,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -155,7 +155,7 @@ from .simulation.grid import (
     check_error_scale,
     run_grid,
 )
-from .simulation.result import SimulationResult
+from .simulation.result import Deferred, SimulationResult
 from .simulation.rootfind import (
     EVENT_XTOL,
     event_bracket,
@@ -455,7 +455,8 @@ def require_flexible_scenario(scenario: Scenario) -> None:
     joint = getattr(scenario.joint, "name", "A")
     if joint != "A":
         raise ValueError(
-            f"the flexible model has its clearance at A; joint = {joint!r} needs the rigid model"
+            f"the flexible model has its clearance at A (this model) or B (simulate_flexible's several-joint "
+            f"model); joint = {joint!r} needs the rigid model"
         )
     if getattr(scenario, "extra_joints", ()):
         raise ValueError(
@@ -1657,6 +1658,17 @@ def simulate_flexible(
     SimulationResult
     """
     options = options or FlexibleOptions()
+    if getattr(scenario, "extra_joints", ()) or getattr(scenario.joint, "name", "A") == "B":
+        return _simulate_several(
+            scenario,
+            links,
+            revolutions,
+            transient_revolutions,
+            samples_per_revolution,
+            options,
+            effective_mass,
+            initial_state,
+        )
     grid = run_grid(
         scenario.omega,
         revolutions,
@@ -1844,6 +1856,90 @@ def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray,
     mid = mesh.interpolate(local, [0.5 * mech.coupler_length])[:, 0, 1]
     end = mesh.n_dofs - 4
     return mid - 0.5 * (local[:, 1] + local[:, end + 1])
+
+
+def _no_event_log(joints: tuple[str, ...], name: str) -> np.ndarray:
+    raise ValueError(
+        f"SimulationResult.{name}: a flexible run with clearance at {joints} keeps each joint's statistics "
+        "(joint_statistics), not one event log; simulate one joint at a time (Scenario.only_joint(name)) for its "
+        "events"
+    )
+
+
+def _simulate_several(
+    scenario: Scenario,
+    links: FlexibleLinks | None,
+    revolutions: float,
+    transient_revolutions: float,
+    samples_per_revolution: int,
+    options: FlexibleOptions,
+    effective_mass: float | None,
+    initial_state: FlexibleState | None,
+) -> SimulationResult:
+    """:func:`simulate_flexible` with clearance at B, or at several joints (``Scenario.extra_joints``): the run of
+    :func:`clearance_env.flexible_multi.simulate_flexible_multi`, the worst joint's histories as the result's."""
+    from .simulation.registry import get_simulator
+
+    # the multi-joint model builds on this module: found through the registry, not imported (no import circle)
+    simulate_flexible_multi = get_simulator("flexible").several_joints_function_object()
+    names = scenario.clearance_joint_names
+    for arg, value in (("effective_mass", effective_mass), ("initial_state", initial_state)):
+        if value is not None:
+            raise ValueError(
+                f"{arg} = {value!r}: a flexible run with clearance at {names} starts centred and takes each "
+                f"joint's own cycle-mean M0; {arg} must be None"
+            )
+    res = simulate_flexible_multi(
+        replace(scenario, extra_joints=()),
+        scenario.clearance_joints,
+        revolutions=revolutions,
+        transient_revolutions=transient_revolutions,
+        samples_per_revolution=samples_per_revolution,
+        options=options,
+        links=links,
+    )
+    worst = res.worst_joint
+    force, x = res.joint_forces[worst], res.journal_offsets[worst]
+    clearance = float(scenario.only_joint(worst).clearance)
+    period = 2.0 * math.pi / scenario.omega
+    mm = res.extras["model"]
+    return SimulationResult(
+        model="flexible",
+        status=res.status,
+        message=res.message,
+        nfev=res.nfev,
+        nsteps=res.n_accepted,
+        nrejected=res.n_rejected,
+        t=res.t,
+        crank_angle=scenario.omega * res.t,
+        contact_force=force[:, :2].copy(),
+        normal_force=force[:, 2].copy(),
+        penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
+        in_contact=res.in_contact[worst],
+        journal_offset=x,
+        driving_torque=res.driving_torque,
+        slider_force=res.slider_force,
+        statistics=res.statistics,
+        steady_start=float(transient_revolutions) * period,
+        event_times=Deferred(_no_event_log, (names, "event_times")),  # type: ignore[arg-type]
+        event_kinds=Deferred(_no_event_log, (names, "event_kinds")),  # type: ignore[arg-type]
+        extras={
+            "wall_time_s": res.extras["wall_time_s"],
+            "clearance_joints": names,
+            "contact": res.extras["contacts"][worst],
+            "tangential_force": force[:, 3].copy(),
+            "first_bending_frequency": mm.model.first_bending_frequency,
+            "dofs": res.extras["dofs"],
+            "model": mm,
+            "joint_histories": {
+                n: {"force": res.joint_forces[n], "journal_offset": res.journal_offsets[n], "in_contact": c}
+                for n, c in res.in_contact.items()
+            },
+        },
+        mechanism="slider-crank",
+        joint=worst,
+        joint_statistics=dict(res.joints),
+    )
 
 
 def simulate_flexible_sweep(

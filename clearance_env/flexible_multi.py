@@ -144,7 +144,7 @@ def build_flexible_multi_model(
             "clearance joints)"
         )
     links = links or FlexibleLinks()
-    sc_a = replace(scenario, joint=replace(scenario.joint, name="A"))
+    sc_a = replace(scenario, joint=replace(scenario.joint, name="A"), extra_joints=())
     base = build_flexible_model(sc_a, replace(links, clearance="A" in names))
     if "B" not in names:
         return FlexibleMultiModel(
@@ -748,7 +748,7 @@ def simulate_flexible_multi(
                 f"model only: use links.modes = None (here {links.modes!r}) or pin_radius = 0"
             )
     for joint in joints:
-        sc = replace(scenario, joint=joint)
+        sc = replace(scenario, joint=joint, extra_joints=())
         reference_force, m0 = _rigid._nominal_scales(sc)
         contact = resolve_contact(joint.contact, joint.clearance, m0, joint.pin_radius)
         cs = contact_scales(sc, contact, m0, reference_force)

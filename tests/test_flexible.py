@@ -178,11 +178,11 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
     ("changes", "match"),
     [
         ({"mechanism": FourBar()}, "slider-crank's"),
-        ({"joint": ClearanceJoint(name="B")}, "clearance at A"),
+        ({"joint": ClearanceJoint(name="O2")}, "clearance at A .*or B"),
         ({"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="crank"),)}, "coupler only"),
         ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="crank")}, "coupler only"),
     ],
-    ids=["four-bar", "joint-B", "crank-counterweight", "design-counterweight-on-crank"],
+    ids=["four-bar", "joint-O2", "crank-counterweight", "design-counterweight-on-crank"],
 )
 def test_flexible_model_refuses_what_it_does_not_carry(changes: dict, match: str) -> None:
     """A scenario the flexible model would simulate as something else (the slider-crank at A, one coupler

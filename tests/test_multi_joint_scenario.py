@@ -106,12 +106,21 @@ def test_without_extra_joints_simulate_rigid_is_unchanged_bit_for_bit() -> None:
     assert res.statistics.loss_events_per_rev == 0.0
 
 
-def test_other_models_refuse_extra_joints_naming_them() -> None:
+def test_flexible_simulate_hands_several_joints_to_the_multi_joint_model() -> None:
     from clearance_env.flexible import simulate_flexible
+    from clearance_env.flexible_multi import simulate_flexible_multi
 
     sc = _seed_design(("A", "B"))
-    with pytest.raises(ValueError, match=r"flexible model has one clearance joint.*\('A', 'B'\)"):
-        simulate_flexible(sc, revolutions=2.0)
+    res = simulate_flexible(sc, revolutions=2.0)
+    ref = simulate_flexible_multi(sc.only_joint("A"), sc.clearance_joints, revolutions=2.0)
+    assert res.joint_statistics == ref.joints and res.joint == ref.worst_joint
+    np.testing.assert_array_equal(res.normal_force, ref.joint_forces[ref.worst_joint][:, 2])
+    with pytest.raises(ValueError, match=r"event_times.*keeps each joint's statistics"):
+        _ = res.event_times
+    with pytest.raises(ValueError, match=r"initial_state.*must be None"):
+        simulate_flexible(sc, revolutions=2.0, initial_state=object())  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"\('A', 'O2'\).*\('A', 'B'\)"):
+        simulate_flexible(_seed_design(("A", "O2")), revolutions=2.0)
 
 
 # -- the mechanism file ------------------------------------------------------------------------------------------
@@ -232,9 +241,9 @@ def test_cli_simulate_json_has_every_joint_and_the_worst_at_top_level(
     assert data["contact_margin"] == min(v["contact_margin"] for v in data["joints"].values())
 
 
-def test_cli_refuses_extra_joints_where_the_model_has_one(capsys: pytest.CaptureFixture[str]) -> None:
-    code, _, err = cli(capsys, "simulate", "--clearance-joints", "A,B", "--model", "flexible", "--json")
-    assert code == 2 and "--model rigid" in err and "A, B" in err
+def test_cli_refuses_extra_joints_where_the_model_has_none(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = cli(capsys, "simulate", "--clearance-joints", "A,O2", "--model", "flexible", "--json")
+    assert code == 2 and "--model rigid" in err and "A, O2" in err
     code, _, err = cli(capsys, "simulate", "--clearance-joints", "A,X", "--json")
     assert code == 2 and "'X'" in err and "('O2', 'A', 'B')" in err
 
@@ -351,3 +360,25 @@ def test_cli_design_verify_design_refuses_a_bad_design(capsys: pytest.CaptureFix
     assert code == 2 and "--verify-design" in err and "-0.1" in err
     code, _, err = cli(capsys, "design", "--config", str(path), "--clearance-joints", "A,Q", "--json")
     assert code == 2 and "'Q'" in err and "O2" in err
+
+
+def test_cli_hparams_judges_every_joint_with_the_others_ideal(capsys: pytest.CaptureFixture[str]) -> None:
+    from clearance_env.haines.per_joint import joint_predictions
+
+    code, out, _ = cli(
+        capsys, "hparams", "--clearance-joints", "A,B", "--compliant-criterion", "none", "--json"
+    )
+    assert code == 0
+    data = json.loads(out)
+    sc = _seed_design(("A", "B"))
+    sc = replace(sc, counterweight=preset("paper").counterweight, extra_joints=sc.extra_joints)
+    pred = joint_predictions(sc.only_joint("A"), sc.clearance_joints, compliant=None)
+    assert list(data["joints"]) == ["A", "B"] == data["clearance_joints"]
+    for name, p in pred.items():
+        got = data["joints"][name]
+        assert got["joint"] == name and got["critical"] == p.analysis.critical
+        assert [f["crank_angle_deg"] for f in got["flypasts"]] == [f.crank_angle_deg for f in p.flypasts]
+    worst = min(pred, key=lambda n: pred[n].rigid_chart_margin)
+    assert data["worst_joint"] == worst and data["critical"] == data["joints"][worst]["critical"]
+    code, _, err = cli(capsys, "hparams", "--clearance-joints", "A,B", "--designs-file", "x.csv")
+    assert code == 2 and "one clearance joint" in err

@@ -110,8 +110,9 @@ def add_clearance_joints_option(parser: argparse.ArgumentParser | argparse._Argu
         metavar="A,B",
         help="clearance at each of these revolute joints (comma-separated; the first is the scenario's joint, "
         "the others copy its clearance and contact unless the mechanism file's [clearance.NAME] table gives "
-        "their own); rigid model only. JSON output: 'joints' holds each joint's statistics, the top-level "
-        "keys are the worst joint's",
+        "their own). Simulators: the rigid model (any joints), the flexible model (A and B of the slider-crank); "
+        "hparams: each joint on the charts with the others ideal. JSON output: 'joints' holds each joint's "
+        "object, the top-level keys are the worst joint's",
     )
 
 
@@ -175,8 +176,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def check_model_supports(sc: Scenario, model: str, flag: str = "--model") -> None:
-    """CliError when the link model ``model`` does not model the scenario's mechanism or clearance joint (the
-    flexible links are the slider-crank's two beams with the clearance at A)."""
+    """CliError when the link model ``model`` does not model the scenario's mechanism or clearance joints (the
+    flexible links are the slider-crank's two beams with clearance at A and/or B)."""
     from ..robust.mechanism_file import mechanism_type
 
     kind = mechanism_type(sc.mechanism)
@@ -184,16 +185,17 @@ def check_model_supports(sc: Scenario, model: str, flag: str = "--model") -> Non
         raise CliError(
             f"{flag} flexible models the slider-crank only (this mechanism is a {kind}): use rigid"
         )
-    joint = str(getattr(sc.joint, "name", "A"))
-    if model != "rigid" and getattr(sc, "extra_joints", ()):
+    names = tuple(getattr(sc, "clearance_joint_names", (str(getattr(sc.joint, "name", "A")),)))
+    if model not in ("rigid", "flexible") and len(names) > 1:
         raise CliError(
-            f"{flag} {model} has one clearance joint; clearance at {', '.join(sc.clearance_joint_names)} "
+            f"{flag} {model} has one clearance joint; clearance at {', '.join(names)} "
             "(--clearance-joints or [clearance] joints) needs --model rigid"
         )
-    if model == "flexible" and joint != "A":
+    if model == "flexible" and not set(names) <= {"A", "B"}:
         raise CliError(
-            f"{flag} flexible has its clearance at A, the crank pin (the mechanism file's [clearance] joint is "
-            f"{joint!r})"
+            f"{flag} flexible has its clearance at A (the crank pin) and/or B (the wrist pin); the clearance "
+            f"joints here are {', '.join(names)} (the mechanism file's [clearance] joint(s) or --clearance-joints): "
+            "use --model rigid"
         )
 
 

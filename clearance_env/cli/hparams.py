@@ -13,6 +13,7 @@ from ..haines.hparams import HainesAnalysis, haines_parameters, haines_parameter
 from ..params import Scenario
 from ._common import (
     CliError,
+    add_clearance_joints_option,
     add_contact_options,
     add_scenario_options,
     contact_scenario,
@@ -35,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "models/chart).",
     )
     add_scenario_options(p)
+    add_clearance_joints_option(p)
     g = p.add_argument_group("contact (enters the compliant chart through Pi and zeta)")
     add_contact_options(g)
     c = p.add_argument_group("compliant chart")
@@ -262,10 +264,12 @@ def run(args: argparse.Namespace) -> int:
     criterion = _criterion(args)
     base = contact_scenario(args)
     if base.extra_joints:
-        raise CliError(
-            f"the chart predicts one clearance joint with the others ideal; the scenario has clearance at "
-            f"{', '.join(base.clearance_joint_names)} ([clearance] joints): give one joint ([clearance] joint)"
-        )
+        if args.designs_file is not None:
+            raise CliError(
+                f"--designs-file takes one clearance joint; the scenario has clearance at "
+                f"{', '.join(base.clearance_joint_names)} ([clearance] joints or --clearance-joints)"
+            )
+        return _run_several_joints(args, base, criterion)
     if args.designs_file is not None:
         if args.design is not None:
             raise CliError("--design and --designs-file exclude each other")
@@ -309,3 +313,45 @@ def run(args: argparse.Namespace) -> int:
     for w in _warnings(ha) + ([] if sim is None else _simulated_lines(sim)):
         print(w)
     return 0
+
+
+def _run_several_joints(args: argparse.Namespace, base: Scenario, criterion: Any) -> int:
+    """Each clearance joint analysed with the other joints ideal, as Haines' theory assumes; the worst joint (the
+    smallest critical chart margin) leads the JSON's top-level keys, ``joints`` holds every joint's object."""
+    per_joint: dict[str, tuple[Scenario, HainesAnalysis, dict[str, Any] | None]] = {}
+    for name in base.clearance_joint_names:
+        sc = base.only_joint(name)
+        ha = _analyse(args, sc, criterion, f"clearance joint {name}: ")
+        per_joint[name] = (sc, ha, _simulated(sc, ha) if args.simulated_flypast else None)
+    worst = min(per_joint, key=lambda n: per_joint[n][1].critical_flypast.margin)
+    objects = {
+        name: payload(sc, ha) | ({} if sim is None else {"simulated_flypast": sim})
+        for name, (sc, ha, sim) in per_joint.items()
+    }
+    if args.json:
+        print_json(
+            objects[worst]
+            | {
+                "worst_joint": worst,
+                "clearance_joints": list(base.clearance_joint_names),
+                "joints": objects,
+                "assumption": SEVERAL_JOINTS_NOTE,
+            }
+        )
+        return 0
+    for name, (sc, ha, sim) in per_joint.items():
+        print(f"clearance joint {name} (the other joints ideal): {_describe(sc, ha)}")
+        print(_table(ha, compact=True))
+        for w in _warnings(ha) + ([] if sim is None else _simulated_lines(sim)):
+            print(w)
+        print()
+    print(f"worst joint (smallest chart margin): {worst}")
+    print(SEVERAL_JOINTS_NOTE)
+    return 0
+
+
+SEVERAL_JOINTS_NOTE = (
+    "each joint is judged with the other joints ideal (Haines' assumption); a rattling joint can break contact at "
+    "a joint that is safe alone: trust the mechanism only when every joint is predicted safe, and verify with the "
+    "rigid simulation at every joint (docs: models/haines, Several clearance joints)"
+)

@@ -192,7 +192,9 @@ def joint_predictions(
         raise ValueError(f"joints names = {names} must be distinct")
     out: dict[str, JointPrediction] = {}
     for j in joints:
-        sc = replace(scenario, joint=j)  # checks the name against the mechanism's revolute joints
+        sc = replace(
+            scenario, joint=j, extra_joints=()
+        )  # checks the name against the mechanism's revolute joints
         try:
             ha = haines_parameters(sc, n_samples=n_samples, xtol=xtol, surface=surface, compliant=compliant)
         except ValueError as exc:

@@ -141,6 +141,7 @@ SIMULATORS: dict[str, Simulator] = {
             "clearance_env.flexible:FlexibleOptions",
             settings="clearance_env.flexible:FlexibleLinks",
             settings_argument="links",
+            several_joints="clearance_env.flexible_multi:simulate_flexible_multi",
         ),
     )
 }
