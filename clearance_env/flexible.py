@@ -148,7 +148,7 @@ from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matr
 from .fem.mesh import LineMesh
 from .fem.reduction import CraigBampton, craig_bampton
 from .nominal import mean_bearing_force
-from .params import Scenario, SliderCrank
+from .params import Counterweight, Scenario, SliderCrank
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
     RunBudgets,
@@ -443,9 +443,44 @@ def _sparse_stack(matrices: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return ij, np.ascontiguousarray(w[:, ij[:, 0], ij[:, 1]])
 
 
+FLEXIBLE_BODIES = ("crank", "coupler")
+"""The bodies that may carry counterweights in the flexible model (the slider is a point mass on the guide)."""
+
+
+def _attach_point_mass(arrays: list[np.ndarray], mesh: LineMesh, x: float, offset: float, mass: float) -> None:
+    """Add a rigid point mass ``mass`` [kg] at link station ``x`` [m] with the perpendicular ``offset`` [m] to a link's
+    arrays ``(M, K, G, M_t, P0, H0, H1 + R, ...)`` in place: consistently interpolated by the host element's shape
+    functions, with a rigid arm from the nearest end beyond an end (:func:`.fem.element.point_mass_matrices`)."""
+    st = mesh.locate(x)
+    length = float(mesh.element_lengths[st.element])
+    pm = point_mass_matrices(length, st.x_local, mass, (st.arm, offset)).with_origin_at(
+        float(mesh.element_starts[st.element])
+    )
+    d = mesh.element_dofs[st.element]
+    ix = np.ix_(d, d)
+    arrays[0][ix] += pm.mass
+    arrays[2][ix] += pm.gyroscopic
+    arrays[3][ix] += pm.translational_mass
+    arrays[4][d] += pm.rigid_load
+    arrays[5][d] += pm.first_moment[:, 0]
+    arrays[6][d] += pm.first_moment[:, 1] + pm.rotary_load
+
+
+def _point_arm_stiffness(mesh: LineMesh, x: float, offset: float, force: tuple[float, float]) -> np.ndarray:
+    """Link-size geometric stiffness ``(F . d) N_theta^T N_theta`` of the force ``F`` on a point mass's arm ``d``
+    (eq. 19b: ``(0, offset)`` on the span, ``(x - end, offset)`` beyond an end)."""
+    st = mesh.locate(x)
+    length = float(mesh.element_lengths[st.element])
+    d = mesh.element_dofs[st.element]
+    k_arm = np.zeros((mesh.n_dofs, mesh.n_dofs))
+    k_arm[np.ix_(d, d)] = point_geometric_stiffness(length, st.x_local, force, (st.arm, offset))
+    return k_arm
+
+
 def require_flexible_scenario(scenario: Scenario) -> None:
     """Refuse, in one line, what the flexible model does not carry: a mechanism other than the slider-crank, a
-    clearance joint other than A, or a counterweight on a body other than the coupler."""
+    clearance joint other than A, a counterweight on a body other than the crank and the coupler, or more than one
+    on the coupler."""
     if not isinstance(scenario.mechanism, SliderCrank):
         raise ValueError(
             f"the flexible model is the slider-crank's; mechanism = {type(scenario.mechanism).__name__} needs the "
@@ -457,14 +492,16 @@ def require_flexible_scenario(scenario: Scenario) -> None:
             f"the flexible model has its clearance at A; joint = {joint!r} needs the rigid model"
         )
     for cw in scenario.counterweights:
-        if cw.mass > 0.0 and getattr(cw, "body", "coupler") != "coupler":
+        if cw.mass > 0.0 and getattr(cw, "body", "coupler") not in FLEXIBLE_BODIES:
             raise ValueError(
-                f"the flexible model carries a counterweight on the coupler only; the one on {cw.body!r} "
-                f"(mass {cw.mass:g} kg) would be left out: use the rigid model, or drop it explicitly"
+                f"the flexible model carries counterweights on the crank and the coupler only; the one on "
+                f"{cw.body!r} (mass {cw.mass:g} kg) would be left out: use the rigid model, or drop it explicitly"
             )
-    if sum(1 for cw in scenario.counterweights if cw.mass > 0.0) > 1:
+    on_coupler = [cw for cw in scenario.counterweights if cw.mass > 0.0 and cw.body == "coupler"]
+    if len(on_coupler) > 1:
         raise ValueError(
-            "the flexible model carries one counterweight (on the coupler); this scenario has several"
+            f"the flexible model carries one counterweight on the coupler; this scenario has {len(on_coupler)} "
+            "(counterweights on the crank may be several)"
         )
 
 
@@ -476,7 +513,13 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
-    mech, cw = scenario.mechanism, scenario.counterweight
+    mech = scenario.mechanism
+    carried = [cw for cw in scenario.counterweights if cw.mass > 0.0]
+    on_coupler = [cw for cw in carried if cw.body == "coupler"]
+    on_crank = [cw for cw in carried if cw.body == "crank"]
+    # the coupler's one counterweight (a massless one when there is none: the arrays keep today's layout)
+    design = scenario.counterweight
+    cw = on_coupler[0] if on_coupler else (design if design.body == "coupler" else Counterweight())
     kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
     crank_sec = BeamElement.from_link(
         mech.crank_length, mech.crank_mass, youngs_modulus=links.crank_youngs_modulus, **kw
@@ -488,9 +531,13 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     coupler_mesh = LineMesh(mech.coupler_length, links.elements_coupler)
     crank = _link_arrays(crank_mesh, crank_sec)
     coupler = _link_arrays(coupler_mesh, coupler_sec)
-    # geometric stiffness: W_k of P = p0 + p1 x + p2 x^2 (both links), and for the counterweight the jump
-    # of P at its station (int_{x_c}^{l3} N_y'^T N_y' dx) and its arm (eq. 19b per unit force component)
+    # counterweight stations from end 1 (O on the crank, A on the coupler): the body's centre of mass (mid-link)
+    # plus ``a`` along the axis; ``b`` perpendicular
     x_cw = 0.5 * mech.coupler_length + cw.a
+    crank_stations = [(0.5 * mech.crank_length + c.a, c.b, c.mass) for c in on_crank]
+    # geometric stiffness: W_k of P = p0 + p1 x + p2 x^2 (both links), and for the coupler counterweight the jump
+    # of P at its station (int_{x_c}^{l3} N_y'^T N_y' dx) and its arm (eq. 19b per unit force component); the
+    # crank counterweights' load is constant in the crank frame, m omega^2 (x_c, b): one matrix per unit omega^2
     crank_w: list[np.ndarray] = []
     coupler_w: list[np.ndarray] = []
     if links.geometric_stiffening:
@@ -498,13 +545,14 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
         coupler_w += [*link_geometric_moments(coupler_mesh)]
         if cw.mass > 0.0:
             coupler_w.append(link_geometric_moments(coupler_mesh, start=x_cw)[0])
-            st = coupler_mesh.locate(x_cw)
-            length = float(coupler_mesh.element_lengths[st.element])
-            d = coupler_mesh.element_dofs[st.element]
             for unit in ((1.0, 0.0), (0.0, 1.0)):
-                k_arm = np.zeros((coupler_mesh.n_dofs, coupler_mesh.n_dofs))
-                k_arm[np.ix_(d, d)] = point_geometric_stiffness(length, st.x_local, unit, (st.arm, cw.b))
-                coupler_w.append(k_arm)
+                coupler_w.append(_point_arm_stiffness(coupler_mesh, x_cw, cw.b, unit))
+        if crank_stations:
+            w_cw = np.zeros((crank_mesh.n_dofs, crank_mesh.n_dofs))
+            for x_c, b_c, m_c in crank_stations:
+                inboard = link_geometric_moments(crank_mesh, end=max(x_c, 0.0))[0]  # [x < x_c] (A5)
+                w_cw += m_c * (x_c * inboard + _point_arm_stiffness(crank_mesh, x_c, b_c, (x_c, b_c)))
+            crank_w.append(w_cw)
     crank.extend(_sparse_stack(crank_w))
     coupler.extend(_sparse_stack(coupler_w))
     crank.append(np.array([crank_sec.mass_per_length, mech.crank_length]))
@@ -527,19 +575,9 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     w1 = float(natural_frequencies(coupler[1], coupler[0], pinned, n_modes=1).frequencies[0])
 
     if cw.mass > 0.0:
-        st = coupler_mesh.locate(0.5 * mech.coupler_length + cw.a)
-        length = float(coupler_mesh.element_lengths[st.element])
-        pm = point_mass_matrices(length, st.x_local, cw.mass, (st.arm, cw.b)).with_origin_at(
-            float(coupler_mesh.element_starts[st.element])
-        )
-        d = coupler_mesh.element_dofs[st.element]
-        ix = np.ix_(d, d)
-        coupler[0][ix] += pm.mass
-        coupler[2][ix] += pm.gyroscopic
-        coupler[3][ix] += pm.translational_mass
-        coupler[4][d] += pm.rigid_load
-        coupler[5][d] += pm.first_moment[:, 0]
-        coupler[6][d] += pm.first_moment[:, 1] + pm.rotary_load
+        _attach_point_mass(coupler, coupler_mesh, x_cw, cw.b, cw.mass)
+    for x_c, b_c, m_c in crank_stations:
+        _attach_point_mass(crank, crank_mesh, x_c, b_c, m_c)
 
     n2, n3 = links.elements_crank, links.elements_coupler
     nc, npl = 4 * (n2 + 1), 4 * (n3 + 1)
@@ -889,6 +927,8 @@ def _geometric_coefficients(t, model):
         for q in range(3):
             pw_crank[q] = pc[q]
             pw_coupler[q] = pp[q]
+        if pw_crank.size > 3:  # crank counterweights: their load m omega^2 (x_c, b), one matrix per omega^2
+            pw_crank[3] = model.kinematics[1] * model.kinematics[1]
         if pw_coupler.size > 3:  # counterweight: jump of P at its station, its arm (eq. 19b)
             pw_coupler[3], pw_coupler[4], pw_coupler[5] = pp[3], fcw[0], fcw[1]
     return th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler

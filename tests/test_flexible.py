@@ -179,14 +179,14 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
     [
         ({"mechanism": FourBar()}, "slider-crank's"),
         ({"joint": ClearanceJoint(name="B")}, "clearance at A"),
-        ({"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="crank"),)}, "coupler only"),
-        ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="crank")}, "coupler only"),
+        ({"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="slider"),)}, "crank and the coupler only"),
+        ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="slider")}, "crank and the coupler only"),
     ],
-    ids=["four-bar", "joint-B", "crank-counterweight", "design-counterweight-on-crank"],
+    ids=["four-bar", "joint-B", "slider-counterweight", "design-counterweight-on-slider"],
 )
 def test_flexible_model_refuses_what_it_does_not_carry(changes: dict, match: str) -> None:
-    """A scenario the flexible model would simulate as something else (the slider-crank at A, one coupler
-    counterweight) is refused in one line before any work."""
+    """A scenario the flexible model would simulate as something else (the slider-crank at A, counterweights on
+    the crank and at most one on the coupler) is refused in one line before any work."""
     sc = replace(Scenario(), **changes)
     with pytest.raises(ValueError, match=match) as err:
         simulate_flexible(sc, revolutions=1.0, transient_revolutions=0.0)
