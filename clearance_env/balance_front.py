@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -282,18 +282,14 @@ def verify_flexible(
 
     :func:`clearance_env.flexible.simulate_flexible` (the seed's FE model, default links) at each corner of the
     envelope's box, ``revolutions`` revolutions with the first discarded; pass as in :func:`verify_front`. The
-    flexible model carries the coupler counterweight only: a counterweight on the crank changes neither the
-    rigid bearing force at A (the crank's motion is prescribed) nor the flexible model, which does not include
-    its load on the crank's bending (stated in ``note``).
+    flexible model carries every counterweight of the design: the coupler's, and those on the crank as rigid point
+    masses on the crank beam (their load bends the crank and stiffens it axially, though it does not enter the
+    rigid bearing force at A: the crank's motion is prescribed).
     """
     from .flexible import simulate_flexible
     from .robust.envelope import envelope_points
 
     sc0 = space.scenario_for(base, np.asarray(design, dtype=float))
-    # the flexible model carries the coupler's counterweight only: the others are dropped here, explicitly (see
-    # the docstring and ``note``), since the flexible model refuses them
-    on_crank = [c for c in sc0.extra_counterweights if c.body != "coupler" and c.mass > 0.0]
-    sc0 = replace(sc0, extra_counterweights=tuple(c for c in sc0.extra_counterweights if c.body == "coupler"))
     centre = envelope.centre
     rows = []
     for p in envelope_points(envelope):
@@ -305,12 +301,7 @@ def verify_flexible(
         rows.append(_point_row(p, r))
     return {
         **_verdict("flexible (simulate_flexible, default FlexibleLinks)", revolutions, rows, min_force_ratio),
-        "note": "corners only (not the centre); "
-        + (
-            "the flexible model omits the counterweights off the coupler (their load on the crank's bending)"
-            if on_crank
-            else "all counterweights modelled"
-        ),
+        "note": "corners only (not the centre); all counterweights modelled (crank and coupler)",
     }
 
 

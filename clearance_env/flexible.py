@@ -447,7 +447,9 @@ FLEXIBLE_BODIES = ("crank", "coupler")
 """The bodies that may carry counterweights in the flexible model (the slider is a point mass on the guide)."""
 
 
-def _attach_point_mass(arrays: list[np.ndarray], mesh: LineMesh, x: float, offset: float, mass: float) -> None:
+def _attach_point_mass(
+    arrays: list[np.ndarray], mesh: LineMesh, x: float, offset: float, mass: float
+) -> None:
     """Add a rigid point mass ``mass`` [kg] at link station ``x`` [m] with the perpendicular ``offset`` [m] to a link's
     arrays ``(M, K, G, M_t, P0, H0, H1 + R, ...)`` in place: consistently interpolated by the host element's shape
     functions, with a rigid arm from the nearest end beyond an end (:func:`.fem.element.point_mass_matrices`)."""

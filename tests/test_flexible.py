@@ -179,7 +179,10 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
     [
         ({"mechanism": FourBar()}, "slider-crank's"),
         ({"joint": ClearanceJoint(name="B")}, "clearance at A"),
-        ({"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="slider"),)}, "crank and the coupler only"),
+        (
+            {"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="slider"),)},
+            "crank and the coupler only",
+        ),
         ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="slider")}, "crank and the coupler only"),
     ],
     ids=["four-bar", "joint-B", "slider-counterweight", "design-counterweight-on-slider"],

@@ -44,7 +44,8 @@ def test_rigid_limit_with_crank_counterweights_is_the_rigid_model(designs: dict[
     assert flex.min_contact_force == pytest.approx(rigid.min_contact_force, rel=0.01)
     assert flex.max_contact_force == pytest.approx(rigid.max_contact_force, rel=0.01)
     rms = [
-        np.sqrt(np.mean(np.sum(r.contact_force[steady(r, sc.omega)] ** 2, axis=1))) for r in (rigid_run, flex_run)
+        np.sqrt(np.mean(np.sum(r.contact_force[steady(r, sc.omega)] ** 2, axis=1)))
+        for r in (rigid_run, flex_run)
     ]
     assert rms[1] == pytest.approx(rms[0], rel=0.01)
 
@@ -73,6 +74,28 @@ def test_crank_load_is_the_rigid_centripetal_load(paper: Scenario) -> None:
     rigid_x[0::4] = 1.0
     dm = rigid_x @ (loaded.crank[3] - bare.crank[3]) @ rigid_x
     assert dm == pytest.approx(sum(c.mass for c in cws), rel=1e-12)
+
+
+@pytest.mark.parametrize("cw", [ON_SPAN, BEYOND_TIP], ids=["on-span", "beyond-tip"])
+def test_rigid_rotation_costs_no_centrifugal_energy(paper: Scenario, cw: Counterweight) -> None:
+    """A small rigid rotation of the crank about O does not change the counterweight's distance to O: its
+    geometric stiffness (the load ``m omega^2 x_c`` inboard of it plus its arm, eq. 19b) and its centrifugal
+    softening ``-omega^2 M_t`` cancel on that displacement, ``u^T (W - M_t) u = 0`` per unit omega^2, each of them
+    being ``m (x_c^2 + b^2) theta^2``."""
+    bare = build_flexible_model(paper)
+    model = build_flexible_model(with_crank_counterweights(paper, cw))
+    n = model.crank_mesh.n_dofs
+    nodes = model.crank_mesh.nodes
+    u = np.zeros(n)
+    u[1::4] = nodes  # u_y = theta x, slope theta = 1, no axial displacement or curvature
+    u[2::4] = 1.0
+    ij, wv = model.crank[7], model.crank[8]
+    w = np.zeros((n, n))
+    w[ij[:, 0], ij[:, 1]] = wv[3]  # the counterweights' matrix per unit omega^2
+    dmt = model.crank[3] - bare.crank[3]
+    r2 = (0.5 * paper.mechanism.crank_length + cw.a) ** 2 + cw.b**2
+    assert u @ w @ u == pytest.approx(cw.mass * r2, rel=1e-12)
+    assert u @ dmt @ u == pytest.approx(cw.mass * r2, rel=1e-12)
 
 
 def test_ideal_joints_driving_torque_and_pin_force_with_crank_counterweights(paper: Scenario) -> None:
