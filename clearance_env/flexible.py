@@ -19,6 +19,11 @@ is seed eq. (26) in the form derived in :mod:`clearance_env.fem.element`::
   is a rigid point mass attached to the coupler's axis at station ``l3/2 + a`` (consistently
   interpolated by the host element's shape functions, with a rigid arm beyond an end) with the
   perpendicular offset ``b`` carried by the section rotation (:func:`.fem.element.point_mass_matrices`).
+* Counterweights on the crank (any number; ``Counterweight(body="crank")``, ``a`` along O->A and ``b`` across it
+  from the crank's centre of mass at ``l2/2``): rigid point masses at station ``x_c = l2/2 + a`` from O with the
+  offset ``b``, attached to the crank beam by the same routine (:func:`_attach_point_mass`), in the crank's
+  rotating frame. Beyond O (``x_c < 0``) the arm starts at the clamped node and loads only the fixed DOFs (the
+  reaction at O, not the elastic motion); beyond the tip it hangs on the tip node. The coupler carries at most one.
 * Joint nodes (crank tip, coupler A, coupler B) carry their translations in the fixed frame through the
   transformation of seed eq. (28), corrected to a rotation (``u = T U``, ``T = [[c, s], [-s, c]]`` on the
   node's translations); premultiplying (26) by ``T^T`` gives, with ``T' = dT/dt`` (terms the seed omits)::
@@ -69,13 +74,18 @@ components::
     F_A = rhoA l3 (a_O + (phi'' J - phi'^2) (l3/2, 0)) + m a_c - F_B    (A3, forces on the coupler)
     P(x) = -F_Ax + rhoA (a_Ox x - phi'^2 x^2/2) + [x > x_c] m a_cx      (A4, coupler)
     P(x) = -F_A . e_2 + rhoA_2 omega^2 (l2^2 - x^2)/2                   (A5, crank, e_2 = (cos th, sin th))
+           + sum_c [x < x_c] m_c omega^2 x_c                             (crank counterweights at (x_c, b_c))
 
 (:func:`axial_force_coefficients`; the crank tip carries ``-F_A``; a counterweight beyond an end loads
 that end through its arm: ``[x > x_c]`` is then 0 or 1 on the whole span). With eq. (19a) of
 :mod:`.fem.element`, ``K_G = sum_k p_k(t) W_k`` (``P = p0 + p1 x + p2 x^2``) ``+ m a_cx(t) W_jump``
 (``W_jump = int_{x_c}^{l3} N_y'^T N_y' dx``) ``+ (F . d) N_theta^T N_theta`` (eq. 19b: the counterweight's
 d'Alembert force ``F = -m a_c`` on its arm ``d`` = (0, b) on the span, (x_c - end, b) beyond an end), all
-constant matrices built once with time coefficients from the nominal motion. ``K_G`` is added in the link
+constant matrices built once with time coefficients from the nominal motion. A crank counterweight's rigid
+acceleration is ``-omega^2 (x_c, b)`` (crank frame), its d'Alembert force ``F = m omega^2 (x_c, b)`` constant
+there: its jump ``m x_c int_0^{x_c} N_y'^T N_y' dx`` and its arm term ``(F . d) N_theta^T N_theta`` make one
+matrix per unit ``omega^2`` (on a small rigid rotation of the crank about O it cancels the counterweight's
+``-omega^2 M_t``: the distance to O does not change). ``K_G`` is added in the link
 frame before the transformation of eq. (29). It is not a second count of ``-gamma'^2 M_t`` (kinetic
 energy of the displacement field, whereas ``K_G`` comes from the second-order strain; a beam rotating in
 its plane needs both, see :mod:`.fem.element`). On the coupler's small rigid swing about B (the motion
@@ -387,9 +397,10 @@ class FlexibleModel:
     crank_mesh: LineMesh
     coupler_mesh: LineMesh
     crank: tuple[np.ndarray, ...] = field(repr=False)
-    """(M, K, G, M_t, P0, H0, H1 + R, ij, W, a) of the crank in its frame: the constant geometric-stiffness
-    matrices ``W`` ``(k, nnz)`` on their common pattern ``ij`` ``(nnz, 2)`` (``k = 0`` without stiffening),
-    ``a`` the constants of its axial force."""
+    """(M, K, G, M_t, P0, H0, H1 + R, ij, W, a) of the crank in its frame (its counterweights included): the
+    constant geometric-stiffness matrices ``W`` ``(k, nnz)`` on their common pattern ``ij`` ``(nnz, 2)``
+    (``k = 0`` without stiffening; ``W[3]``, with crank counterweights, their load per unit omega^2), ``a`` the
+    constants of its axial force."""
     coupler: tuple[np.ndarray, ...] = field(repr=False)
     """The same for the coupler with the counterweight."""
     crank_map: np.ndarray = field(repr=False)
@@ -508,10 +519,11 @@ def require_flexible_scenario(scenario: Scenario) -> None:
 
 
 def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None) -> FlexibleModel:
-    """Meshes, link matrices (counterweight included), DOF maps and damping of the flexible model.
+    """Meshes, link matrices (counterweights included), DOF maps and damping of the flexible model.
 
-    The model is the seed's slider-crank with its clearance at A and one counterweight, on the coupler; any other
-    scenario is refused with a ``ValueError`` (it would otherwise be simulated as something else).
+    The model is the seed's slider-crank with its clearance at A, at most one counterweight on the coupler and any
+    number on the crank; any other scenario is refused with a ``ValueError`` (it would otherwise be simulated as
+    something else).
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()

@@ -26,7 +26,7 @@ def test_flexible_judge_fails_the_bare_mechanism_and_passes_a_safe_design() -> N
     corners = {(p["omega"], p["clearance"], p["stiffness"]) for p in bare["points"]}
     assert len(corners) == 8 and all(len({c[i] for c in corners}) == 2 for i in range(3))
     assert bare["all_succeeded"] and not bare["passed"] and bare["loss_points"] > 0
-    assert bare["note"].endswith("all counterweights modelled")
+    assert "all counterweights modelled" in bare["note"]
     # the written study's contact-safe design of least shaking force (results/balance_front_seed.json, rigid
     # worst min force ratio 0.709 over the envelope) keeps contact on flexible links too
     data = json.loads((ROOT / "results/balance_front_seed.json").read_text())
@@ -34,4 +34,4 @@ def test_flexible_judge_fails_the_bare_mechanism_and_passes_a_safe_design() -> N
     x = np.array([best["design"][n] for n in data["names"]])
     safe = verify_flexible(base, space, x, study.envelope, **kw)  # type: ignore[arg-type]
     assert safe["passed"] and safe["loss_points"] == 0
-    assert "omits the counterweights off the coupler" in safe["note"]  # it has a crank counterweight
+    assert "all counterweights modelled" in safe["note"]  # its crank counterweight too
