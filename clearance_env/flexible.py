@@ -19,6 +19,11 @@ is seed eq. (26) in the form derived in :mod:`clearance_env.fem.element`::
   is a rigid point mass attached to the coupler's axis at station ``l3/2 + a`` (consistently
   interpolated by the host element's shape functions, with a rigid arm beyond an end) with the
   perpendicular offset ``b`` carried by the section rotation (:func:`.fem.element.point_mass_matrices`).
+* Counterweights on the crank (any number; ``Counterweight(body="crank")``, ``a`` along O->A and ``b`` across it
+  from the crank's centre of mass at ``l2/2``): rigid point masses at station ``x_c = l2/2 + a`` from O with the
+  offset ``b``, attached to the crank beam by the same routine (:func:`_attach_point_mass`), in the crank's
+  rotating frame. Beyond O (``x_c < 0``) the arm starts at the clamped node and loads only the fixed DOFs (the
+  reaction at O, not the elastic motion); beyond the tip it hangs on the tip node. The coupler carries at most one.
 * Joint nodes (crank tip, coupler A, coupler B) carry their translations in the fixed frame through the
   transformation of seed eq. (28), corrected to a rotation (``u = T U``, ``T = [[c, s], [-s, c]]`` on the
   node's translations); premultiplying (26) by ``T^T`` gives, with ``T' = dT/dt`` (terms the seed omits)::
@@ -69,13 +74,18 @@ components::
     F_A = rhoA l3 (a_O + (phi'' J - phi'^2) (l3/2, 0)) + m a_c - F_B    (A3, forces on the coupler)
     P(x) = -F_Ax + rhoA (a_Ox x - phi'^2 x^2/2) + [x > x_c] m a_cx      (A4, coupler)
     P(x) = -F_A . e_2 + rhoA_2 omega^2 (l2^2 - x^2)/2                   (A5, crank, e_2 = (cos th, sin th))
+           + sum_c [x < x_c] m_c omega^2 x_c                             (crank counterweights at (x_c, b_c))
 
 (:func:`axial_force_coefficients`; the crank tip carries ``-F_A``; a counterweight beyond an end loads
 that end through its arm: ``[x > x_c]`` is then 0 or 1 on the whole span). With eq. (19a) of
 :mod:`.fem.element`, ``K_G = sum_k p_k(t) W_k`` (``P = p0 + p1 x + p2 x^2``) ``+ m a_cx(t) W_jump``
 (``W_jump = int_{x_c}^{l3} N_y'^T N_y' dx``) ``+ (F . d) N_theta^T N_theta`` (eq. 19b: the counterweight's
 d'Alembert force ``F = -m a_c`` on its arm ``d`` = (0, b) on the span, (x_c - end, b) beyond an end), all
-constant matrices built once with time coefficients from the nominal motion. ``K_G`` is added in the link
+constant matrices built once with time coefficients from the nominal motion. A crank counterweight's rigid
+acceleration is ``-omega^2 (x_c, b)`` (crank frame), its d'Alembert force ``F = m omega^2 (x_c, b)`` constant
+there: its jump ``m x_c int_0^{x_c} N_y'^T N_y' dx`` and its arm term ``(F . d) N_theta^T N_theta`` make one
+matrix per unit ``omega^2`` (on a small rigid rotation of the crank about O it cancels the counterweight's
+``-omega^2 M_t``: the distance to O does not change). ``K_G`` is added in the link
 frame before the transformation of eq. (29). It is not a second count of ``-gamma'^2 M_t`` (kinetic
 energy of the displacement field, whereas ``K_G`` comes from the second-order strain; a beam rotating in
 its plane needs both, see :mod:`.fem.element`). On the coupler's small rigid swing about B (the motion
@@ -148,7 +158,7 @@ from .fem.element import BeamElement, point_geometric_stiffness, point_mass_matr
 from .fem.mesh import LineMesh
 from .fem.reduction import CraigBampton, craig_bampton
 from .nominal import mean_bearing_force
-from .params import Scenario, SliderCrank
+from .params import Counterweight, Scenario, SliderCrank
 from .simulation.chunked import advance_in_chunks
 from .simulation.grid import (
     RunBudgets,
@@ -387,9 +397,10 @@ class FlexibleModel:
     crank_mesh: LineMesh
     coupler_mesh: LineMesh
     crank: tuple[np.ndarray, ...] = field(repr=False)
-    """(M, K, G, M_t, P0, H0, H1 + R, ij, W, a) of the crank in its frame: the constant geometric-stiffness
-    matrices ``W`` ``(k, nnz)`` on their common pattern ``ij`` ``(nnz, 2)`` (``k = 0`` without stiffening),
-    ``a`` the constants of its axial force."""
+    """(M, K, G, M_t, P0, H0, H1 + R, ij, W, a) of the crank in its frame (its counterweights included): the
+    constant geometric-stiffness matrices ``W`` ``(k, nnz)`` on their common pattern ``ij`` ``(nnz, 2)``
+    (``k = 0`` without stiffening; ``W[3]``, with crank counterweights, their load per unit omega^2), ``a`` the
+    constants of its axial force."""
     coupler: tuple[np.ndarray, ...] = field(repr=False)
     """The same for the coupler with the counterweight."""
     crank_map: np.ndarray = field(repr=False)
@@ -443,10 +454,46 @@ def _sparse_stack(matrices: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return ij, np.ascontiguousarray(w[:, ij[:, 0], ij[:, 1]])
 
 
+FLEXIBLE_BODIES = ("crank", "coupler")
+"""The bodies that may carry counterweights in the flexible model (the slider is a point mass on the guide)."""
+
+
+def _attach_point_mass(
+    arrays: list[np.ndarray], mesh: LineMesh, x: float, offset: float, mass: float
+) -> None:
+    """Add a rigid point mass ``mass`` [kg] at link station ``x`` [m] with the perpendicular ``offset`` [m] to a link's
+    arrays ``(M, K, G, M_t, P0, H0, H1 + R, ...)`` in place: consistently interpolated by the host element's shape
+    functions, with a rigid arm from the nearest end beyond an end (:func:`.fem.element.point_mass_matrices`)."""
+    st = mesh.locate(x)
+    length = float(mesh.element_lengths[st.element])
+    pm = point_mass_matrices(length, st.x_local, mass, (st.arm, offset)).with_origin_at(
+        float(mesh.element_starts[st.element])
+    )
+    d = mesh.element_dofs[st.element]
+    ix = np.ix_(d, d)
+    arrays[0][ix] += pm.mass
+    arrays[2][ix] += pm.gyroscopic
+    arrays[3][ix] += pm.translational_mass
+    arrays[4][d] += pm.rigid_load
+    arrays[5][d] += pm.first_moment[:, 0]
+    arrays[6][d] += pm.first_moment[:, 1] + pm.rotary_load
+
+
+def _point_arm_stiffness(mesh: LineMesh, x: float, offset: float, force: tuple[float, float]) -> np.ndarray:
+    """Link-size geometric stiffness ``(F . d) N_theta^T N_theta`` of the force ``F`` on a point mass's arm ``d``
+    (eq. 19b: ``(0, offset)`` on the span, ``(x - end, offset)`` beyond an end)."""
+    st = mesh.locate(x)
+    length = float(mesh.element_lengths[st.element])
+    d = mesh.element_dofs[st.element]
+    k_arm = np.zeros((mesh.n_dofs, mesh.n_dofs))
+    k_arm[np.ix_(d, d)] = point_geometric_stiffness(length, st.x_local, force, (st.arm, offset))
+    return k_arm
+
+
 def require_flexible_scenario(scenario: Scenario) -> None:
     """Refuse, in one line, what the flexible model does not carry: a mechanism other than the slider-crank, a
-    clearance joint other than A, clearance at further joints (``Scenario.extra_joints``), or a counterweight on
-    a body other than the coupler."""
+    clearance joint other than A, clearance at further joints (``Scenario.extra_joints``: the several-joint model's),
+    a counterweight on a body other than the crank and the coupler, or more than one on the coupler."""
     if not isinstance(scenario.mechanism, SliderCrank):
         raise ValueError(
             f"the flexible model is the slider-crank's; mechanism = {type(scenario.mechanism).__name__} needs the "
@@ -464,26 +511,35 @@ def require_flexible_scenario(scenario: Scenario) -> None:
             f"{scenario.clearance_joint_names} (Scenario.extra_joints) needs the rigid model"
         )
     for cw in scenario.counterweights:
-        if cw.mass > 0.0 and getattr(cw, "body", "coupler") != "coupler":
+        if cw.mass > 0.0 and getattr(cw, "body", "coupler") not in FLEXIBLE_BODIES:
             raise ValueError(
-                f"the flexible model carries a counterweight on the coupler only; the one on {cw.body!r} "
-                f"(mass {cw.mass:g} kg) would be left out: use the rigid model, or drop it explicitly"
+                f"the flexible model carries counterweights on the crank and the coupler only; the one on "
+                f"{cw.body!r} (mass {cw.mass:g} kg) would be left out: use the rigid model, or drop it explicitly"
             )
-    if sum(1 for cw in scenario.counterweights if cw.mass > 0.0) > 1:
+    on_coupler = [cw for cw in scenario.counterweights if cw.mass > 0.0 and cw.body == "coupler"]
+    if len(on_coupler) > 1:
         raise ValueError(
-            "the flexible model carries one counterweight (on the coupler); this scenario has several"
+            f"the flexible model carries one counterweight on the coupler; this scenario has {len(on_coupler)} "
+            "(counterweights on the crank may be several)"
         )
 
 
 def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None) -> FlexibleModel:
-    """Meshes, link matrices (counterweight included), DOF maps and damping of the flexible model.
+    """Meshes, link matrices (counterweights included), DOF maps and damping of the flexible model.
 
-    The model is the seed's slider-crank with its clearance at A and one counterweight, on the coupler; any other
-    scenario is refused with a ``ValueError`` (it would otherwise be simulated as something else).
+    The model is the seed's slider-crank with its clearance at A, at most one counterweight on the coupler and any
+    number on the crank; any other scenario is refused with a ``ValueError`` (it would otherwise be simulated as
+    something else).
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
-    mech, cw = scenario.mechanism, scenario.counterweight
+    mech = scenario.mechanism
+    carried = [cw for cw in scenario.counterweights if cw.mass > 0.0]
+    on_coupler = [cw for cw in carried if cw.body == "coupler"]
+    on_crank = [cw for cw in carried if cw.body == "crank"]
+    # the coupler's one counterweight (a massless one when there is none: the arrays keep today's layout)
+    design = scenario.counterweight
+    cw = on_coupler[0] if on_coupler else (design if design.body == "coupler" else Counterweight())
     kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
     crank_sec = BeamElement.from_link(
         mech.crank_length, mech.crank_mass, youngs_modulus=links.crank_youngs_modulus, **kw
@@ -495,9 +551,13 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     coupler_mesh = LineMesh(mech.coupler_length, links.elements_coupler)
     crank = _link_arrays(crank_mesh, crank_sec)
     coupler = _link_arrays(coupler_mesh, coupler_sec)
-    # geometric stiffness: W_k of P = p0 + p1 x + p2 x^2 (both links), and for the counterweight the jump
-    # of P at its station (int_{x_c}^{l3} N_y'^T N_y' dx) and its arm (eq. 19b per unit force component)
+    # counterweight stations from end 1 (O on the crank, A on the coupler): the body's centre of mass (mid-link)
+    # plus ``a`` along the axis; ``b`` perpendicular
     x_cw = 0.5 * mech.coupler_length + cw.a
+    crank_stations = [(0.5 * mech.crank_length + c.a, c.b, c.mass) for c in on_crank]
+    # geometric stiffness: W_k of P = p0 + p1 x + p2 x^2 (both links), and for the coupler counterweight the jump
+    # of P at its station (int_{x_c}^{l3} N_y'^T N_y' dx) and its arm (eq. 19b per unit force component); the
+    # crank counterweights' load is constant in the crank frame, m omega^2 (x_c, b): one matrix per unit omega^2
     crank_w: list[np.ndarray] = []
     coupler_w: list[np.ndarray] = []
     if links.geometric_stiffening:
@@ -505,13 +565,14 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
         coupler_w += [*link_geometric_moments(coupler_mesh)]
         if cw.mass > 0.0:
             coupler_w.append(link_geometric_moments(coupler_mesh, start=x_cw)[0])
-            st = coupler_mesh.locate(x_cw)
-            length = float(coupler_mesh.element_lengths[st.element])
-            d = coupler_mesh.element_dofs[st.element]
             for unit in ((1.0, 0.0), (0.0, 1.0)):
-                k_arm = np.zeros((coupler_mesh.n_dofs, coupler_mesh.n_dofs))
-                k_arm[np.ix_(d, d)] = point_geometric_stiffness(length, st.x_local, unit, (st.arm, cw.b))
-                coupler_w.append(k_arm)
+                coupler_w.append(_point_arm_stiffness(coupler_mesh, x_cw, cw.b, unit))
+        if crank_stations:
+            w_cw = np.zeros((crank_mesh.n_dofs, crank_mesh.n_dofs))
+            for x_c, b_c, m_c in crank_stations:
+                inboard = link_geometric_moments(crank_mesh, end=max(x_c, 0.0))[0]  # [x < x_c] (A5)
+                w_cw += m_c * (x_c * inboard + _point_arm_stiffness(crank_mesh, x_c, b_c, (x_c, b_c)))
+            crank_w.append(w_cw)
     crank.extend(_sparse_stack(crank_w))
     coupler.extend(_sparse_stack(coupler_w))
     crank.append(np.array([crank_sec.mass_per_length, mech.crank_length]))
@@ -534,19 +595,9 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     w1 = float(natural_frequencies(coupler[1], coupler[0], pinned, n_modes=1).frequencies[0])
 
     if cw.mass > 0.0:
-        st = coupler_mesh.locate(0.5 * mech.coupler_length + cw.a)
-        length = float(coupler_mesh.element_lengths[st.element])
-        pm = point_mass_matrices(length, st.x_local, cw.mass, (st.arm, cw.b)).with_origin_at(
-            float(coupler_mesh.element_starts[st.element])
-        )
-        d = coupler_mesh.element_dofs[st.element]
-        ix = np.ix_(d, d)
-        coupler[0][ix] += pm.mass
-        coupler[2][ix] += pm.gyroscopic
-        coupler[3][ix] += pm.translational_mass
-        coupler[4][d] += pm.rigid_load
-        coupler[5][d] += pm.first_moment[:, 0]
-        coupler[6][d] += pm.first_moment[:, 1] + pm.rotary_load
+        _attach_point_mass(coupler, coupler_mesh, x_cw, cw.b, cw.mass)
+    for x_c, b_c, m_c in crank_stations:
+        _attach_point_mass(crank, crank_mesh, x_c, b_c, m_c)
 
     n2, n3 = links.elements_crank, links.elements_coupler
     nc, npl = 4 * (n2 + 1), 4 * (n3 + 1)
@@ -896,6 +947,8 @@ def _geometric_coefficients(t, model):
         for q in range(3):
             pw_crank[q] = pc[q]
             pw_coupler[q] = pp[q]
+        if pw_crank.size > 3:  # crank counterweights: their load m omega^2 (x_c, b), one matrix per omega^2
+            pw_crank[3] = model.kinematics[1] * model.kinematics[1]
         if pw_coupler.size > 3:  # counterweight: jump of P at its station, its arm (eq. 19b)
             pw_coupler[3], pw_coupler[4], pw_coupler[5] = pp[3], fcw[0], fcw[1]
     return th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler
