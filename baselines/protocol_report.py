@@ -8,6 +8,7 @@ report says which.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -170,6 +171,18 @@ def summarize(tier: str, reps: int = 2000) -> dict[str, Any]:
     }
 
 
+def _seeds_run(agents: Mapping[str, Any]) -> str:
+    """The training seeds each agent actually ran, e.g. ``"SAC 10 seeds (0-9), TD3 10 seeds (0-9)"``."""
+    parts = []
+    for algo in ("SAC", "TD3", "PPO"):
+        seeds = sorted(int(r["seed"]) for r in agents.get(algo) or [])
+        if seeds:
+            contiguous = len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1))
+            span = f"{seeds[0]}-{seeds[-1]}" if contiguous else ", ".join(map(str, seeds))
+            parts.append(f"{algo} {len(seeds)} seed{'s' if len(seeds) > 1 else ''} ({span})")
+    return ", ".join(parts) if parts else "no run finished"
+
+
 def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
     t = summary["tier"]
     lines = [
@@ -213,10 +226,11 @@ def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
     if agents is not None:
         lines += [
             "",
-            f"Agents: {agents['steps']} training steps per run (4 batched environments), evaluated on the "
-            f"{SIZES['validation']} validation conditions every {agents['steps'] // agents['checkpoints']} steps; "
-            "the selected checkpoint has the best mean validation reward. Training calls include the validation "
-            "evaluations. Policies (final) under `results/protocol/<tier>/policies/`.",
+            f"Agents: {_seeds_run(agents)}; {agents['steps']} training steps per run (4 batched environments), "
+            f"evaluated on the {SIZES['validation']} validation conditions every "
+            f"{agents['steps'] // agents['checkpoints']} steps; the selected checkpoint has the best mean "
+            "validation reward. Training calls include the validation evaluations. The run writes the final "
+            f"policies to `results/protocol/{t}/policies/`.",
         ]
     missing = [s for s in ("fixed", "amortizers", "agents") if _try(t, s) is None]
     if missing:

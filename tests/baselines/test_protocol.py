@@ -85,3 +85,41 @@ def test_report_arithmetic_on_hand_written_stages(tmp_path: Path, monkeypatch: p
         "| linear regression on optima | 1 | 28 | 0 | 0.625" in text
         and "Stages not run: fixed, agents" in text
     )
+
+
+def test_report_states_the_agent_seeds_actually_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An agents stage cut short (3 SAC seeds, 2 TD3 seeds) is reported with those counts, not the default 10."""
+    import baselines.protocol as protocol
+    import baselines.protocol_report as report
+
+    monkeypatch.setattr(protocol, "RESULTS", tmp_path)
+    monkeypatch.setattr(report, "RESULTS", tmp_path)
+    two = {"units": [[0, 0, 0]] * 2, "reward": [-1.0] * 2, "lost": [False] * 2}
+    _write(
+        tmp_path,
+        "optima",
+        {
+            "budget": 14,
+            "popsize": 7,
+            "test": {**two, "history": [[7, [-3.5] * 2], [14, [-1.0] * 2]]},
+            "outside": {**two, "history": []},
+            "train": two,
+            "original": {s: {"reward": [-6.0] * 2, "lost": [True] * 2} for s in ("test", "outside")},
+        },
+    )
+    scored = {s: {"reward": [-3.5, -1.0], "lost": [True, False]} for s in ("test", "outside")}
+    run = {"validation_curve": [[4, -2.0]], "selected_step": 4, "final": scored, "selected": scored}
+    agents = {
+        "steps": 8,
+        "checkpoints": 2,
+        "SAC": [{**run, "seed": s, "train_calls": 40} for s in range(3)],
+        "TD3": [{**run, "seed": s, "train_calls": 40} for s in (0, 2)],
+    }
+    _write(tmp_path, "agents", agents)
+    text = report.write_report("contextual", reps=50, figure=False)
+    assert "Agents: SAC 3 seeds (0-2), TD3 2 seeds (0, 2); 8 training steps per run" in text
+    assert (
+        "| SAC (selected checkpoint) | 3 | 40 | 0 |" in text
+        and "| TD3 (final checkpoint) | 2 | 40 | 0 |" in text
+    )
+    assert "every 4 steps" in text and "`results/protocol/contextual/policies/`" in text
