@@ -123,3 +123,28 @@ def test_report_states_the_agent_seeds_actually_run(tmp_path: Path, monkeypatch:
         and "| TD3 (final checkpoint) | 2 | 40 | 0 |" in text
     )
     assert "every 4 steps" in text and "`results/protocol/contextual/policies/`" in text
+
+
+def test_sequential_tier_scores_a_final_design_as_the_contextual_protocol_does() -> None:
+    """Tier (c) hides the contextual envelope's conditions and scores the last of its 8 trials by the one-step
+    reward, so on the protocol's contextual test conditions a design repeated for 8 trials earns exactly the
+    protocol's score of that design: fixed designs and per-condition optima of tier (c) are the contextual ones."""
+    gym = pytest.importorskip("gymnasium")
+
+    import clearance_env  # noqa: F401  (registers the ids)
+    from baselines.protocol import condition_sets, score_designs
+
+    conditions = condition_sets("contextual")["test"][:2]
+    units = np.array([[0.3, -0.2, 0.1], [-0.5, 0.4, 0.0]], dtype=np.float32)
+    expected = score_designs(units, conditions)["reward"]
+    env = gym.make("SliderCrankClearanceSequential-v1")
+    for u, c, want in zip(units, conditions, expected, strict=True):
+        env.reset(seed=0, options={"conditions": c})
+        rewards, done = [], False
+        while not done:
+            _, r, done, _, _ = env.step(u)
+            rewards.append(r)
+        assert len(rewards) == 8 and rewards[:-1] == [0.0] * 7
+        # the same float32 design at the same conditions: the same simulation, up to round-off
+        assert rewards[-1] == pytest.approx(want, rel=1e-6, abs=1e-9)
+    env.close()
