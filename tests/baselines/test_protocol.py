@@ -85,3 +85,66 @@ def test_report_arithmetic_on_hand_written_stages(tmp_path: Path, monkeypatch: p
         "| linear regression on optima | 1 | 28 | 0 | 0.625" in text
         and "Stages not run: fixed, agents" in text
     )
+
+
+def test_report_states_the_agent_seeds_actually_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An agents stage cut short (3 SAC seeds, 2 TD3 seeds) is reported with those counts, not the default 10."""
+    import baselines.protocol as protocol
+    import baselines.protocol_report as report
+
+    monkeypatch.setattr(protocol, "RESULTS", tmp_path)
+    monkeypatch.setattr(report, "RESULTS", tmp_path)
+    two = {"units": [[0, 0, 0]] * 2, "reward": [-1.0] * 2, "lost": [False] * 2}
+    _write(
+        tmp_path,
+        "optima",
+        {
+            "budget": 14,
+            "popsize": 7,
+            "test": {**two, "history": [[7, [-3.5] * 2], [14, [-1.0] * 2]]},
+            "outside": {**two, "history": []},
+            "train": two,
+            "original": {s: {"reward": [-6.0] * 2, "lost": [True] * 2} for s in ("test", "outside")},
+        },
+    )
+    scored = {s: {"reward": [-3.5, -1.0], "lost": [True, False]} for s in ("test", "outside")}
+    run = {"validation_curve": [[4, -2.0]], "selected_step": 4, "final": scored, "selected": scored}
+    agents = {
+        "steps": 8,
+        "checkpoints": 2,
+        "SAC": [{**run, "seed": s, "train_calls": 40} for s in range(3)],
+        "TD3": [{**run, "seed": s, "train_calls": 40} for s in (0, 2)],
+    }
+    _write(tmp_path, "agents", agents)
+    text = report.write_report("contextual", reps=50, figure=False)
+    assert "Agents: SAC 3 seeds (0-2), TD3 2 seeds (0, 2); 8 training steps per run" in text
+    assert (
+        "| SAC (selected checkpoint) | 3 | 40 | 0 |" in text
+        and "| TD3 (final checkpoint) | 2 | 40 | 0 |" in text
+    )
+    assert "every 4 steps" in text and "`results/protocol/contextual/policies/`" in text
+
+
+def test_sequential_tier_scores_a_final_design_as_the_contextual_protocol_does() -> None:
+    """Tier (c) hides the contextual envelope's conditions and scores the last of its 8 trials by the one-step
+    reward, so on the protocol's contextual test conditions a design repeated for 8 trials earns exactly the
+    protocol's score of that design: fixed designs and per-condition optima of tier (c) are the contextual ones."""
+    gym = pytest.importorskip("gymnasium")
+
+    import clearance_env  # noqa: F401  (registers the ids)
+    from baselines.protocol import condition_sets, score_designs
+
+    conditions = condition_sets("contextual")["test"][:2]
+    units = np.array([[0.3, -0.2, 0.1], [-0.5, 0.4, 0.0]], dtype=np.float32)
+    expected = score_designs(units, conditions)["reward"]
+    env = gym.make("SliderCrankClearanceSequential-v1")
+    for u, c, want in zip(units, conditions, expected, strict=True):
+        env.reset(seed=0, options={"conditions": c})
+        rewards, done = [], False
+        while not done:
+            _, r, done, _, _ = env.step(u)
+            rewards.append(r)
+        assert len(rewards) == 8 and rewards[:-1] == [0.0] * 7
+        # the same float32 design at the same conditions: the same simulation, up to round-off
+        assert rewards[-1] == pytest.approx(want, rel=1e-6, abs=1e-9)
+    env.close()
