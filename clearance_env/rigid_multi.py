@@ -27,7 +27,7 @@ and the closed forms): this module serves k > 1.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit
@@ -50,6 +50,7 @@ from .simulation.rootfind import (
 from .simulation.statistics import (
     IMPACT,
     LOSS,
+    N_LOG,
     ContactStatistics,
     new_accumulator,
     push_force_sample,
@@ -62,6 +63,7 @@ from .simulation.status import status_message
 __all__ = [
     "MultiJointResult",
     "integrate_multi",
+    "integrate_multi_sampled",
     "multi_scratch",
     "rhs_multi",
     "simulate_rigid_multi",
@@ -204,7 +206,39 @@ def _stages_multi(t, h, y, ks, ytmp, ynew, cm, omega, cps, active, v_imp, ws, sc
 def integrate_multi(
     cm, cps, omega, t0, t1, t_start, h0, max_step, max_steps, rtol, atol, y0, ws0, log_t, log_kind
 ):  # type: ignore[no-untyped-def]
-    """One run with clearance at the k joints of ``cm.clearance_joints`` (contact laws ``cps``).
+    """One run with clearance at the k joints of ``cm.clearance_joints`` (contact laws ``cps``), statistics only:
+    :func:`integrate_multi_sampled` without output samples.
+
+    Returns ``(status, t, y, nfev, nacc, nrej, accs (k, n_acc))``; status 0 success, 1 step budget, 2 step too
+    small, 3 no finite step, 4 a log full.
+    """
+    res = integrate_multi_sampled(
+        cm,
+        cps,
+        omega,
+        t0,
+        t1,
+        t_start,
+        h0,
+        max_step,
+        max_steps,
+        rtol,
+        atol,
+        y0,
+        ws0,
+        log_t,
+        log_kind,
+        np.zeros(0),
+    )
+    return res[0], res[1], res[2], res[3], res[4], res[5], res[6]
+
+
+@njit(cache=True)
+def integrate_multi_sampled(
+    cm, cps, omega, t0, t1, t_start, h0, max_step, max_steps, rtol, atol, y0, ws0, log_t, log_kind, t_out
+):  # type: ignore[no-untyped-def]
+    """One run with clearance at the k joints of ``cm.clearance_joints`` (contact laws ``cps``), its state
+    sampled at the increasing times ``t_out``.
 
     Error control as in :mod:`clearance_env.rigid` (``rtol``, ``atol`` per state component, the RMS norm over the
     4k offsets and rates); at the end and three interior points of every accepted step each joint's switching
@@ -213,8 +247,15 @@ def integrate_multi(
     velocity recorded) and the RK restarts. Per joint: an accumulator of :mod:`clearance_env.simulation.statistics`
     and a transition log (rows of ``log_t``, ``log_kind``).
 
-    Returns ``(status, t, y, nfev, nacc, nrej, accs (k, n_acc))``; status 0 success, 1 step budget, 2 step too
-    small, 3 no finite step, 4 a log full.
+    Output samples (as in :func:`clearance_env.rigid._integrate_resume`): at each ``t_out[j]`` inside an
+    accepted step (its end included, before a mode switch there) the step's 5th-order dense output gives the
+    state ``out_y[j]``; the right-hand side evaluated there (in the step's modes, on a work array of its own, so
+    that sampling cannot change the trajectory's arithmetic) gives each joint's ``(F_x, F_y, F_n, F_t)``
+    ``out_f[j]`` (k, 4) and the motor torque ``out_tau[j] = W'/omega``; ``out_mode[j]`` (k,) the modes,
+    ``out_vimp[j]`` (k,) the impact velocities of the contact laws. NaN where the mechanism does not assemble.
+
+    Returns ``(status, t, y, nfev, nacc, nrej, accs (k, n_acc), out_y, out_f, out_mode, out_vimp, out_tau,
+    n_out_done)``; status 0 success, 1 step budget, 2 step too small, 3 no finite step, 4 a log full.
     """
     k = cm.clearance_joints.size
     m = 2 * k
@@ -234,6 +275,24 @@ def integrate_multi(
         np.zeros(m, dtype=np.int64),
     )
     forces = np.zeros((k, 4))
+    n_out = t_out.size
+    out_y = np.zeros((n_out, ny))
+    out_f = np.zeros((n_out, k, 4))
+    out_mode = np.zeros((n_out, k), dtype=np.bool_)
+    out_vimp = np.zeros((n_out, k))
+    out_tau = np.zeros(n_out)
+    ws_out = ws0.copy()
+    scratch_out = (
+        np.zeros((m, m)),
+        np.zeros(m),
+        np.zeros((k, m)),
+        np.zeros(k),
+        np.zeros(m + 1),
+        np.zeros(m, dtype=np.int64),
+    )
+    forces_out = np.zeros((k, 4))
+    dy_out = np.zeros(ny)
+    j_out = 0
     base = new_accumulator()
     accs = np.zeros((k, base.size))
     for i in range(k):
@@ -247,6 +306,12 @@ def integrate_multi(
     t = t0
     h = h0
     rhs_multi(t, y, cm, omega, cps, active, v_imp, ws, ks[0], scratch, forces)
+    while j_out < n_out and t_out[j_out] <= t:
+        _sample(
+            j_out, t, y, cm, omega, cps, active, v_imp, ws_out, scratch_out, forces_out, dy_out,
+            out_y, out_f, out_mode, out_vimp, out_tau,
+        )  # fmt: skip
+        j_out += 1
     for i in range(k):
         push_force_sample(fbuf[i], t, _normal_force_joint(y, i, m, cps[i], active[i], v_imp[i]))
     _copy_n(ws, ws_acc)
@@ -346,6 +411,13 @@ def integrate_multi(
             if not ADHESIVE[cps[i].law]:
                 f_lo = max(f_lo, 0.0)
             record_interval(accs[i], t, t_end, t_start, active[i], f_lo, f_hi)
+        while j_out < n_out and t_out[j_out] <= t_end:  # output samples on [t, t_end] (old modes)
+            _dense_n((t_out[j_out] - t) / h, r1, r2, r3, r4, r5, yd)
+            _sample(
+                j_out, t_out[j_out], yd, cm, omega, cps, active, v_imp, ws_out, scratch_out, forces_out,
+                dy_out, out_y, out_f, out_mode, out_vimp, out_tau,
+            )  # fmt: skip
+            j_out += 1
         nacc += 1
         if first >= 0:
             _dense_n(th_end, r1, r2, r3, r4, r5, y)
@@ -371,7 +443,24 @@ def integrate_multi(
             fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
             h *= fac
         _copy_n(ws, ws_acc)
-    return status, t, y, nfev, nacc, nrej, accs
+    return status, t, y, nfev, nacc, nrej, accs, out_y, out_f, out_mode, out_vimp, out_tau, j_out
+
+
+@njit(cache=True)
+def _sample(
+    j, t, y, cm, omega, cps, active, v_imp, ws, scratch, forces, dy, out_y, out_f, out_mode, out_vimp, out_tau
+):  # type: ignore[no-untyped-def]
+    """Output sample ``j`` at ``(t, y)``: the state, each joint's force, mode and impact velocity, the torque."""
+    k = cm.clearance_joints.size
+    ok = rhs_multi(t, y, cm, omega, cps, active, v_imp, ws, dy, scratch, forces)
+    for c in range(y.size):
+        out_y[j, c] = y[c]
+    for i in range(k):
+        for c in range(4):
+            out_f[j, i, c] = forces[i, c] if ok else math.nan
+        out_mode[j, i] = active[i]
+        out_vimp[j, i] = v_imp[i]
+    out_tau[j] = dy[4 * k] / omega if ok else math.nan
 
 
 @njit(cache=True)
@@ -386,7 +475,7 @@ def _copy_n(src, dst):  # type: ignore[no-untyped-def]
 
 @dataclass(frozen=True)
 class MultiJointResult:
-    """Statistics of a run with clearance at several joints."""
+    """Statistics and sampled histories of a run with clearance at several joints."""
 
     joints: dict[str, ContactStatistics]
     """Each clearance joint's statistics over the steady window (its name -> statistics)."""
@@ -396,6 +485,27 @@ class MultiJointResult:
     nfev: int
     n_accepted: int
     n_rejected: int
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """Output times [s] (``samples_per_revolution`` a revolution from 0; up to the failure of a failed run)."""
+    joint_forces: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Each joint's contact force ``(F_x, F_y, F_n, F_t)`` (n, 4) [N] on its second body at ``t``."""
+    journal_offsets: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Each joint's offset ``x = P_second - P_first`` (n, 2) [m] at ``t``."""
+    journal_offset_rates: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Each joint's offset rate ``x'`` (n, 2) [m/s] at ``t``."""
+    in_contact: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Each joint's contact mode (n,) at ``t`` (the integrator's flag, the mode the force was evaluated in)."""
+    impact_velocities: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Each joint's impact velocity (n,) [m/s] at ``t``: the ``v_impact`` of its contact law (the penetration
+    rate at the last impact), with which ``F_n`` is recomputed from the offsets
+    (:func:`~clearance_env.contact.contact_force`). Not sampled when one joint runs on the single-joint simulator (empty then)."""
+    driving_torque: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """The motor's torque ``tau`` [N m] at ``t`` (module docstring: ``W' = omega tau``)."""
+    work_by_crank: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """The motor's work ``W`` [J] at ``t``."""
+    events: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False)
+    """Each joint's logged transitions ``(times [s], kinds)`` (kinds ``IMPACT``/``LOSS`` of
+    :mod:`clearance_env.simulation.statistics`), as ``SimulationResult.event_times``/``event_kinds``."""
 
     @property
     def worst_joint(self) -> str:
@@ -416,6 +526,7 @@ def simulate_rigid_multi(
     *,
     revolutions: float = 4.0,
     transient_revolutions: float = 1.0,
+    samples_per_revolution: int = 3600,
     options: IntegratorOptions | None = None,
 ) -> MultiJointResult:
     """Simulate the rigid mechanism of ``scenario`` (mechanism, counterweights, ``omega``) with clearance at every
@@ -424,34 +535,60 @@ def simulate_rigid_multi(
     ``clearance_joints`` are ``joints`` runs the same through :func:`clearance_env.rigid.simulate_rigid`). Each
     joint's error scales and default damping are those the single-joint simulator gives it
     (:func:`clearance_env.rigid._setup`: its nominal reaction, its cycle-mean M0).
+
+    The histories are sampled at ``samples_per_revolution`` uniform times a revolution on the integrator's
+    dense output (:func:`integrate_multi_sampled`); the statistics do not depend on them.
     """
     options = options or IntegratorOptions()
     if not joints or not all(isinstance(j, ClearanceJoint) for j in joints):
         raise ValueError(f"joints = {joints!r} must be a non-empty tuple of ClearanceJoint")
     if len(joints) == 1:  # one joint: the single-joint simulator itself (its closed forms, its numbers)
+        name = joints[0].name
         res = _R.simulate_rigid(
             replace(scenario, joint=joints[0], extra_joints=()),
             revolutions=revolutions,
             transient_revolutions=transient_revolutions,
+            samples_per_revolution=samples_per_revolution,
             options=options,
         )
+        rate = np.asarray(res.extras["journal_offset_rate"])
+        mode = np.asarray(res.in_contact)
+        ev_t, ev_k = np.asarray(res.event_times), np.asarray(res.event_kinds)
         return MultiJointResult(
-            {joints[0].name: res.statistics},
+            {name: res.statistics},
             int(res.status),
             res.message,
             int(res.nfev),
             int(res.nsteps),
             int(res.nrejected),
+            t=np.asarray(res.t),
+            joint_forces={
+                name: np.column_stack(
+                    (res.contact_force, res.normal_force, np.asarray(res.extras["tangential_force"]))
+                )
+            },
+            journal_offsets={name: np.asarray(res.journal_offset)},
+            journal_offset_rates={name: rate},
+            in_contact={name: mode},
+            driving_torque=np.asarray(res.driving_torque),
+            work_by_crank=np.asarray(res.extras["work_by_crank"]),
+            events={name: (ev_t, ev_k)},
         )
-    return _simulate_multi(scenario, joints, revolutions, transient_revolutions, options)
+    return _simulate_multi(
+        scenario, joints, revolutions, transient_revolutions, samples_per_revolution, options
+    )
 
 
-def _simulate_multi(scenario, joints, revolutions, transient_revolutions, options):  # type: ignore[no-untyped-def]
+def _simulate_multi(scenario, joints, revolutions, transient_revolutions, samples_per_revolution, options):  # type: ignore[no-untyped-def]
     """:func:`simulate_rigid_multi` on the multi-joint kernel for any k >= 1 (k = 1: a cross-check of the
     single-joint kernel)."""
     names = tuple(j.name for j in joints)
     grid = run_grid(
-        scenario.omega, revolutions, transient_revolutions, 8, options.event_capacity(revolutions)
+        scenario.omega,
+        revolutions,
+        transient_revolutions,
+        samples_per_revolution,
+        options.event_capacity(revolutions),
     )
     cm = compile_mechanism(scenario.mechanism, scenario.counterweights, names)
     cm = cm._replace(kind=KIND_GENERAL, closed=np.zeros(0))  # (k = 1 may have compiled to a closed form)
@@ -473,22 +610,25 @@ def _simulate_multi(scenario, joints, revolutions, transient_revolutions, option
     ws = new_workspace(cm, omega, 0.0)
     log_t = np.zeros((k, grid.log_t.size))
     log_kind = np.zeros((k, grid.log_t.size), dtype=np.int64)
-    status, t, _y, nfev, nacc, nrej, accs = integrate_multi(
-        cm,
-        tuple(cps),
-        omega,
-        0.0,
-        grid.t_end,
-        grid.t_start,
-        0.01 / w_max,
-        options.max_step_fraction * grid.period,
-        options.step_budget(revolutions, w_max, omega),
-        rtol,
-        atol,
-        np.zeros(state_size(k)),
-        ws,
-        log_t,
-        log_kind,
+    (status, t, _y, nfev, nacc, nrej, accs, out_y, out_f, out_mode, out_vimp, out_tau, n_done) = (
+        integrate_multi_sampled(
+            cm,
+            tuple(cps),
+            omega,
+            0.0,
+            grid.t_end,
+            grid.t_start,
+            0.01 / w_max,
+            options.max_step_fraction * grid.period,
+            options.step_budget(revolutions, w_max, omega),
+            rtol,
+            atol,
+            np.zeros(state_size(k)),
+            ws,
+            log_t,
+            log_kind,
+            grid.t_out,
+        )
     )
     stats = {
         name: ContactStatistics.from_log(
@@ -498,4 +638,27 @@ def _simulate_multi(scenario, joints, revolutions, transient_revolutions, option
     }
     code = -1 if status else 0
     message = "" if status == 0 else status_message(int(status), "IntegratorOptions")
-    return MultiJointResult(stats, code, message, int(nfev), int(nacc), int(nrej))
+    n_done = int(n_done)
+    events = {}
+    for i, name in enumerate(names):
+        n_log = int(accs[i, N_LOG])
+        events[name] = (log_t[i, :n_log].copy(), log_kind[i, :n_log].copy())
+    return MultiJointResult(
+        stats,
+        code,
+        message,
+        int(nfev),
+        int(nacc),
+        int(nrej),
+        t=grid.t_out[:n_done].copy(),
+        joint_forces={name: out_f[:n_done, i].copy() for i, name in enumerate(names)},
+        journal_offsets={name: out_y[:n_done, 2 * i : 2 * i + 2].copy() for i, name in enumerate(names)},
+        journal_offset_rates={
+            name: out_y[:n_done, m + 2 * i : m + 2 * i + 2].copy() for i, name in enumerate(names)
+        },
+        in_contact={name: out_mode[:n_done, i].copy() for i, name in enumerate(names)},
+        impact_velocities={name: out_vimp[:n_done, i].copy() for i, name in enumerate(names)},
+        driving_torque=out_tau[:n_done].copy(),
+        work_by_crank=out_y[:n_done, 2 * m].copy(),
+        events=events,
+    )

@@ -118,7 +118,7 @@ def test_multi_kernel_with_one_joint_follows_the_single_joint_kernel() -> None:
     from clearance_env.rigid_multi import _simulate_multi
 
     sc = preset("paper")
-    multi = _simulate_multi(sc, (sc.joint,), 3.0, 1.0, IntegratorOptions())
+    multi = _simulate_multi(sc, (sc.joint,), 3.0, 1.0, 3600, IntegratorOptions())
     ref = simulate_rigid(sc, revolutions=3.0, transient_revolutions=1.0, closed_form=False).statistics
     got = multi.joints["A"]
     assert multi.status == 0
