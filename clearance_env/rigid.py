@@ -933,6 +933,7 @@ def simulate_rigid_batch(
                 scenarios[i],
                 revolutions=revolutions,
                 transient_revolutions=transient_revolutions,
+                samples_per_revolution=8,  # statistics only: few samples (they do not change the statistics)
                 options=options,
             )
             out[i] = RigidSummary(r.status, r.message, r.statistics, r.nfev, r.nsteps, r.joint_statistics)
@@ -1080,8 +1081,12 @@ def simulate_rigid(
         Sampled histories, event-located statistics, ``status`` 0 or -1 with ``message``. With
         ``scenario.extra_joints`` (clearance at several joints) the run is that of
         :func:`clearance_env.rigid_multi.simulate_rigid_multi` on ``scenario.clearance_joints``:
-        ``joint_statistics`` holds each joint's statistics, ``statistics`` the worst joint's, and the time
-        histories are not recorded (reading one raises a ``ValueError``); ``effective_mass`` must then be None.
+        ``joint_statistics`` holds each joint's statistics, ``statistics`` the worst joint's, the joint
+        histories (``contact_force``, ``normal_force``, ``journal_offset``, ``in_contact``, ``event_times``...)
+        are the worst joint's, ``driving_torque`` the motor's, ``extras["joint_histories"]`` every joint's
+        (``force`` (n, 4) ``F_x, F_y, F_n, F_t``, ``journal_offset``, ``journal_offset_rate``, ``in_contact``,
+        ``impact_velocity``, ``event_times``, ``event_kinds``); a slider-crank's ``slider_force`` is not
+        sampled (reading it raises a ``ValueError``); ``effective_mass`` must then be None.
 
     Examples
     --------
@@ -1109,11 +1114,11 @@ def simulate_rigid(
     )
 
 
-def _no_histories(joints: tuple[str, ...], name: str) -> np.ndarray:
+def _no_slider_force(joints: tuple[str, ...]) -> np.ndarray:
     raise ValueError(
-        f"SimulationResult.{name}: a rigid run with clearance at several joints {joints} records statistics only "
-        "(joint_statistics, statistics), no time histories; simulate one joint at a time "
-        "(Scenario.only_joint(name)) for its histories"
+        f"SimulationResult.slider_force: a rigid run with clearance at several joints {joints} samples each "
+        "joint's force, offset and mode and the motor torque, not the slider's guide force; simulate one joint "
+        "at a time (Scenario.only_joint(name)) for it"
     )
 
 
@@ -1132,7 +1137,8 @@ def _simulate_several(
     effective_mass: float | None,
 ) -> SimulationResult:
     """:func:`simulate_rigid` with clearance at every joint of ``scenario.clearance_joints`` (k > 1): the run of
-    :func:`clearance_env.rigid_multi.simulate_rigid_multi`, its statistics as a SimulationResult."""
+    :func:`clearance_env.rigid_multi.simulate_rigid_multi`, its statistics and histories as a SimulationResult
+    (the worst joint's at top level, every joint's in ``extras["joint_histories"]``)."""
     from .simulation.registry import get_simulator
 
     # the multi-joint kernel builds on this module: found through the registry, not imported (no import circle)
@@ -1151,27 +1157,16 @@ def _simulate_several(
         scenario.clearance_joints,
         revolutions=revolutions,
         transient_revolutions=transient_revolutions,
+        samples_per_revolution=samples_per_revolution,
         options=options,
     )
     wall = time.perf_counter() - wall
     worst = res.worst_joint
     period = 2.0 * math.pi / scenario.omega
-    missing = {
-        name: Deferred(_no_histories, (names, name))
-        for name in (
-            "t",
-            "crank_angle",
-            "contact_force",
-            "normal_force",
-            "penetration",
-            "in_contact",
-            "journal_offset",
-            "driving_torque",
-            "slider_force",
-            "event_times",
-            "event_kinds",
-        )
-    }
+    force, x = res.joint_forces[worst], res.journal_offsets[worst]
+    clearance = float(scenario.only_joint(worst).clearance)
+    ev_t, ev_k = res.events[worst]
+    mech = mechanism_type(scenario.mechanism)
     return SimulationResult(
         model="rigid",
         status=0 if res.status == 0 else -1,
@@ -1179,15 +1174,44 @@ def _simulate_several(
         nfev=res.nfev,
         nsteps=res.n_accepted,
         nrejected=res.n_rejected,
-        **missing,
+        t=res.t,
+        crank_angle=scenario.omega * res.t,
+        contact_force=force[:, :2].copy(),
+        normal_force=force[:, 2].copy(),
+        penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
+        in_contact=res.in_contact[worst],
+        journal_offset=x,
+        driving_torque=res.driving_torque,
+        slider_force=(
+            Deferred(_no_slider_force, (names,))  # type: ignore[arg-type]
+            if mech == "slider-crank"
+            else None
+        ),
         statistics=res.statistics,
         steady_start=float(transient_revolutions) * period,
+        event_times=ev_t,
+        event_kinds=ev_k,
         extras={
             "wall_time_s": wall,
             "clearance_joints": names,
             "contact": _resolved_contact(scenario.only_joint(worst)),
+            "tangential_force": force[:, 3].copy(),
+            "journal_offset_rate": res.journal_offset_rates[worst],
+            "work_by_crank": res.work_by_crank,
+            "joint_histories": {
+                n: {
+                    "force": res.joint_forces[n],
+                    "journal_offset": res.journal_offsets[n],
+                    "journal_offset_rate": res.journal_offset_rates[n],
+                    "in_contact": res.in_contact[n],
+                    "impact_velocity": res.impact_velocities[n],
+                    "event_times": res.events[n][0],
+                    "event_kinds": res.events[n][1],
+                }
+                for n in names
+            },
         },
-        mechanism=mechanism_type(scenario.mechanism),
+        mechanism=mech,
         joint=worst,
         joint_statistics=dict(res.joints),
     )

@@ -498,7 +498,8 @@ class MultiJointResult:
     impact_velocities: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     """Each joint's impact velocity (n,) [m/s] at ``t``: the ``v_impact`` of its contact law (the penetration
     rate at the last impact), with which ``F_n`` is recomputed from the offsets
-    (:func:`~clearance_env.contact.contact_force`). Not sampled when one joint runs on the single-joint simulator (empty then)."""
+    (:func:`~clearance_env.contact.contact_force`). Not sampled when one joint runs on the single-joint
+    simulator (empty then)."""
     driving_torque: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     """The motor's torque ``tau`` [N m] at ``t`` (module docstring: ``W' = omega tau``)."""
     work_by_crank: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)

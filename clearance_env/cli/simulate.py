@@ -68,7 +68,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_simulator_options(p)
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object")
-    o.add_argument("--csv", type=Path, metavar="PATH", help="write the sampled time history as CSV")
+    o.add_argument(
+        "--csv",
+        type=Path,
+        metavar="PATH",
+        help="write the sampled time history as CSV (with several clearance joints: the worst joint's)",
+    )
     o.add_argument("--plot", type=Path, metavar="PATH", help="write contact-force figures (.png, .pdf, .svg)")
     o.add_argument(
         "--quiet", action="store_true", help="no progress bar (shown on stderr for runs longer than 2 s)"
@@ -134,6 +139,14 @@ def summary(res: SimulationResult) -> dict[str, object]:
 
 
 def write_csv(path: Path, res: SimulationResult) -> None:
+    """The sampled history of ``res`` as CSV: its clearance joint's (with several, the worst joint's:
+    ``res.joint``); ``slider_force_N`` empty where the run has no slider guide force (a mechanism without that
+    slider, or a rigid run with several clearance joints)."""
+    try:
+        slider = res.slider_force
+    except ValueError:  # not sampled by this run
+        slider = None
+    slider_column = [""] * res.t.size if slider is None else slider
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(
@@ -158,7 +171,7 @@ def write_csv(path: Path, res: SimulationResult) -> None:
             res.penetration,
             res.in_contact.astype(int),
             res.driving_torque,
-            res.slider_force,
+            slider_column,
             strict=True,
         ):
             w.writerow([f"{v:.9g}" if isinstance(v, float | np.floating) else v for v in row])
@@ -181,11 +194,6 @@ def run(args: argparse.Namespace) -> int:
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     check_model_supports(sc, args.model)
-    if sc.extra_joints and outputs:
-        raise CliError(
-            f"--csv/--plot: a run with clearance at {', '.join(sc.clearance_joint_names)} records statistics "
-            "only (no time histories); drop --clearance-joints (one joint) for them"
-        )
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)
@@ -217,8 +225,13 @@ def run(args: argparse.Namespace) -> int:
                 joint = kwargs.get(sim.settings_argument or "", None)
                 ideal = joint is not None and not getattr(joint, "clearance", True)
                 label = f"{res.model} links, " + ("ideal joint" if ideal else f"clearance {sc.clearance:g} m")
+                if sc.extra_joints:  # the worst joint's force against its own nominal force and flypasts
+                    label += f", joint {res.joint} (the worst of {', '.join(sc.clearance_joint_names)})"
                 plot_contact_force(
-                    sc, {label: res}, tmp[outputs[-1]], fmt=args.plot.suffix.lstrip(".").lower()
+                    sc.only_joint(res.joint) if sc.extra_joints else sc,
+                    {label: res},
+                    tmp[outputs[-1]],
+                    fmt=args.plot.suffix.lstrip(".").lower(),
                 )
     if args.json:
         print_json(data)

@@ -37,7 +37,10 @@ contact force, loss events, contact margin. The earlier revolutions are start-up
 (their minimum, from the samples, excluding the first revolution whose start is artificial), and neither
 pass nor fail a design. The per-revolution minima come from 9000 samples per revolution with a parabolic
 refinement (:func:`sampled_minimum`): the force can pass through a sharp V-shaped minimum about 0.3 ms wide.
-A point that has not converged at the cap is judged on its last window and flagged.
+A point that has not converged at the cap is judged on its last window and flagged. With clearance at several
+joints the criterion holds at every joint, each joint's per-revolution minima over its own mean nominal force
+(``extras["joint_histories"]`` of the run); the reported ``per_revolution`` and the judged numbers are the worst
+joint's.
 
 The design *passes* when every evaluated point keeps contact over its steady window (successful run, no
 loss event) with ``min_force_ratio`` at least the requirement's.
@@ -231,18 +234,19 @@ def steady_point(
         ref = float(st.reference_force)
         if not res.success:
             return replace(_failed(point, revs, res.message, ref), joint=str(res.joint))
-        if sc.extra_joints:
-            return _several_joints_point(point, res, revs, crit)
-        f = np.asarray(res.normal_force)
-        contact = np.asarray(res.in_contact).astype(bool)
-        per = []
-        lost = []
-        for k in range(revs):
-            seg = slice(k * n, (k + 1) * n + 1)
-            per.append(sampled_minimum(f[seg]) / ref if f[seg].size else math.nan)
-            lost.append(bool(k > 0 and not contact[seg].all()))
-        tail = per[-crit.window :]
-        converged = max(tail) - min(tail) <= crit.tolerance
+        per, lost = _per_revolution(np.asarray(res.normal_force), np.asarray(res.in_contact), ref, revs, n)
+        converged = _spread_ok(per, crit)
+        if sc.extra_joints:  # every joint's per-revolution minima must have settled, each on its own force
+            for name, hist in res.extras["joint_histories"].items():
+                st_j = res.joint_statistics[name]
+                per_j, _ = _per_revolution(
+                    np.asarray(hist["force"])[:, 2],
+                    np.asarray(hist["in_contact"]),
+                    float(st_j.reference_force),
+                    revs,
+                    n,
+                )
+                converged = converged and _spread_ok(per_j, crit)
         if converged or revs >= crit.max_revolutions:
             break
         revs = min(2 * revs, crit.max_revolutions)
@@ -261,32 +265,29 @@ def steady_point(
         startup_loss_revolutions=int(sum(lost[1 : revs - crit.window])),
         message=res.message,
         joint=str(res.joint),
-        joint_margins={str(res.joint): float(st.contact_margin)},
-    )
-
-
-def _several_joints_point(point: EnvelopePoint, res: Any, revs: int, crit: SteadyState) -> SteadyPoint:
-    """A point with clearance at several joints: the rigid multi-joint run records statistics only (no
-    per-revolution minima), so the steady window is the run's last ``crit.window`` revolutions after
-    ``crit.revolutions - crit.window`` discarded ones, and the spread criterion is not applied (``converged``
-    False, said in ``message``). The numbers are the worst joint's; every joint's margin is kept."""
-    st = res.statistics
-    return SteadyPoint(
-        point=point,
-        margin=float(st.contact_margin),
-        min_force=float(st.min_contact_force),
-        min_force_ratio=float(st.min_force_ratio),
-        loss_events_per_rev=float(st.loss_events_per_rev),
-        reference_force=float(st.reference_force),
-        revolutions=int(revs),
-        converged=False,
-        message=(
-            f"clearance at {', '.join(res.joint_statistics)}: statistics of the last {crit.window} of {revs} "
-            "revolutions (no per-revolution minima with several clearance joints; steady-state spread not checked)"
-        ),
-        joint=str(res.joint),
         joint_margins={k: float(v.contact_margin) for k, v in res.joint_statistics.items()},
     )
+
+
+def _per_revolution(
+    force: np.ndarray, in_contact: np.ndarray, ref: float, revs: int, n: int
+) -> tuple[list[float], list[bool]]:
+    """Each revolution's sampled minimum normal force over ``ref`` and whether contact was lost in it (the
+    first revolution never counts as lost: its start is artificial); ``n`` samples a revolution."""
+    contact = in_contact.astype(bool)
+    per: list[float] = []
+    lost: list[bool] = []
+    for k in range(revs):
+        seg = slice(k * n, (k + 1) * n + 1)
+        per.append(sampled_minimum(force[seg]) / ref if force[seg].size else math.nan)
+        lost.append(bool(k > 0 and not contact[seg].all()))
+    return per, lost
+
+
+def _spread_ok(per: list[float], crit: SteadyState) -> bool:
+    """The steady-state criterion: the last ``crit.window`` per-revolution minima within ``crit.tolerance``."""
+    tail = per[-crit.window :]
+    return bool(max(tail) - min(tail) <= crit.tolerance)
 
 
 class PointEvaluator(Protocol):
@@ -620,12 +621,6 @@ def verify_design(
             )
     for n in notes:
         warnings.warn(n, stacklevel=2)
-    if base.extra_joints:  # said in the output, not as a Python warning (it is how such a run is judged)
-        notes.append(
-            f"clearance at {', '.join(base.clearance_joint_names)}: each point is judged on the statistics of its "
-            f"last {(criterion or SteadyState()).window} revolutions (the multi-joint run records no per-revolution "
-            "minima, so the steady-state spread is not checked and no point counts as settled)"
-        )
     own = evaluator is None
     crit = criterion or SteadyState()
     ev: PointEvaluator = evaluator or SimulatorEvaluator(
