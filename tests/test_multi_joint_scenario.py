@@ -86,9 +86,11 @@ def test_simulate_rigid_with_extra_joints_is_the_multi_joint_kernel_exactly() ->
     assert all(st.loss_events_per_rev > 0 for st in res.joint_statistics.values())
     worst = max(st.loss_events_per_rev for st in res.joint_statistics.values())
     assert res.statistics.loss_events_per_rev == worst
-    # no histories were recorded: reading one says so instead of returning wrong arrays
+    # the histories are the worst joint's (tests/test_rigid_multi_histories.py); the slider's guide force is not
+    # sampled: reading it says so instead of returning wrong arrays
+    np.testing.assert_array_equal(res.normal_force, ref.joint_forces[ref.worst_joint][:, 2])
     with pytest.raises(ValueError, match="several joints"):
-        _ = res.normal_force
+        _ = res.slider_force
     assert "<not recorded>" in repr(res)
     # the batched runs give the same statistics
     summary = simulate_rigid_batch([sc, sc.only_joint("A")], revolutions=REVS, threads=1)
@@ -241,6 +243,32 @@ def test_cli_simulate_json_has_every_joint_and_the_worst_at_top_level(
     assert data["contact_margin"] == min(v["contact_margin"] for v in data["joints"].values())
 
 
+def test_cli_simulate_csv_with_several_joints_is_the_worst_joints_history(
+    capsys: pytest.CaptureFixture[str], tmp_path
+) -> None:  # type: ignore[no-untyped-def]
+    m = MARGIN_14
+    path = tmp_path / "ab.csv"
+    args = ("--design", f"{m.mass},{m.a},{m.b}", "--revolutions", "2", "--samples-per-revolution", "360")
+    code, _, _ = cli(
+        capsys,
+        "simulate",
+        "--clearance-joints",
+        "A,B",
+        *args,
+        "--no-convergence-check",
+        "--quiet",
+        "--csv",
+        str(path),
+    )
+    assert code == 0
+    rows = np.genfromtxt(path, delimiter=",", names=True)
+    sc = replace(_seed_design(("A", "B")), counterweight=m)
+    ref = simulate_rigid(sc, revolutions=2.0, samples_per_revolution=360)
+    np.testing.assert_allclose(rows["Fn_N"], ref.normal_force, rtol=1e-8, atol=1e-9)
+    np.testing.assert_array_equal(rows["in_contact"], ref.in_contact.astype(int))
+    assert np.all(np.isnan(rows["slider_force_N"]))  # not sampled with several joints: the column is empty
+
+
 def test_cli_refuses_extra_joints_where_the_model_has_none(capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = cli(capsys, "simulate", "--clearance-joints", "A,O2", "--model", "flexible", "--json")
     assert code == 2 and "--model rigid" in err and "A, O2" in err
@@ -327,7 +355,10 @@ def test_verification_names_the_failing_joint() -> None:
     failing = v.failing[0]
     assert failing.joint in ("A", "B") and set(failing.joint_margins) == {"A", "B"}
     assert failing.margin == min(failing.joint_margins.values()) < 0
-    assert "not checked" in failing.message  # statistics only: the spread criterion is not applied
+    # the steady-state spread is checked at every joint on the sampled forces: contact is lost in every steady
+    # revolution (about twice a revolution at each joint), so each per-revolution minimum is 0 and the point settled
+    assert len(failing.per_revolution) == failing.revolutions == 5
+    assert failing.converged and max(failing.per_revolution[-3:]) == 0.0
 
 
 def test_env_from_a_mechanism_file_with_two_joints() -> None:

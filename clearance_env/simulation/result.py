@@ -54,9 +54,10 @@ class SimulationResult:
     """Result of a clearance-joint simulation, shaped like SciPy's ``OdeResult``.
 
     Arrays are sampled uniformly in time (``samples_per_revolution``); statistics and events are
-    computed by the integrator itself (event-located), not from the samples. A rigid run with several clearance
-    joints (:mod:`clearance_env.rigid_multi`) records statistics only: reading one of its time histories raises a
-    ``ValueError`` saying so; :attr:`joint_statistics` holds every joint's statistics.
+    computed by the integrator itself (event-located), not from the samples. A run with several clearance joints
+    holds the worst joint's histories (:attr:`joint`), every joint's in ``extras["joint_histories"]``, every
+    joint's statistics in :attr:`joint_statistics`; a history such a run does not sample raises a ``ValueError``
+    saying so when read.
     """
 
     model: str
