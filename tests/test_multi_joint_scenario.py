@@ -267,6 +267,11 @@ def test_cli_simulate_csv_with_several_joints_is_the_worst_joints_history(
     np.testing.assert_allclose(rows["Fn_N"], ref.normal_force, rtol=1e-8, atol=1e-9)
     np.testing.assert_array_equal(rows["in_contact"], ref.in_contact.astype(int))
     assert np.all(np.isnan(rows["slider_force_N"]))  # not sampled with several joints: the column is empty
+    # the figure is A's force against A's nominal force: refused with several joints
+    code, _, err = cli(
+        capsys, "simulate", "--clearance-joints", "A,B", *args, "--plot", str(tmp_path / "ab.png")
+    )
+    assert code != 0 and "--plot" in err and "--csv" in err
 
 
 def test_cli_refuses_extra_joints_where_the_model_has_none(capsys: pytest.CaptureFixture[str]) -> None:

@@ -194,6 +194,12 @@ def run(args: argparse.Namespace) -> int:
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     check_model_supports(sc, args.model)
+    if sc.extra_joints and args.plot is not None:
+        raise CliError(
+            f"--plot: the figure sets the force at A against A's nominal force and flypasts, not the force of the "
+            f"worst of several clearance joints ({', '.join(sc.clearance_joint_names)}); use --csv for the worst "
+            "joint's history, or drop --clearance-joints (one joint) for the figure"
+        )
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)
@@ -225,13 +231,8 @@ def run(args: argparse.Namespace) -> int:
                 joint = kwargs.get(sim.settings_argument or "", None)
                 ideal = joint is not None and not getattr(joint, "clearance", True)
                 label = f"{res.model} links, " + ("ideal joint" if ideal else f"clearance {sc.clearance:g} m")
-                if sc.extra_joints:  # the worst joint's force against its own nominal force and flypasts
-                    label += f", joint {res.joint} (the worst of {', '.join(sc.clearance_joint_names)})"
                 plot_contact_force(
-                    sc.only_joint(res.joint) if sc.extra_joints else sc,
-                    {label: res},
-                    tmp[outputs[-1]],
-                    fmt=args.plot.suffix.lstrip(".").lower(),
+                    sc, {label: res}, tmp[outputs[-1]], fmt=args.plot.suffix.lstrip(".").lower()
                 )
     if args.json:
         print_json(data)
