@@ -133,3 +133,13 @@ def test_a_nearly_ideal_second_joint_reproduces_the_single_joint_history() -> No
     assert diff.max() < 0.02 * ref
     dx = np.abs(multi.journal_offsets["A"][steady] - single.journal_offset[steady]).max()
     assert dx < 0.01 * sc.clearance
+
+
+def test_the_samples_do_not_change_the_trajectory(two_worn) -> None:  # type: ignore[no-untyped-def]
+    """The samples are taken on a work array of their own: the statistics and the step count are those of a run
+    sampled 8 times a revolution, exactly."""
+    sc, joints, res = two_worn
+    sparse = simulate_rigid_multi(sc, joints, revolutions=REVS, samples_per_revolution=8)
+    assert sparse.joints == res.joints and sparse.nfev == res.nfev and sparse.n_accepted == res.n_accepted
+    # the same samples to rounding (the samples' own position solve warm-starts from the previous sample)
+    np.testing.assert_allclose(sparse.joint_forces["A"], res.joint_forces["A"][::450], rtol=1e-10, atol=1e-9)
