@@ -20,6 +20,11 @@ State ``y = (x (2k), x' (2k), W)``: ``W' = omega tau`` the motor's power, ``tau`
 ``sum_i r_i F_t,i (slip_i - g_i . x')``. Power balance (tested): ``dT/dt = omega tau + sum_i (F_i . x_i' +
 r_i F_t,i slip_i)``, the second term the power of the clearance joints' forces on the bodies.
 
+Output: per joint the event-located statistics and transition log, and histories sampled on the integrator's
+5th-order dense output at ``samples_per_revolution`` uniform times a revolution (each joint's offset, its rate,
+``F_i``, ``F_n,i``, ``F_t,i``, mode and impact velocity; the motor's ``tau = W'/omega`` and ``W``), the
+right-hand side evaluated at each sample on a work array of its own (the samples do not change the trajectory).
+
 With one clearance joint the rigid simulator keeps its single-joint kernel (:func:`clearance_env.rigid._rhs_general`
 and the closed forms): this module serves k > 1.
 """
