@@ -68,7 +68,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_simulator_options(p)
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object")
-    o.add_argument("--csv", type=Path, metavar="PATH", help="write the sampled time history as CSV")
+    o.add_argument(
+        "--csv",
+        type=Path,
+        metavar="PATH",
+        help="write the sampled time history as CSV (with several clearance joints: the worst joint's)",
+    )
     o.add_argument("--plot", type=Path, metavar="PATH", help="write contact-force figures (.png, .pdf, .svg)")
     o.add_argument(
         "--quiet", action="store_true", help="no progress bar (shown on stderr for runs longer than 2 s)"
@@ -134,6 +139,14 @@ def summary(res: SimulationResult) -> dict[str, object]:
 
 
 def write_csv(path: Path, res: SimulationResult) -> None:
+    """The sampled history of ``res`` as CSV: its clearance joint's (with several, the worst joint's:
+    ``res.joint``); ``slider_force_N`` empty where the run has no slider guide force (a mechanism without that
+    slider, or a rigid run with several clearance joints)."""
+    try:
+        slider = res.slider_force
+    except ValueError:  # not sampled by this run
+        slider = None
+    slider_column = [""] * res.t.size if slider is None else slider
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(
@@ -158,7 +171,7 @@ def write_csv(path: Path, res: SimulationResult) -> None:
             res.penetration,
             res.in_contact.astype(int),
             res.driving_torque,
-            res.slider_force,
+            slider_column,
             strict=True,
         ):
             w.writerow([f"{v:.9g}" if isinstance(v, float | np.floating) else v for v in row])
@@ -181,10 +194,11 @@ def run(args: argparse.Namespace) -> int:
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     check_model_supports(sc, args.model)
-    if sc.extra_joints and outputs:
+    if sc.extra_joints and args.plot is not None:
         raise CliError(
-            f"--csv/--plot: a run with clearance at {', '.join(sc.clearance_joint_names)} records statistics "
-            "only (no time histories); drop --clearance-joints (one joint) for them"
+            f"--plot: the figure sets the force at A against A's nominal force and flypasts, not the force of the "
+            f"worst of several clearance joints ({', '.join(sc.clearance_joint_names)}); use --csv for the worst "
+            "joint's history, or drop --clearance-joints (one joint) for the figure"
         )
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
