@@ -165,7 +165,7 @@ from .simulation.grid import (
     check_error_scale,
     run_grid,
 )
-from .simulation.result import Deferred, SimulationResult
+from .simulation.result import Deferred, SimulationResult, worst_joint_result
 from .simulation.rootfind import (
     EVENT_XTOL,
     event_bracket,
@@ -1952,35 +1952,19 @@ def _simulate_several(
         links=links,
     )
     worst = res.worst_joint
-    force, x = res.joint_forces[worst], res.journal_offsets[worst]
-    clearance = float(scenario.only_joint(worst).clearance)
-    period = 2.0 * math.pi / scenario.omega
     mm = res.extras["model"]
-    return SimulationResult(
-        model="flexible",
-        status=res.status,
-        message=res.message,
-        nfev=res.nfev,
-        nsteps=res.n_accepted,
-        nrejected=res.n_rejected,
-        t=res.t,
-        crank_angle=scenario.omega * res.t,
-        contact_force=force[:, :2].copy(),
-        normal_force=force[:, 2].copy(),
-        penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
-        in_contact=res.in_contact[worst],
-        journal_offset=x,
-        driving_torque=res.driving_torque,
+    return worst_joint_result(
+        "flexible",
+        scenario,
+        res,
+        transient_revolutions,
+        mechanism="slider-crank",
         slider_force=res.slider_force,
-        statistics=res.statistics,
-        steady_start=float(transient_revolutions) * period,
-        event_times=Deferred(_no_event_log, (names, "event_times")),  # type: ignore[arg-type]
-        event_kinds=Deferred(_no_event_log, (names, "event_kinds")),  # type: ignore[arg-type]
+        event_times=Deferred(_no_event_log, (names, "event_times")),
+        event_kinds=Deferred(_no_event_log, (names, "event_kinds")),
         extras={
             "wall_time_s": res.extras["wall_time_s"],
-            "clearance_joints": names,
             "contact": res.extras["contacts"][worst],
-            "tangential_force": force[:, 3].copy(),
             "first_bending_frequency": mm.model.first_bending_frequency,
             "dofs": res.extras["dofs"],
             "model": mm,
@@ -1989,9 +1973,6 @@ def _simulate_several(
                 for n, c in res.in_contact.items()
             },
         },
-        mechanism="slider-crank",
-        joint=worst,
-        joint_statistics=dict(res.joints),
     )
 
 

@@ -109,7 +109,7 @@ from .simulation.grid import (
     check_run_arguments,
     run_grid,
 )
-from .simulation.result import Deferred, SimulationResult
+from .simulation.result import Deferred, SimulationResult, worst_joint_result
 from .simulation.rootfind import (
     EVENT_XTOL,
     event_bracket,
@@ -1162,40 +1162,22 @@ def _simulate_several(
     )
     wall = time.perf_counter() - wall
     worst = res.worst_joint
-    period = 2.0 * math.pi / scenario.omega
-    force, x = res.joint_forces[worst], res.journal_offsets[worst]
-    clearance = float(scenario.only_joint(worst).clearance)
     ev_t, ev_k = res.events[worst]
     mech = mechanism_type(scenario.mechanism)
-    return SimulationResult(
-        model="rigid",
-        status=0 if res.status == 0 else -1,
-        message=res.message,
-        nfev=res.nfev,
-        nsteps=res.n_accepted,
-        nrejected=res.n_rejected,
-        t=res.t,
-        crank_angle=scenario.omega * res.t,
-        contact_force=force[:, :2].copy(),
-        normal_force=force[:, 2].copy(),
-        penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
-        in_contact=res.in_contact[worst],
-        journal_offset=x,
-        driving_torque=res.driving_torque,
+    return worst_joint_result(
+        "rigid",
+        scenario,
+        res,
+        transient_revolutions,
+        mechanism=mech,
         slider_force=(
-            Deferred(_no_slider_force, (names,))  # type: ignore[arg-type]
-            if mech == "slider-crank"
-            else None
+            Deferred(_no_slider_force, (names,)) if mech == "slider-crank" else None  # type: ignore[arg-type]
         ),
-        statistics=res.statistics,
-        steady_start=float(transient_revolutions) * period,
         event_times=ev_t,
         event_kinds=ev_k,
         extras={
             "wall_time_s": wall,
-            "clearance_joints": names,
             "contact": _resolved_contact(scenario.only_joint(worst)),
-            "tangential_force": force[:, 3].copy(),
             "journal_offset_rate": res.journal_offset_rates[worst],
             "work_by_crank": res.work_by_crank,
             "joint_histories": {
@@ -1211,9 +1193,6 @@ def _simulate_several(
                 for n in names
             },
         },
-        mechanism=mech,
-        joint=worst,
-        joint_statistics=dict(res.joints),
     )
 
 

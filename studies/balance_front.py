@@ -209,6 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--flexible-verify", action="store_true", help="re-judge the seed front on flexible links")
     p.add_argument("--flexible-revolutions", type=float, default=3.0)
     args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
     if args.flexible_verify:
         if args.flexible_revolutions < 2.0:
             p.error(

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from .statistics import ContactStatistics
 
-__all__ = ["Deferred", "SimulationResult"]
+__all__ = ["Deferred", "SimulationResult", "worst_joint_result"]
 
 FloatArray = NDArray[np.float64]
 
@@ -144,3 +144,58 @@ class SimulationResult:
     def crank_angle_deg(self) -> FloatArray:
         """Crank angle wrapped to [0, 360) [deg]."""
         return np.degrees(np.mod(self.crank_angle, 2.0 * np.pi))
+
+
+def worst_joint_result(
+    model: str,
+    scenario: Any,
+    run: Any,
+    transient_revolutions: float,
+    *,
+    mechanism: str,
+    slider_force: Any,
+    event_times: Any,
+    event_kinds: Any,
+    extras: dict[str, Any],
+) -> SimulationResult:
+    """The :class:`SimulationResult` of a run with clearance at several joints: the worst joint's statistics and
+    histories at top level, every joint's statistics in ``joint_statistics``.
+
+    ``run`` is a multi-joint run (:class:`clearance_env.rigid_multi.MultiJointResult` or the flexible one): its
+    ``worst_joint``, ``statistics``, ``joints``, ``t``, ``joint_forces`` (per joint ``(n, 4)``: ``F_x, F_y, F_n,
+    F_t``), ``journal_offsets``, ``in_contact`` and ``driving_torque``. ``extras`` gains ``clearance_joints`` and the
+    worst joint's ``tangential_force``.
+    """
+    worst = run.worst_joint
+    force, x = run.joint_forces[worst], run.journal_offsets[worst]
+    clearance = float(scenario.only_joint(worst).clearance)
+    period = 2.0 * np.pi / scenario.omega
+    return SimulationResult(
+        model=model,
+        status=0 if run.status == 0 else -1,
+        message=run.message,
+        nfev=run.nfev,
+        nsteps=run.n_accepted,
+        nrejected=run.n_rejected,
+        t=run.t,
+        crank_angle=scenario.omega * run.t,
+        contact_force=force[:, :2].copy(),
+        normal_force=force[:, 2].copy(),
+        penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
+        in_contact=run.in_contact[worst],
+        journal_offset=x,
+        driving_torque=run.driving_torque,
+        slider_force=slider_force,
+        statistics=run.statistics,
+        steady_start=float(transient_revolutions) * period,
+        event_times=event_times,
+        event_kinds=event_kinds,
+        extras={
+            "clearance_joints": scenario.clearance_joint_names,
+            "tangential_force": force[:, 3].copy(),
+            **extras,
+        },
+        mechanism=mechanism,
+        joint=worst,
+        joint_statistics=dict(run.joints),
+    )
