@@ -235,6 +235,10 @@ SCHEMA: tuple[FieldSpec, ...] = _TRANSITION + _INFO
 """Every field of the dataset, in the order written (one row per trial; ``shape`` is per trial)."""
 _IGNORED_INFO = {"fidelity"}
 """Step-info keys not stored per trial: ``fidelity`` is constant and recorded in the metadata."""
+_ONE_JOINT_INFO = {"joints", "worst_joint"}
+"""Step-info keys of the per-joint breakdown: with the one clearance joint of these environments ``joints`` repeats
+the top-level quantities and ``worst_joint`` names that joint (constant), so neither is stored; an environment with
+several clearance joints is refused."""
 _NUMERIC = {
     "float64": np.float64,
     "float32": np.float32,
@@ -384,8 +388,14 @@ def _load_policy(path: Path, env_id: str) -> Any:
 def _step_row(info: Mapping[str, Any]) -> dict[str, Any]:
     """The info fields of :data:`SCHEMA` from one step's ``info`` (None -> NaN, absent -> NaN); ValueError for an
     info key the schema does not hold (a quantity would be silently dropped)."""
-    known = {f.info.split(".")[0] for f in _INFO} | _IGNORED_INFO
+    known = {f.info.split(".")[0] for f in _INFO} | _IGNORED_INFO | _ONE_JOINT_INFO
     unknown = sorted(set(info) - known)
+    joints = info.get("joints") or {}
+    if len(joints) > 1:
+        raise ValueError(
+            f"info['joints'] has clearance at {sorted(joints)}: the dataset schema holds one clearance joint, whose "
+            "quantities are the step's top-level ones"
+        )
     if unknown:
         raise ValueError(
             f"info keys {unknown} are not in the dataset schema (SCHEMA); the dataset cannot hold them"

@@ -310,13 +310,13 @@ def test_the_flexible_model_of_a_four_bar_is_refused_naming_the_option(
     assert one_line_status_2(code, err) and "flexible models the slider-crank only" in err
 
 
-def test_the_flexible_model_refuses_a_clearance_joint_other_than_a(
+def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     cfg = tmp_path / "b.toml"
-    cfg.write_text("[clearance]\njoint = 'B'\n")
+    cfg.write_text("[clearance]\njoint = 'O2'\n")
     code, _, err = cli(capsys, "simulate", "--config", str(cfg), "--model", "flexible")
-    assert one_line_status_2(code, err) and "clearance at A" in err and "'B'" in err
+    assert one_line_status_2(code, err) and "clearance at A" in err and "O2" in err
     assert load_study(cfg).verification_model == "rigid"  # the design's verification too
     with pytest.raises(ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid"):
         parse_study("[clearance]\njoint = 'B'\n[verification]\nmodel = 'flexible'\n", "m.toml")
