@@ -1,4 +1,5 @@
-"""Figures: contact force against the nominal bearing force, force loci with flypasts (matplotlib).
+"""Figures: contact force at a clearance joint against the nominal reaction there, force loci with flypasts
+(matplotlib).
 
 matplotlib is an optional dependency (extra ``plot``); it is imported only when a figure is drawn, with
 the non-interactive Agg backend unless a window is requested.
@@ -18,8 +19,10 @@ from .simulation.result import SimulationResult
 
 __all__ = [
     "close_window",
+    "contact_force_figure",
     "design_frame",
     "force_vs_angle",
+    "nominal_joint_force",
     "plot_contact_force",
     "require_matplotlib",
     "show_frame",
@@ -44,29 +47,132 @@ def _last_revolution(result: SimulationResult, omega: float) -> np.ndarray:
     return result.steady & (result.t >= result.t[-1] - 2.0 * np.pi / omega - 1e-12)
 
 
+def nominal_joint_force(scenario: Scenario, joint: str, theta: np.ndarray) -> np.ndarray:
+    """Nominal (zero-clearance) reaction at the revolute ``joint`` [N], ``(n, 2)``: the force on the joint's second
+    body from its first (at A: on the coupler from the crank pin, :func:`clearance_env.nominal.bearing_force`),
+    from :func:`clearance_env.mechanism.analysis.joint_load_and_rate` (every joint ideal, the crank at constant
+    ``omega``)."""
+    from .mechanism.analysis import joint_load_and_rate
+
+    force, _rate = joint_load_and_rate(
+        scenario.mechanism, scenario.counterweights, joint, scenario.omega, np.asarray(theta, dtype=float)
+    )
+    return force
+
+
+def _joint_history(res: SimulationResult, joint: str) -> tuple[np.ndarray, np.ndarray]:
+    """The contact force ``(n, 2)`` and its magnitude ``(n,)`` at ``joint`` of ``res``: the top-level histories for
+    the result's own joint, the run's per-joint histories (``extras["joint_histories"]``) for another clearance
+    joint of a run with several."""
+    if joint == res.joint:
+        return res.contact_force, res.normal_force
+    histories = res.extras.get("joint_histories", {})
+    if joint not in histories:
+        raise ValueError(
+            f"joint = {joint!r}: the {res.model} result has no history there; allowed: "
+            f"{(res.joint, *(n for n in histories if n != res.joint))}"
+        )
+    force = histories[joint]["force"]
+    return force[:, :2], force[:, 2]
+
+
+def _plotted_joints(results: dict[str, SimulationResult], joints: tuple[str, ...] | None) -> tuple[str, ...]:
+    if joints is not None:
+        return tuple(joints)
+    own = {res.joint for res in results.values()}
+    if len(own) != 1:
+        raise ValueError(f"joints = None: the results are at different joints {sorted(own)}; name the joints")
+    return (own.pop(),)
+
+
 def force_vs_angle(
-    ax: Any, scenario: Scenario, results: dict[str, SimulationResult], nominal: bool = True
+    ax: Any,
+    scenario: Scenario,
+    results: dict[str, SimulationResult],
+    nominal: bool = True,
+    joint: str | None = None,
 ) -> None:
-    """|F| at the clearance joint against crank angle over each run's last revolution (and the nominal)."""
+    """|F| at the clearance joint ``joint`` (default: the results' joint) against crank angle over each run's last
+    revolution, and the nominal reaction's magnitude there (line ``gid`` ``"nominal <joint>"``)."""
+    name = _plotted_joints(results, None if joint is None else (joint,))[0]
     if nominal:
         th = np.linspace(0.0, 2 * np.pi, 3601)
         ax.plot(
             np.degrees(th),
-            np.linalg.norm(bearing_force(scenario, th), axis=1),
+            np.linalg.norm(nominal_joint_force(scenario, name, th), axis=1),
             "k--",
             lw=1.0,
             label="nominal (zero clearance)",
+            gid=f"nominal {name}",
         )
     for label, res in results.items():
         m = _last_revolution(res, scenario.omega)
         order = np.argsort(res.crank_angle_deg[m])
-        ax.plot(res.crank_angle_deg[m][order], res.normal_force[m][order], lw=0.8, label=label)
+        _force, magnitude = _joint_history(res, name)
+        ax.plot(res.crank_angle_deg[m][order], magnitude[m][order], lw=0.8, label=label)
     ax.set_xlabel("crank angle [deg]")
-    ax.set_ylabel("contact force at A [N]")
+    ax.set_ylabel(f"contact force at {name} [N]")
     ax.set_xlim(0, 360)
     ax.set_xticks(range(0, 361, 60))
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=7)
+
+
+def contact_force_figure(
+    scenario: Scenario,
+    results: dict[str, SimulationResult],
+    title: str = "",
+    joints: tuple[str, ...] | None = None,
+) -> Any:
+    """The figure of :func:`plot_contact_force` (a pyplot figure, open: the caller saves and closes it)."""
+    plt = require_matplotlib()
+    names = _plotted_joints(results, joints)
+    fig = plt.figure(figsize=(12, 5 * len(names)))
+    th = np.linspace(0.0, 2 * np.pi, 3601)
+    for row, name in enumerate(names):
+        ax = fig.add_subplot(len(names), 2, 2 * row + 1)
+        ax_polar = fig.add_subplot(len(names), 2, 2 * row + 2)
+        force_vs_angle(ax, scenario, results, joint=name)
+        nominal = nominal_joint_force(scenario, name, th)
+        for label, res in results.items():
+            m = _last_revolution(res, scenario.omega)
+            force, _magnitude = _joint_history(res, name)
+            ax_polar.plot(force[m, 0], force[m, 1], lw=0.8, label=label)
+        ax_polar.plot(
+            nominal[:, 0], nominal[:, 1], "k--", lw=1.0, label="nominal", gid=f"nominal locus {name}"
+        )
+        ha = haines_parameters(scenario.only_joint(name))
+        for i, fp in enumerate(ha.flypasts):
+            r = fp.Ru * fp.u
+            ax_polar.plot(
+                *r, "o", mfc="none", mec="r" if i == ha.critical else "orange", ms=8, gid=f"flypast {name}"
+            )
+            ax_polar.annotate(
+                f"{fp.crank_angle_deg:.0f}°, h1={fp.h1:.2f}",
+                r,
+                fontsize=8,
+                xytext=(5, 5),
+                textcoords="offset points",
+            )
+        ax_polar.plot(0, 0, "k+", ms=10)
+        ax_polar.set_aspect("equal", "datalim")
+        ax_polar.set_xlabel("F_x [N]")
+        ax_polar.set_ylabel("F_y [N]")
+        ax_polar.set_title(
+            f"force locus at {name} on the joint's second body (flypasts circled)"
+            if name != "A"
+            else "force locus on the coupler (flypasts circled)",
+            fontsize=10,
+        )
+        ax_polar.grid(alpha=0.3)
+    cw = scenario.counterweight
+    fig.suptitle(
+        title
+        or f"omega={scenario.omega:g} rad/s, e={scenario.clearance:g} m, "
+        f"counterweight m={cw.mass:g} kg at ({cw.a:g}, {cw.b:g}) m"
+    )
+    fig.tight_layout()
+    return fig
 
 
 def plot_contact_force(
@@ -75,45 +181,18 @@ def plot_contact_force(
     path: str | Path,
     title: str = "",
     fmt: str | None = None,
+    joints: tuple[str, ...] | None = None,
 ) -> Path:
-    """Seed Figs. 7-12 analogs: |F| against crank angle over the last revolution (nominal beside it), and
-    the force locus in polar form with the flypasts marked. ``results`` maps a label to a simulation."""
-    plt = require_matplotlib()
-    fig = plt.figure(figsize=(12, 5))
-    ax = fig.add_subplot(1, 2, 1)
-    ax_polar = fig.add_subplot(1, 2, 2)
-    force_vs_angle(ax, scenario, results)
-    th = np.linspace(0.0, 2 * np.pi, 3601)
-    nominal = bearing_force(scenario, th)
-    for label, res in results.items():
-        m = _last_revolution(res, scenario.omega)
-        ax_polar.plot(res.contact_force[m, 0], res.contact_force[m, 1], lw=0.8, label=label)
-    ax_polar.plot(nominal[:, 0], nominal[:, 1], "k--", lw=1.0, label="nominal")
-    ha = haines_parameters(scenario)
-    for i, fp in enumerate(ha.flypasts):
-        r = fp.Ru * fp.u
-        ax_polar.plot(*r, "o", mfc="none", mec="r" if i == ha.critical else "orange", ms=8)
-        ax_polar.annotate(
-            f"{fp.crank_angle_deg:.0f}°, h1={fp.h1:.2f}",
-            r,
-            fontsize=8,
-            xytext=(5, 5),
-            textcoords="offset points",
-        )
-    ax_polar.plot(0, 0, "k+", ms=10)
-    ax_polar.set_aspect("equal", "datalim")
-    ax_polar.set_xlabel("F_x [N]")
-    ax_polar.set_ylabel("F_y [N]")
-    ax_polar.set_title("force locus on the coupler (flypasts circled)", fontsize=10)
-    ax_polar.grid(alpha=0.3)
-    cw = scenario.counterweight
-    fig.suptitle(
-        title
-        or f"omega={scenario.omega:g} rad/s, e={scenario.clearance:g} m, "
-        f"counterweight m={cw.mass:g} kg at ({cw.a:g}, {cw.b:g}) m"
-    )
-    fig.tight_layout()
-    return _save(fig, path, fmt)
+    """Seed Figs. 7-12 analogs: |F| against crank angle over the last revolution (the nominal reaction beside
+    it), and the force locus in polar form with the flypasts marked; one row per joint of ``joints``.
+    ``results`` maps a label to a simulation.
+
+    ``joints`` (default: the results' own joint, :attr:`SimulationResult.joint`, which must be the same for all):
+    the clearance joints to draw. At each the nominal curve is the reaction there with every joint ideal
+    (:func:`nominal_joint_force`) and the flypasts are those of clearance at that joint alone
+    (:func:`clearance_env.haines.hparams.haines_parameters` of ``scenario.only_joint(name)``); a run with several
+    clearance joints gives each joint's force from its per-joint histories."""
+    return _save(contact_force_figure(scenario, results, title, joints), path, fmt)
 
 
 def _save(fig: Any, path: str | Path, fmt: str | None = None) -> Path:

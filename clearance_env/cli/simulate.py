@@ -74,7 +74,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="PATH",
         help="write the sampled time history as CSV (with several clearance joints: the worst joint's)",
     )
-    o.add_argument("--plot", type=Path, metavar="PATH", help="write contact-force figures (.png, .pdf, .svg)")
+    o.add_argument(
+        "--plot",
+        type=Path,
+        metavar="PATH",
+        help="write contact-force figures (.png, .pdf, .svg): at each clearance joint, the worst first, against "
+        "its nominal reaction and flypasts",
+    )
     o.add_argument(
         "--quiet", action="store_true", help="no progress bar (shown on stderr for runs longer than 2 s)"
     )
@@ -194,12 +200,6 @@ def run(args: argparse.Namespace) -> int:
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
     check_model_supports(sc, args.model)
-    if sc.extra_joints and args.plot is not None:
-        raise CliError(
-            f"--plot: the figure sets the force at A against A's nominal force and flypasts, not the force of the "
-            f"worst of several clearance joints ({', '.join(sc.clearance_joint_names)}); use --csv for the worst "
-            "joint's history, or drop --clearance-joints (one joint) for the figure"
-        )
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)
@@ -231,8 +231,14 @@ def run(args: argparse.Namespace) -> int:
                 joint = kwargs.get(sim.settings_argument or "", None)
                 ideal = joint is not None and not getattr(joint, "clearance", True)
                 label = f"{res.model} links, " + ("ideal joint" if ideal else f"clearance {sc.clearance:g} m")
+                # one row per clearance joint, the worst (the top-level statistics') first
+                joints = (res.joint, *(n for n in sc.clearance_joint_names if n != res.joint))
                 plot_contact_force(
-                    sc, {label: res}, tmp[outputs[-1]], fmt=args.plot.suffix.lstrip(".").lower()
+                    sc,
+                    {label: res},
+                    tmp[outputs[-1]],
+                    fmt=args.plot.suffix.lstrip(".").lower(),
+                    joints=joints,
                 )
     if args.json:
         print_json(data)
