@@ -1085,8 +1085,9 @@ def simulate_rigid(
         histories (``contact_force``, ``normal_force``, ``journal_offset``, ``in_contact``, ``event_times``...)
         are the worst joint's, ``driving_torque`` the motor's, ``extras["joint_histories"]`` every joint's
         (``force`` (n, 4) ``F_x, F_y, F_n, F_t``, ``journal_offset``, ``journal_offset_rate``, ``in_contact``,
-        ``impact_velocity``, ``event_times``, ``event_kinds``); a slider-crank's ``slider_force`` is not
-        sampled (reading it raises a ``ValueError``); ``effective_mass`` must then be None.
+        ``impact_velocity``, ``event_times``, ``event_kinds``); a slider-crank's ``slider_force`` is
+        ``-F_By`` of B's contact force when B is one of the clearance joints (reading it raises a ``ValueError``
+        when B is ideal); ``effective_mass`` must then be None.
 
     Examples
     --------
@@ -1116,10 +1117,22 @@ def simulate_rigid(
 
 def _no_slider_force(joints: tuple[str, ...]) -> np.ndarray:
     raise ValueError(
-        f"SimulationResult.slider_force: a rigid run with clearance at several joints {joints} samples each "
-        "joint's force, offset and mode and the motor torque, not the slider's guide force; simulate one joint "
-        "at a time (Scenario.only_joint(name)) for it"
+        f"SimulationResult.slider_force: a slider-crank run with clearance at several joints {joints} and B ideal "
+        "samples each clearance joint's force, offset and mode and the motor torque, not B's constraint force that "
+        "sets the guide force; add B to the clearance joints, or simulate one joint at a time "
+        "(Scenario.only_joint(name)) for it"
     )
+
+
+def _guide_force_from_b(force_b: np.ndarray) -> np.ndarray:
+    """The guide's normal force on the slider [N], ``(n,)``, with clearance at B: ``N = -F_By``.
+
+    The slider translates along the ideal guide (the x axis at the offset), so its y acceleration is zero and its
+    y equation of motion ``m_s * 0 = F_By + N`` gives ``N = -F_By``, ``F_B`` B's contact force on the slider (B's
+    second body) from the coupler, friction included: the relation :func:`clearance_env.nominal.slider_joint_forces`
+    applies to the nominal ``F_B``, independent of the slider's mass. ``force_b``: B's ``(n, 4)`` history
+    ``F_x, F_y, F_n, F_t``."""
+    return -force_b[:, 1].copy()
 
 
 def _resolved_contact(scenario: Scenario) -> Any:
@@ -1171,7 +1184,11 @@ def _simulate_several(
         transient_revolutions,
         mechanism=mech,
         slider_force=(
-            Deferred(_no_slider_force, (names,)) if mech == "slider-crank" else None  # type: ignore[arg-type]
+            None
+            if mech != "slider-crank"
+            else _guide_force_from_b(res.joint_forces["B"])
+            if "B" in names
+            else Deferred(_no_slider_force, (names,))  # type: ignore[arg-type]
         ),
         event_times=ev_t,
         event_kinds=ev_k,

@@ -266,12 +266,10 @@ def test_cli_simulate_csv_with_several_joints_is_the_worst_joints_history(
     ref = simulate_rigid(sc, revolutions=2.0, samples_per_revolution=360)
     np.testing.assert_allclose(rows["Fn_N"], ref.normal_force, rtol=1e-8, atol=1e-9)
     np.testing.assert_array_equal(rows["in_contact"], ref.in_contact.astype(int))
-    assert np.all(np.isnan(rows["slider_force_N"]))  # not sampled with several joints: the column is empty
-    # the figure is A's force against A's nominal force: refused with several joints
-    code, _, err = cli(
-        capsys, "simulate", "--clearance-joints", "A,B", *args, "--plot", str(tmp_path / "ab.png")
+    # clearance at B: the guide force balances B's force on the slider, N = -F_By
+    np.testing.assert_allclose(
+        rows["slider_force_N"], -ref.extras["joint_histories"]["B"]["force"][:, 1], rtol=1e-8, atol=1e-9
     )
-    assert code != 0 and "--plot" in err and "--csv" in err
 
 
 def test_cli_refuses_extra_joints_where_the_model_has_none(capsys: pytest.CaptureFixture[str]) -> None:

@@ -3,8 +3,8 @@
 References: the run's own event-located statistics and transition logs (an independent path through the kernel:
 force extremes refined on every step, crossings located by root finding), the contact law of
 :mod:`clearance_env.contact` evaluated on the sampled offsets, the power term ``W' = omega tau`` of the state,
-and the single-joint simulator for a second joint made nearly ideal. Case: the seed's margin-1.4 design (Table 2)
-at 100 rad/s, 50 um at A and at B: both joints lose contact about twice a revolution
+the single-joint simulator for a second joint made nearly ideal (its histories and its slider guide force).
+Case: the seed's margin-1.4 design (Table 2) at 100 rad/s, 50 um at A and at B: both joints lose contact about twice a revolution
 (results/two_joint_slider_crank.md).
 """
 
@@ -113,8 +113,12 @@ def test_simulate_rigid_maps_the_worst_joints_histories_to_the_result(two_worn) 
     np.testing.assert_array_equal(hist["B"]["force"], res.joint_forces["B"])
     e = replace(sc, extra_joints=joints[1:]).only_joint(w).clearance
     np.testing.assert_allclose(run.penetration, np.hypot(*run.journal_offset.T) - e, rtol=0, atol=1e-18)
-    with pytest.raises(ValueError, match="guide force"):
-        _ = run.slider_force
+    # clearance at B: the guide's normal force balances B's force on the slider, N = -F_By
+    np.testing.assert_array_equal(run.slider_force, -res.joint_forces["B"][:, 1])
+    # B ideal: its constraint force is not sampled, the guide force is refused
+    ab_o2 = simulate_rigid(replace(sc, extra_joints=(replace(sc.joint, name="O2"),)), revolutions=2.0)
+    with pytest.raises(ValueError, match=r"B ideal.*guide force"):
+        _ = ab_o2.slider_force
 
 
 def test_a_nearly_ideal_second_joint_reproduces_the_single_joint_history() -> None:
@@ -133,6 +137,29 @@ def test_a_nearly_ideal_second_joint_reproduces_the_single_joint_history() -> No
     assert diff.max() < 0.02 * ref
     dx = np.abs(multi.journal_offsets["A"][steady] - single.journal_offset[steady]).max()
     assert dx < 0.01 * sc.clearance
+
+
+def test_the_guide_force_with_a_nearly_ideal_clearance_at_b_is_the_single_joint_guide_force() -> None:
+    """N = -F_By at B (0.1 um, k = 1e10 N/m, in contact throughout) against the single-joint simulator's guide force
+    (eq. (4.1) solved for the journal's acceleration, then the coupler's force balance). Measured over the steady
+    revolution (3601 samples), as fractions of the mean nominal force: median 0.04 %, 90th percentile 0.45 %,
+    largest 8 %, the large ones all at crank angles 302-326 deg where B's stiff contact rings; harmonics 0-7 of the
+    two histories agree to 5e-5 of the largest harmonic. The opposite sign would differ by twice the force."""
+    sc = _design()
+    b = replace(sc.joint, name="B", clearance=1e-7, contact=replace(sc.joint.contact, stiffness=1e10))
+    multi = simulate_rigid(replace(sc, extra_joints=(b,)), revolutions=2.0, transient_revolutions=1.0)
+    single = simulate_rigid(sc, revolutions=2.0, transient_revolutions=1.0)
+    assert multi.success and multi.joint_statistics["B"].loss_events_per_rev == 0.0
+    steady = single.steady
+    ref = single.statistics.reference_force
+    guide, guide_single = multi.slider_force[steady], single.slider_force[steady]
+    diff = np.abs(guide - guide_single)
+    assert np.median(diff) < 2e-3 * ref
+    assert np.percentile(diff, 90) < 0.01 * ref
+    assert diff.max() < 0.15 * ref
+    assert np.abs(guide_single).max() > 0.5 * ref  # a force that matters, not a near-zero one
+    h, h_single = np.fft.rfft(guide[:-1])[:8], np.fft.rfft(guide_single[:-1])[:8]  # one period: drop the end
+    assert np.abs(h - h_single).max() < 1e-3 * np.abs(h_single).max()
 
 
 def test_the_samples_do_not_change_the_trajectory(two_worn) -> None:  # type: ignore[no-untyped-def]
