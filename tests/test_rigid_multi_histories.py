@@ -4,8 +4,8 @@ References: the run's own event-located statistics and transition logs (an indep
 force extremes refined on every step, crossings located by root finding), the contact law of
 :mod:`clearance_env.contact` evaluated on the sampled offsets, the power term ``W' = omega tau`` of the state,
 the single-joint simulator for a second joint made nearly ideal (its histories and its slider guide force).
-Case: the seed's margin-1.4 design (Table 2) at 100 rad/s, 50 um at A and at B: both joints lose contact about twice a revolution
-(results/two_joint_slider_crank.md).
+Case: the seed's margin-1.4 design (Table 2) at 100 rad/s, 50 um at A and at B: both joints lose contact about
+twice a revolution (results/two_joint_slider_crank.md).
 """
 
 from __future__ import annotations

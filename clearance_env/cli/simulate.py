@@ -147,7 +147,7 @@ def summary(res: SimulationResult) -> dict[str, object]:
 def write_csv(path: Path, res: SimulationResult) -> None:
     """The sampled history of ``res`` as CSV: its clearance joint's (with several, the worst joint's:
     ``res.joint``); ``slider_force_N`` empty where the run has no slider guide force (a mechanism without that
-    slider, or a rigid run with several clearance joints)."""
+    slider, or a rigid run with several clearance joints of which B is not one)."""
     try:
         slider = res.slider_force
     except ValueError:  # not sampled by this run
