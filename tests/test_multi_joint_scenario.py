@@ -86,12 +86,16 @@ def test_simulate_rigid_with_extra_joints_is_the_multi_joint_kernel_exactly() ->
     assert all(st.loss_events_per_rev > 0 for st in res.joint_statistics.values())
     worst = max(st.loss_events_per_rev for st in res.joint_statistics.values())
     assert res.statistics.loss_events_per_rev == worst
-    # the histories are the worst joint's (tests/test_rigid_multi_histories.py); the slider's guide force is not
-    # sampled: reading it says so instead of returning wrong arrays
+    # the histories are the worst joint's (tests/test_rigid_multi_histories.py); the slider's guide force balances
+    # B's force on the slider, N = -F_By
     np.testing.assert_array_equal(res.normal_force, ref.joint_forces[ref.worst_joint][:, 2])
+    np.testing.assert_array_equal(res.slider_force, -ref.joint_forces["B"][:, 1])
+    # with B ideal its constraint force is not sampled: reading the guide force says so instead of returning
+    # wrong arrays
+    no_b = simulate_rigid(_seed_design(("A", "O2")), revolutions=REVS)
     with pytest.raises(ValueError, match="several joints"):
-        _ = res.slider_force
-    assert "<not recorded>" in repr(res)
+        _ = no_b.slider_force
+    assert "<not recorded>" in repr(no_b)
     # the batched runs give the same statistics
     summary = simulate_rigid_batch([sc, sc.only_joint("A")], revolutions=REVS, threads=1)
     assert summary[0].statistics == res.statistics and summary[0].joint_statistics == res.joint_statistics
