@@ -76,6 +76,16 @@ def _joint_history(res: SimulationResult, joint: str) -> tuple[np.ndarray, np.nd
     return force[:, :2], force[:, 2]
 
 
+def _second_body(scenario: Scenario, joint: str) -> str:
+    """The name of the body the joint's force acts on (its second body)."""
+    from .mechanism.compiled import linkage_of
+
+    for jt in linkage_of(scenario.mechanism).joints:
+        if jt.name == joint:
+            return str(jt.second)
+    raise ValueError(f"joint = {joint!r} is not a joint of the mechanism")  # unreachable: a clearance joint
+
+
 def _plotted_joints(results: dict[str, SimulationResult], joints: tuple[str, ...] | None) -> tuple[str, ...]:
     if joints is not None:
         return tuple(joints)
@@ -159,10 +169,7 @@ def contact_force_figure(
         ax_polar.set_xlabel("F_x [N]")
         ax_polar.set_ylabel("F_y [N]")
         ax_polar.set_title(
-            f"force locus at {name} on the joint's second body (flypasts circled)"
-            if name != "A"
-            else "force locus on the coupler (flypasts circled)",
-            fontsize=10,
+            f"force locus at {name} on the {_second_body(scenario, name)} (flypasts circled)", fontsize=10
         )
         ax_polar.grid(alpha=0.3)
     cw = scenario.counterweight

@@ -65,6 +65,7 @@ def test_cli_plot_with_several_joints_draws_each_joints_nominal_reaction_worst_f
                 "nominal": {g: _lines(fig, f"nominal {g}") for g in ("A", "B")},
                 "flypasts": {g: len(_lines(fig, f"flypast {g}")) for g in ("A", "B")},
                 "ylabels": [ax.get_ylabel() for ax in fig.axes],
+                "titles": [ax.get_title() for ax in fig.axes],
             }
         )
         return save(fig, path, fmt)
@@ -90,6 +91,11 @@ def test_cli_plot_with_several_joints_draws_each_joints_nominal_reaction_worst_f
     worst = simulate_rigid(sc, revolutions=2.0, samples_per_revolution=360).joint
     (fig,) = drawn
     assert fig["ylabels"][0] == f"contact force at {worst} [N]"  # the worst joint's row first
+    # each locus on the joint's second body: at A the coupler (from the crank), at B the slider (from the coupler)
+    assert {
+        "force locus at A on the coupler (flypasts circled)",
+        "force locus at B on the slider (flypasts circled)",
+    } <= set(fig["titles"])  # type: ignore[arg-type]
     for name in ("A", "B"):
         (line,) = fig["nominal"][name]  # type: ignore[index]
         th = np.radians(line.get_xdata())
