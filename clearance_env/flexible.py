@@ -1227,19 +1227,14 @@ _step_workspace = njit(cache=True)(step_workspace)
 
 
 @njit(cache=True)
-def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout, ws):
-    """One generalized-alpha step from (U, V, Acc, a) with matrices ``mats`` at t + h; returns success.
-
-    The joint loads (force, and the friction moment when there is friction) are condensed: the linear solve
-    gives the accelerations for the residual and for unit joint loads, and a small Newton iteration on the
-    contact law closes the system. ``ws``: :func:`step_workspace`.
-    """
+def _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs):  # type: ignore[no-untyped-def]
+    """The generalized-alpha step's linear system at ``t + h``: the predictors ``qs``, ``vs`` (displacements and
+    velocities without the new accelerations), ``d`` (the old accelerations' share of ``a_{n+1}``), the matrix
+    ``S = M + cg C + cb K`` and the residual in ``sol[:, 0]``; the joint-load columns ``sol[:, 1:]`` zeroed for the
+    caller's unit loads. Returns ``(cb, cg)``, the factors of the new acceleration in ``U_{n+1}`` and
+    ``V_{n+1}``."""
     Mr, Cr, Kr, fr = mats
-    Un, Vn, An, an = new
-    S, sol, d, qs, vs = ws
     n = U.size
-    nf = F.size
-    jd, sd = model.joint_dofs, model.slope_dofs
     cb = h * h * sch.beta * sch.c1
     cg = h * sch.gamma * sch.c1
     for i in range(n):
@@ -1252,8 +1247,38 @@ def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fo
             S[i, j] = Mr[i, j] + cg * Cr[i, j] + cb * Kr[i, j]
             r -= Cr[i, j] * vs[j] + Kr[i, j] * qs[j]
         sol[i, 0] = r
-        for k in range(nf):
+        for k in range(sol.shape[1] - 1):
             sol[i, 1 + k] = 0.0
+    return cb, cg
+
+
+@njit(cache=True)
+def _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new):  # type: ignore[no-untyped-def]
+    """The new state ``new = (U, V, Acc, a)`` at ``t + h`` from the solved system (``sol[:, 0]`` the accelerations
+    under the residual, ``sol[:, 1 + k]`` under unit load ``k``) and the joint loads ``f``."""
+    Un, Vn, An, an = new
+    for i in range(qs.size):
+        acc_i = sol[i, 0]
+        for k in range(f.size):
+            acc_i += sol[i, 1 + k] * f[k]
+        An[i] = acc_i
+        Un[i] = qs[i] + cb * acc_i
+        Vn[i] = vs[i] + cg * acc_i
+        an[i] = sch.c1 * acc_i + d[i]
+
+
+@njit(cache=True)
+def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout, ws):
+    """One generalized-alpha step from (U, V, Acc, a) with matrices ``mats`` at t + h; returns success.
+
+    The joint loads (force, and the friction moment when there is friction) are condensed: the linear solve
+    gives the accelerations for the residual and for unit joint loads, and a small Newton iteration on the
+    contact law closes the system. ``ws``: :func:`step_workspace`.
+    """
+    S, sol, d, qs, vs = ws
+    nf = F.size
+    jd, sd = model.joint_dofs, model.slope_dofs
+    cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
     # unit joint loads (+ on the coupler A node, - on the crank tip; :func:`_joint_load`)
     sol[jd[0], 1] += 1.0
     sol[jd[2], 1] -= 1.0
@@ -1320,14 +1345,7 @@ def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fo
                 f[k] -= df[k]
         if not ok:
             return False
-    for i in range(n):
-        acc_i = z[i]
-        for k in range(nf):
-            acc_i += sol[i, 1 + k] * f[k]
-        An[i] = acc_i
-        Un[i] = qs[i] + cb * acc_i
-        Vn[i] = vs[i] + cg * acc_i
-        an[i] = sch.c1 * acc_i + d[i]
+    _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new)
     for k in range(nf):
         Fout[k] = f[k]
     return True

@@ -69,6 +69,8 @@ from .flexible import (
     FlexibleModel,
     FlexibleOptions,
     GeneralizedAlpha,
+    _alpha_system,
+    _alpha_update,
     _assemble,
     _hermite,
     _psi_of,
@@ -305,27 +307,11 @@ def _step_k(
     h, U, V, Acc, a, mats, jdofs, slopes, crank_rate, omega, cps, active, v_imp, F, sch, phid, new, Fout, ws
 ):  # type: ignore[no-untyped-def]
     """One generalized-alpha step with the joint loads condensed (module docstring); returns success."""
-    Mr, Cr, Kr, fr = mats
-    Un, Vn, An, an = new
     S, sol, d, qs, vs, J, piv = ws
-    n = U.size
     k = jdofs.shape[0]
     m = F.size
     nf = m // k
-    cb = h * h * sch.beta * sch.c1
-    cg = h * sch.gamma * sch.c1
-    for i in range(n):
-        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
-        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
-        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
-    for i in range(n):
-        r = fr[i]
-        for j in range(n):
-            S[i, j] = Mr[i, j] + cg * Cr[i, j] + cb * Kr[i, j]
-            r -= Cr[i, j] * vs[j] + Kr[i, j] * qs[j]
-        sol[i, 0] = r
-        for c in range(m):
-            sol[i, 1 + c] = 0.0
+    cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
     for j in range(k):
         for c in range(2):
             _add_unit(sol, jdofs[j, c], 1 + nf * j + c, 1.0)
@@ -410,14 +396,7 @@ def _step_k(
                 f[c] -= res[c]
         if not ok:
             return False
-    for i in range(n):
-        acc_i = sol[i, 0]
-        for c in range(m):
-            acc_i += sol[i, 1 + c] * f[c]
-        An[i] = acc_i
-        Un[i] = qs[i] + cb * acc_i
-        Vn[i] = vs[i] + cg * acc_i
-        an[i] = sch.c1 * acc_i + d[i]
+    _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new)
     for c in range(m):
         Fout[c] = f[c]
     return True

@@ -94,8 +94,10 @@ def state_size(k: int) -> int:
     return 4 * k + 1
 
 
+@njit(cache=True)
 def multi_scratch(k: int) -> tuple[np.ndarray, ...]:
-    """Scratch arrays of :func:`rhs_multi` for ``k`` joints: ``(mx, hx, g, slip, pc, piv)``, zero-initialized."""
+    """Scratch arrays of :func:`rhs_multi` for ``k`` joints: ``(mx, hx, g, slip, pc, piv)``, zero-initialized
+    (compiled: the kernels allocate theirs with it too)."""
     return (
         np.zeros((2 * k, 2 * k)),
         np.zeros(2 * k),
@@ -271,14 +273,7 @@ def integrate_multi_sampled(
     ks = np.zeros((7, ny))
     ytmp, ynew, yd = np.zeros(ny), np.zeros(ny), np.zeros(ny)
     r1, r2, r3, r4, r5 = np.zeros(ny), np.zeros(ny), np.zeros(ny), np.zeros(ny), np.zeros(ny)
-    scratch = (
-        np.zeros((m, m)),
-        np.zeros(m),
-        np.zeros((k, m)),
-        np.zeros(k),
-        np.zeros(m + 1),
-        np.zeros(m, dtype=np.int64),
-    )
+    scratch = multi_scratch(k)
     forces = np.zeros((k, 4))
     n_out = t_out.size
     out_y = np.zeros((n_out, ny))
@@ -287,14 +282,7 @@ def integrate_multi_sampled(
     out_vimp = np.zeros((n_out, k))
     out_tau = np.zeros(n_out)
     ws_out = ws0.copy()
-    scratch_out = (
-        np.zeros((m, m)),
-        np.zeros(m),
-        np.zeros((k, m)),
-        np.zeros(k),
-        np.zeros(m + 1),
-        np.zeros(m, dtype=np.int64),
-    )
+    scratch_out = multi_scratch(k)
     forces_out = np.zeros((k, 4))
     dy_out = np.zeros(ny)
     j_out = 0
