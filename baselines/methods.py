@@ -340,7 +340,8 @@ def make_agent(algo: str, env: Any, budget: int, seed: int, tensorboard_log: str
     if algo == "SAC":
         return SAC("MlpPolicy", env, learning_starts=starts, batch_size=64, policy_kwargs=net, **common)
     if algo == "TD3":
-        noise = NormalActionNoise(np.zeros(3), 0.2 * np.ones(3))
+        n_act = int(np.prod(env.action_space.shape))  # 3 designs; 4 with a fidelity selector
+        noise = NormalActionNoise(np.zeros(n_act), 0.2 * np.ones(n_act))
         return TD3(
             "MlpPolicy",
             env,

@@ -13,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from .protocol import RESULTS, SIZES, TIERS, _out
+from clearance_env.envs.sequential import FIDELITY_COST_S
+
+from .protocol import EPISODIC, RESULTS, SIZES, TIERS, _out
 from .statistics import (
     iqm,
     normalized_scores,
@@ -38,8 +40,27 @@ def _rows(runs: list[dict[str, Any]], key: str | None = None) -> dict[str, np.nd
     }
 
 
+def _episode_cost(runs: list[dict[str, Any]], key: str | None = None) -> tuple[float, float] | None:
+    """Mean trials and simulated seconds per test episode of roll-out runs (None for one-step scores)."""
+    pick = (lambda r: r[key]) if key else (lambda r: r)
+    test = [pick(r)["test"] for r in runs]
+    if not test or "trials" not in test[0]:
+        return None
+    return float(np.mean([t["trials"] for t in test])), float(np.mean([t["cost_s"] for t in test]))
+
+
+def _with_episodes(entry: dict[str, Any], cost: tuple[float, float] | None) -> dict[str, Any]:
+    """``entry`` with the calls per new condition of an episodic tier: its episodes' trials and seconds."""
+    if cost is not None:
+        entry["per"] = round(cost[0], 2)
+        entry["per_s"] = cost[1]
+    return entry
+
+
 def collect(tier: str) -> dict[str, Any]:
-    """Every method's reward and loss matrices ``(runs, conditions)`` with its simulator calls."""
+    """Every method's reward and loss matrices ``(runs, conditions)`` with its simulator calls (on an episodic
+    tier also the trials and simulated seconds per episode, ``per`` and ``per_s``, and the training cost in
+    simulated seconds, ``train_s``)."""
     opt = _try(tier, "optima")
     if opt is None:
         raise ValueError(
@@ -48,22 +69,33 @@ def collect(tier: str) -> dict[str, Any]:
     methods: dict[str, dict[str, Any]] = {}
     ref = {s: (np.array(opt[s]["reward"]), np.array(opt[s]["reward"])) for s in ("test", "outside")}
     orig = opt["original"]
-    methods["original mechanism (no counterweight)"] = dict(
-        data={s: (np.array([orig[s]["reward"]]), np.array([orig[s]["lost"]])) for s in ("test", "outside")},
-        train=0,
-        per=0,
+    episodic = tier in EPISODIC
+    oracle = " (oracle: reads the hidden conditions)" if episodic else ""
+    methods["original mechanism (no counterweight)"] = _with_episodes(
+        dict(
+            data={
+                s: (np.array([orig[s]["reward"]]), np.array([orig[s]["lost"]])) for s in ("test", "outside")
+            },
+            train=0,
+            per=0,
+        ),
+        _episode_cost([orig]),
     )
     fixed = _try(tier, "fixed")
     if fixed is not None:
         for key, name in (("nominal", "nominal optimum reused"), ("robust", "robust fixed design")):
             calls = int(np.mean([r["calls"] for r in fixed[key]]))
-            methods[f"{name} (CMA-ES)"] = dict(data=_rows(fixed[key]), train=calls, per=0)
+            methods[f"{name} (CMA-ES)"] = _with_episodes(
+                dict(data=_rows(fixed[key]), train=calls, per=0), _episode_cost(fixed[key])
+            )
     amort = _try(tier, "amortizers")
     budget = int(opt["budget"])
     if amort is not None:
         train = int(amort["subset"]) * int(amort["optimum_budget"])
         for key, name in (("linear", "linear regression on optima"), ("gp", "GP regression on optima")):
-            methods[name] = dict(data=_rows(amort[key]), train=train, per=0)
+            methods[name + oracle] = _with_episodes(
+                dict(data=_rows(amort[key]), train=train, per=0), _episode_cost(amort[key])
+            )
         if amort["warm"]:
             wb = int(amort["warm_budget"])
             methods[f"CMA-ES warm-started from the linear rule ({wb} calls)"] = dict(
@@ -82,6 +114,12 @@ def collect(tier: str) -> dict[str, Any]:
                 methods[f"CMA-ES from the centre ({cold_calls} calls)"] = dict(
                     data={"test": (np.array([cold]), None)}, train=0, per=int(cold_calls)
                 )
+    if amort is not None and amort.get("episode_cma"):
+        run_list = amort["episode_cma"]
+        tb = int(run_list[0]["trial_budget"])
+        methods[f"CMA-ES within the episode ({tb} trials, conditions hidden)"] = _with_episodes(
+            dict(data=_rows(run_list), train=0, per=0), _episode_cost(run_list)
+        )
     methods[f"per-condition optimum (CMA-ES, {budget} calls)"] = dict(
         data={s: (np.array([ref[s][0]]), np.array([opt[s]["lost"]])) for s in ("test", "outside")},
         train=0,
@@ -95,7 +133,12 @@ def collect(tier: str) -> dict[str, Any]:
                 continue
             calls = int(np.mean([r["train_calls"] for r in runs]))
             for which in ("selected", "final"):
-                methods[f"{algo} ({which} checkpoint)"] = dict(data=_rows(runs, which), train=calls, per=0)
+                entry = _with_episodes(
+                    dict(data=_rows(runs, which), train=calls, per=0), _episode_cost(runs, which)
+                )
+                if "train_cost_s" in runs[0]:
+                    entry["train_s"] = float(np.mean([r["train_cost_s"] for r in runs]))
+                methods[f"{algo} ({which} checkpoint)"] = entry
     original = {s: np.array(orig[s]["reward"]) for s in ("test", "outside")}
     # the best design known for each condition: the CMA-ES optimum, or no counterweight where that is better
     optimum = {s: np.maximum(np.array(opt[s]["reward"]), original[s]) for s in ("test", "outside")}
@@ -118,6 +161,7 @@ def summarize(tier: str, reps: int = 2000) -> dict[str, Any]:
     fixed design, loss rates; and the break-even number of new conditions against per-condition CMA-ES."""
     col = collect(tier)
     methods, r0, r1 = col["methods"], col["original"], col["optimum"]
+    episodic = tier in EPISODIC
     fixed = [k for k in methods if k.startswith(("nominal", "robust"))]
     best_fixed = max(fixed, key=lambda k: iqm(methods[k]["data"]["test"][0])) if fixed else None
     # the normalized score is undefined (0 / 0) where no counterweight is already the best design known
@@ -135,6 +179,10 @@ def summarize(tier: str, reps: int = 2000) -> dict[str, Any]:
             "train_calls": m["train"],
         }
         row["calls_per_condition"] = m["per"]
+        if episodic:
+            rigid = FIDELITY_COST_S["rigid"]  # simulated seconds of one rigid-link call
+            row["simulated_s_per_condition"] = m.get("per_s", m["per"] * rigid)
+            row["training_simulated_s"] = m.get("train_s", m["train"] * rigid)
         for s in ("test", "outside"):
             if s not in m["data"]:
                 continue
@@ -185,6 +233,8 @@ def _seeds_run(agents: Mapping[str, Any]) -> str:
 
 def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
     t = summary["tier"]
+    episodic = t in EPISODIC
+    extra_head = " simulated s per new condition | training simulated s |" if episodic else ""
     lines = [
         f"# Evaluation protocol, tier `{t}` (`{summary['env_id']}`)",
         "",
@@ -197,10 +247,22 @@ def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
         f"(0 / 0): {summary['normalized_excluded']['test']} inside, {summary['normalized_excluded']['outside']} "
         "outside.",
         "",
+    ]
+    if episodic:
+        lines += [
+            "Episodic tier: each condition is one episode, set by `reset(options=...)` and not observed; the "
+            "method's final design is scored by the scorer of the one-step tiers (the same reward, rigid links, "
+            "4 revolutions), so normalized scores compare with tier `contextual`. Calls per new condition are "
+            "the episode's trials; a rule proposing one design at every step (fixed designs, regressions) is "
+            "scored on that design. Simulated seconds: the environment's `info['cost_s']` (0.001 chart, 0.01 "
+            "rigid, 0.2 flexible); a rigid call elsewhere counts 0.01 s.",
+            "",
+        ]
+    lines += [
         "| method | runs | training calls | calls per new condition | IQM normalized (inside) | IQM reward "
         "(inside) | P(improvement) | loss rate (inside) | IQM normalized (outside) | loss rate (outside) | "
-        "break-even conditions |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "break-even conditions |" + extra_head,
+        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if episodic else ""),
     ]
     for r in summary["rows"]:
         be = r.get("break_even_conditions", "-")
@@ -215,6 +277,11 @@ def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
             f"{_fmt(r.get('p_improvement'), '.2f')} | "
             f"{_fmt(r.get('test_loss_rate'), '.2f')} | {_fmt(r.get('outside_normalized'))} | "
             f"{_fmt(r.get('outside_loss_rate'), '.2f')} | {be_text} |"
+            + (
+                f" {r['simulated_s_per_condition']:.3g} | {r['training_simulated_s']:.3g} |"
+                if episodic
+                else ""
+            )
         )
     agents = col["agents"]
     lines += [
