@@ -19,6 +19,17 @@ simulator calls). Checkpoint selection: an RL run is evaluated every quarter of 
 and the checkpoint with the highest mean validation reward is the selected policy; final and selected policies
 are both reported.
 
+Tiers (:data:`TIERS`): the one-step ``contextual``, ``all`` and ``four-bar`` (the crank-rocker of
+``FourBarClearanceContextual-v1``: its own envelope, condition sets, optima, fixed designs and regressions, scored
+on the four-bar), and the episodic ``sequential`` and ``multi-fidelity`` (:data:`EPISODIC`). On an episodic tier
+the conditions are set per episode and hidden; a method is rolled out over one episode per condition
+(:func:`rollout_episodes`) and scored on its FINAL design by the one-step scorer, so that its normalized score
+compares with the ``contextual`` tier's (the same envelope and seeds, hence the same condition sets and
+per-condition optima). Fixed designs and regressions propose their design at every step (the regressions read the
+hidden conditions: an oracle); :class:`EpisodeCMAES` is CMA-ES within the episode's trial budget. Costs are
+simulator calls (trials) and, as the multi-fidelity environment charges them, simulated seconds
+(``info["cost_s"]``).
+
 ``python -m baselines.protocol run --tier contextual --stage optima`` (stages ``optima``, ``fixed``,
 ``amortizers``, ``agents``, then ``report``) writes ``results/protocol/<tier>/<stage>.json`` and the report
 ``results/protocol/<tier>/report.md``; ``python -m baselines.protocol run-all --tier contextual --steps 1000``

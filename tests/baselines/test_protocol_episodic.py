@@ -71,7 +71,7 @@ def test_the_hidden_conditions_are_not_in_the_observation() -> None:
 
 
 def test_in_episode_cma_es_ends_on_the_best_trial_it_made() -> None:
-    from baselines.protocol import POPSIZE, EpisodeCMAES, rollout_episodes
+    from baselines.protocol import POPSIZE, EpisodeCMAES, batched_cma_es, rollout_episodes
 
     conds = _two_conditions()[:1]
     es = EpisodeCMAES(8, seed=0)
@@ -85,6 +85,8 @@ def test_in_episode_cma_es_ends_on_the_best_trial_it_made() -> None:
     out = rollout_episodes("sequential", conds, act, begin=es.begin)
     assert len(rewards) == 7 and es.search == POPSIZE  # one generation of 7, then the best re-proposed
     assert out["reward"] == [max(rewards)]  # a deterministic simulator: the best trial again
+    # the same first generation as the lockstep per-condition CMA-ES of the optima stage (same seeds)
+    assert batched_cma_es(conds, POPSIZE, seed=0)["reward"] == [max(rewards)]
 
 
 def test_new_tiers_condition_sets_come_from_the_published_seeds() -> None:
