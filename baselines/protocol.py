@@ -72,6 +72,7 @@ __all__ = [
     "problem_of",
     "rollout_episodes",
     "score_designs",
+    "score_physical",
 ]
 
 TIERS: dict[str, tuple[str, Mapping[str, tuple[float, float]]]] = {

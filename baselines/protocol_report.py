@@ -15,7 +15,7 @@ import numpy as np
 
 from clearance_env.envs.sequential import FIDELITY_COST_S
 
-from .protocol import EPISODIC, RESULTS, SIZES, TIERS, _out
+from .protocol import EPISODIC, RESULTS, SIZES, TIERS, VECTORIZED, _out
 from .statistics import (
     iqm,
     normalized_scores,
@@ -293,7 +293,8 @@ def _markdown(summary: dict[str, Any], col: dict[str, Any]) -> str:
     if agents is not None:
         lines += [
             "",
-            f"Agents: {_seeds_run(agents)}; {agents['steps']} training steps per run (4 batched environments), "
+            f"Agents: {_seeds_run(agents)}; {agents['steps']} training steps per run "
+            f"({'4 batched environments' if t in VECTORIZED else '4 environments, SB3 DummyVecEnv'}), "
             f"evaluated on the {SIZES['validation']} validation conditions every "
             f"{agents['steps'] // agents['checkpoints']} steps; the selected checkpoint has the best mean "
             "validation reward. Training calls include the validation evaluations. The run writes the final "
