@@ -52,7 +52,7 @@ def _episode_cost(runs: list[dict[str, Any]], key: str | None = None) -> tuple[f
 def _with_episodes(entry: dict[str, Any], cost: tuple[float, float] | None) -> dict[str, Any]:
     """``entry`` with the calls per new condition of an episodic tier: its episodes' trials and seconds."""
     if cost is not None:
-        entry["per"] = round(cost[0], 2)
+        entry["per"] = int(cost[0]) if float(cost[0]).is_integer() else round(cost[0], 2)
         entry["per_s"] = cost[1]
     return entry
 
