@@ -41,7 +41,7 @@ def test_the_final_design_is_scored_not_an_earlier_one() -> None:
     steps: list[int] = []
 
     def act(i: int, obs: np.ndarray, info: dict) -> np.ndarray:
-        steps.append(int(round((obs[0] + 1.0) * 8 / 2)))  # the observed step index 2 t / budget - 1
+        steps.append(int(np.rint((obs[0] + 1.0) * 8 / 2)))  # the observed step index 2 t / budget - 1
         return B if len(steps) == 8 else A  # A for seven trials, B for the last
 
     out = rollout_episodes("sequential", conds, act)
