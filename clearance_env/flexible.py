@@ -312,8 +312,39 @@ class FlexibleLinks:
     support DOFs with their static constraint modes plus its ``m`` lowest fixed-interface modes (Craig-Bampton,
     :mod:`.fem.reduction`; capped at the link's interior DOF count, where the reduction is exact)."""
 
+    flexible: tuple[str, ...] | None = field(
+        default=None,
+        metadata={
+            **_cli(
+                "--flexible-links",
+                "comma-separated names of the flexible links, the others rigid (default: every moving link; "
+                "a linkage of binary links, e.g. the four-bar's crank,coupler,rocker)",
+                "NAMES",
+            ),
+            "parse": lambda text: tuple(p.strip() for p in str(text).split(",") if p.strip()),
+        },
+    )
+    """Names of the flexible links (moving bodies of the mechanism); the others are rigid bodies. None: every moving
+    link. The slider-crank's model (crank and coupler beams, the slider a point mass) takes None or both its links;
+    any other mechanism is the model of :mod:`clearance_env.flexible_linkage`."""
+
     def __post_init__(self) -> None:
         own = type(self).__name__
+        if self.flexible is not None:
+            names = (self.flexible,) if isinstance(self.flexible, str) else self.flexible
+            try:
+                names = tuple(names)
+            except TypeError:
+                raise ValueError(
+                    f"{own}.flexible = {self.flexible!r} must be None or a tuple of body names"
+                ) from None
+            bad = [n for n in names if not isinstance(n, str) or not n]
+            if bad or len(set(names)) != len(names):
+                raise ValueError(
+                    f"{own}.flexible = {self.flexible!r} must be None or a tuple of distinct body names "
+                    "(non-empty strings)"
+                )
+            object.__setattr__(self, "flexible", names)
         lo, hi = YOUNGS_MODULUS_RANGE.low, YOUNGS_MODULUS_RANGE.high
         object.__setattr__(
             self, "youngs_modulus", _check(own, "youngs_modulus", self.youngs_modulus, lo, hi, False)
@@ -533,6 +564,12 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
+    if links.flexible is not None and set(links.flexible) != set(FLEXIBLE_BODIES):
+        raise ValueError(
+            f"FlexibleLinks.flexible = {links.flexible!r}: the slider-crank's flexible model has both its links "
+            f"flexible; allowed: None or {FLEXIBLE_BODIES} (a large crank_youngs_modulus gives a practically rigid "
+            "crank)"
+        )
     mech = scenario.mechanism
     carried = [cw for cw in scenario.counterweights if cw.mass > 0.0]
     on_coupler = [cw for cw in carried if cw.body == "coupler"]
@@ -1709,7 +1746,9 @@ def simulate_flexible(
 
     Same arguments and result as :func:`clearance_env.rigid.simulate_rigid`, plus ``links`` (material,
     mesh, damping, ``clearance=False`` for an ideal joint). ``extras`` holds ``midspan_deflection`` [m]
-    (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model.
+    (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model. A mechanism other than
+    the slider-crank (a ``FourBar``, a ``Linkage`` of binary links) is the model of
+    :func:`clearance_env.flexible_linkage.simulate_flexible_linkage` (``links.flexible`` names its flexible links).
 
     Parameters
     ----------
@@ -1728,6 +1767,23 @@ def simulate_flexible(
     -------
     SimulationResult
     """
+    if not isinstance(scenario.mechanism, SliderCrank):  # a linkage of binary links: the general model
+        from .flexible_linkage import simulate_flexible_linkage
+
+        if initial_state is not None:
+            raise ValueError(
+                f"initial_state = {initial_state!r}: the flexible model of a {type(scenario.mechanism).__name__} "
+                "starts centred and undeformed; initial_state must be None"
+            )
+        return simulate_flexible_linkage(
+            scenario,
+            links=links,
+            revolutions=revolutions,
+            transient_revolutions=transient_revolutions,
+            samples_per_revolution=samples_per_revolution,
+            options=options,
+            effective_mass=effective_mass,
+        )
     options = options or FlexibleOptions()
     if getattr(scenario, "extra_joints", ()) or getattr(scenario.joint, "name", "A") == "B":
         return _simulate_several(

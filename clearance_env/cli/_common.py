@@ -285,7 +285,7 @@ def add_simulator_options(parser: argparse.ArgumentParser) -> None:
             if md.get("action"):
                 kw["action"] = md["action"]
             else:
-                kw["type"] = int if f.type in ("int", int) else float
+                kw["type"] = md.get("parse") or (int if f.type in ("int", int) else float)
                 kw["metavar"] = md.get("metavar")
             g.add_argument(md["cli"], **kw)
 
