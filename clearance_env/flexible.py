@@ -136,7 +136,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
@@ -328,8 +328,44 @@ class FlexibleLinks:
     link. The slider-crank's model (crank and coupler beams, the slider a point mass) takes None or both its links;
     any other mechanism is the model of :mod:`clearance_env.flexible_linkage`."""
 
+    link_youngs_modulus: tuple[tuple[str, float], ...] = ()
+    """Per-link Young's moduli ``((body, E [Pa]), ...)`` (a mapping is accepted), each in [1e6, 1e17]: they replace
+    ``youngs_modulus`` / ``crank_youngs_modulus`` for the links named (the flexible linkage model only)."""
+    link_elements: tuple[tuple[str, int], ...] = ()
+    """Per-link element counts ``((body, n), ...)`` (a mapping is accepted), each an integer in [1, 64]: they replace
+    ``elements_crank`` / ``elements_coupler`` for the links named (the flexible linkage model only)."""
+
     def __post_init__(self) -> None:
         own = type(self).__name__
+        for name, kind in (("link_youngs_modulus", float), ("link_elements", int)):
+            raw = getattr(self, name)
+            items = raw.items() if isinstance(raw, Mapping) else raw
+            try:
+                pairs = [(k, v) for k, v in items]
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"{own}.{name} = {raw!r} must be a mapping or pairs (body name, value)"
+                ) from None
+            clean = []
+            for k, v in pairs:
+                if not isinstance(k, str) or not k:
+                    raise ValueError(f"{own}.{name}: key {k!r} must be a body name (a non-empty string)")
+                if kind is float:
+                    lo, hi = YOUNGS_MODULUS_RANGE.low, YOUNGS_MODULUS_RANGE.high
+                    clean.append((k, _check(own, f"{name}[{k!r}]", v, lo, hi, False)))
+                else:
+                    if (
+                        isinstance(v, bool)
+                        or not isinstance(v, int | np.integer)
+                        or not ELEMENTS_RANGE.contains(int(v))
+                    ):
+                        raise ValueError(
+                            f"{own}.{name}[{k!r}] = {v!r} must be an integer in {ELEMENTS_RANGE}"
+                        )
+                    clean.append((k, int(v)))
+            if len({k for k, _ in clean}) != len(clean):
+                raise ValueError(f"{own}.{name} = {raw!r} names a body twice")
+            object.__setattr__(self, name, tuple(sorted(clean)))
         if self.flexible is not None:
             names = (self.flexible,) if isinstance(self.flexible, str) else self.flexible
             try:
@@ -564,6 +600,12 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
+    for name in ("link_youngs_modulus", "link_elements"):
+        if getattr(links, name):
+            raise ValueError(
+                f"FlexibleLinks.{name} = {getattr(links, name)!r}: the slider-crank's flexible model takes "
+                "youngs_modulus, crank_youngs_modulus, elements_crank and elements_coupler; allowed: ()"
+            )
     if links.flexible is not None and set(links.flexible) != set(FLEXIBLE_BODIES):
         raise ValueError(
             f"FlexibleLinks.flexible = {links.flexible!r}: the slider-crank's flexible model has both its links "

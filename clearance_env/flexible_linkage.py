@@ -40,7 +40,13 @@ A rigid link is the same beam restricted to its three rigid-body modes, ``u = Ph
 ``Phi_r`` exact in the element's polynomial space): every matrix of eq. (26) becomes ``Phi_r^T X Phi_r`` and
 ``Phi_r^T K Phi_r = 0``. This is the limit ``E -> infinity`` of the flexible link (the same mass distribution and
 moving-frame terms), not a stiff beam: no elastic mode, no stiffness. Its geometric term ``Phi_r^T K_G Phi_r``
-(``P / l`` on a rotation, the turning of the axial force) is kept, as for the flexible link's rigid motion.
+(``P / l`` on a relative transverse motion of its ends, the turning of the axial force: the P-delta effect on the
+neighbours of a rigid link in tension) is kept, as on a flexible link's rigid motion, so that the rigid link is
+the limit of the flexible one. Like every nominal-``P`` term it is wrong where the actual axial force departs from
+the nominal one: in free flight at a clearance joint the link carries no joint force there. With the clearance at B
+of the four-bar (between coupler and rocker) this shifts the grazing contacts of practically rigid links
+measurably (8 instead of the rigid model's 9 losses a revolution at the preset; 9 with
+``geometric_stiffening=False``, tests); at A and O4 it does not (below 0.2 %).
 
 Joints and coordinates
 ----------------------
@@ -324,6 +330,15 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
                 f"joint {jt.name!r} is a {type(jt).__name__}: the flexible linkage model takes revolute joints only"
             )
     flex = set(flexible_bodies(source, links))
+    names = source.body_names
+    for name in ("link_youngs_modulus", "link_elements"):
+        unknown = [k for k, _ in getattr(links, name) if k not in names]
+        if unknown:
+            raise ValueError(
+                f"FlexibleLinks.{name} = {getattr(links, name)!r}: {unknown} not a moving body of the mechanism; "
+                f"allowed: {names}"
+            )
+    e_of, n_of = dict(links.link_youngs_modulus), dict(links.link_elements)
     if not flex:
         raise ValueError(
             "FlexibleLinks.flexible = (): at least one link must be flexible (else: the rigid model)"
@@ -342,8 +357,8 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
         length, pts = _binary_link(body)
         _check_uniform(body, length)
         is_driver = body.name == driver_body
-        e_mod = links.crank_youngs_modulus if is_driver else links.youngs_modulus
-        n_el = links.elements_crank if is_driver else links.elements_coupler
+        e_mod = e_of.get(body.name, links.crank_youngs_modulus if is_driver else links.youngs_modulus)
+        n_el = n_of.get(body.name, links.elements_crank if is_driver else links.elements_coupler)
         section = BeamElement.from_link(length, body.mass, youngs_modulus=e_mod, **kw)
         mesh = LineMesh(length, n_el)
         is_flex = body.name in flex
@@ -528,7 +543,7 @@ def _kernel_arrays(model: FlexibleLinkageModel) -> list[np.ndarray]:
             m, g, mt = (phi.T @ x @ phi for x in (m, g, mt))
             k = np.zeros((3, 3))
             p0, h0, h1r = phi.T @ p0, phi.T @ h0, phi.T @ h1r
-            w = np.stack([phi.T @ wq @ phi for wq in w])
+            w = np.stack([phi.T @ wq @ phi for wq in w])  # the turning of the axial force (module docstring)
         nc = b.n_coordinates
         for q, x in enumerate((m, k, g, mt)):
             out[q][li, :nc, :nc] = x

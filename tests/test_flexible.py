@@ -177,7 +177,10 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
-        ({"mechanism": FourBar()}, "slider-crank's"),
+        (
+            {"mechanism": FourBar(), "counterweight": Counterweight(0.05, 0.01, 0.0)},
+            "flexible linkage model carries no counterweights",
+        ),
         ({"joint": ClearanceJoint(name="O2")}, "clearance at A .*or B"),
         (
             {"extra_counterweights": (Counterweight(0.05, 0.01, 0.0, body="slider"),)},
@@ -185,7 +188,7 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
         ),
         ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="slider")}, "crank and the coupler only"),
     ],
-    ids=["four-bar", "joint-O2", "slider-counterweight", "design-counterweight-on-slider"],
+    ids=["four-bar-counterweight", "joint-O2", "slider-counterweight", "design-counterweight-on-slider"],
 )
 def test_flexible_model_refuses_what_it_does_not_carry(changes: dict, match: str) -> None:
     """A scenario the flexible model would simulate as something else (the slider-crank at A, counterweights on
