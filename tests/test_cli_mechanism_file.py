@@ -278,8 +278,8 @@ def test_a_four_bar_with_two_free_counterweights_has_six_design_variables() -> N
     assert [(c.body, c.mass) for c in sc.counterweights] == [("coupler", 0.1), ("rocker", 0.2)]
     with pytest.raises(ValueError, match="model the slider-crank with its clearance at A"):
         parse_study(text + "[verification]\nmodel = 'flexible'\n", "m.toml")
-    with pytest.raises(ValueError, match=r"\[links\]: .* remove \[links\]"):
-        parse_study(text + "[links]\ndepth = 0.01\n", "m.toml")  # it would be ignored
+    # [links] serve `simulate --model flexible` (the flexible linkage model), the verification staying rigid
+    assert parse_study(text + "[links]\ndepth = 0.01\n", "m.toml").links.depth == 0.01
 
 
 def test_a_four_bar_out_of_its_transmission_range_is_refused_by_the_key() -> None:
@@ -294,20 +294,50 @@ def test_a_four_bar_out_of_its_transmission_range_is_refused_by_the_key() -> Non
     assert msg.startswith("m.toml: [mechanism]") and "transmission angle" in msg and "180 deg" in msg
 
 
-@pytest.mark.parametrize("command", ["simulate", "scan"])
-def test_the_flexible_model_of_a_four_bar_is_refused_naming_the_option(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str
+def test_a_flexible_scan_of_a_four_bar_is_refused_naming_the_option(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
+    """``simulate --model flexible`` models the four-bar (the flexible linkage model); ``scan`` does not."""
     cfg = str(ROOT / "examples" / "four_bar.toml")
-    if command == "simulate":
-        argv = ["simulate", "--config", cfg, "--model", "flexible"]
-    else:
-        designs = tmp_path / "d.csv"
-        designs.write_text("m,a,b\n0,0,0\n")
-        argv = ["scan", "--config", cfg, "--designs-file", str(designs), "--fidelity", "flexible"]
-        argv += ["--out", str(tmp_path / "s.jsonl")]
+    designs = tmp_path / "d.csv"
+    designs.write_text("m,a,b\n0,0,0\n")
+    argv = ["scan", "--config", cfg, "--designs-file", str(designs), "--fidelity", "flexible"]
+    argv += ["--out", str(tmp_path / "s.jsonl")]
     code, _, err = cli(capsys, *argv)
     assert one_line_status_2(code, err) and "flexible models the slider-crank only" in err
+
+
+def test_a_four_bar_file_names_its_flexible_links_and_their_own_modulus(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """``[links] flexible`` and ``[links.NAME]`` reach the flexible linkage model; ``--flexible-links`` replaces the
+    file's list; ``--json`` reports every link's midspan deflection (a rigid link's: zero)."""
+    cfg = tmp_path / "fb.toml"
+    text = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
+    cfg.write_text(
+        text + "[links]\nflexible = ['coupler']\n[links.coupler]\nyoungs_modulus = 1e12\nelements = 3\n"
+    )
+    code, out, err = cli(capsys, "simulate", "--config", str(cfg), "--model", "flexible", "--revolutions", "2",
+                         "--json", "--quiet", "--no-convergence-check")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["flexible_links"] == ["coupler"] and data["settings"]["link_elements"] == [["coupler", 3]]
+    assert data["midspan_deflection_crank_min"] == data["midspan_deflection_rocker_max"] == 0.0
+    assert data["midspan_deflection_min"] == data["midspan_deflection_coupler_min"] < 0.0
+    code, out, err = cli(capsys, "simulate", "--config", str(cfg), "--model", "flexible", "--revolutions", "2",
+                         "--json", "--quiet", "--no-convergence-check", "--flexible-links", "coupler,rocker")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["flexible_links"] == ["coupler", "rocker"] and data["midspan_deflection_rocker_min"] < 0.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text + "[links]\nflexible = ['slider']\n")
+    code, _, err = cli(capsys, "simulate", "--config", str(bad), "--model", "flexible", "--revolutions", "2")
+    assert (
+        one_line_status_2(code, err)
+        and "FlexibleLinks.flexible" in err
+        and "slider" in err
+        and "allowed" in err
+    )
 
 
 def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(

@@ -110,7 +110,8 @@ def add_clearance_joints_option(parser: argparse.ArgumentParser | argparse._Argu
         metavar="A,B",
         help="clearance at each of these revolute joints (comma-separated; the first is the scenario's joint, "
         "the others copy its clearance and contact unless the mechanism file's [clearance.NAME] table gives "
-        "their own). Simulators: the rigid model (any joints), the flexible model (A and B of the slider-crank); "
+        "their own). Simulators: the rigid model (any joints), the flexible model (A and B of the slider-crank, "
+        "one joint of another linkage); "
         "hparams: each joint on the charts with the others ideal. JSON output: 'joints' holds each joint's "
         "object, the top-level keys are the worst joint's",
     )
@@ -175,17 +176,27 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     return sc
 
 
-def check_model_supports(sc: Scenario, model: str, flag: str = "--model") -> None:
+def check_model_supports(sc: Scenario, model: str, flag: str = "--model", linkages: bool = False) -> None:
     """CliError when the link model ``model`` does not model the scenario's mechanism or clearance joints (the
-    flexible links are the slider-crank's two beams with clearance at A and/or B)."""
+    flexible links are the slider-crank's two beams with clearance at A and/or B; with ``linkages``, e.g. for
+    ``simulate``, also any other mechanism of binary links with one clearance joint, the flexible linkage model of
+    :mod:`clearance_env.flexible_linkage`, which refuses what it does not carry itself)."""
     from ..robust.mechanism_file import mechanism_type
 
     kind = mechanism_type(sc.mechanism)
-    if model == "flexible" and kind != "slider-crank":
-        raise CliError(
-            f"{flag} flexible models the slider-crank only (this mechanism is a {kind}): use rigid"
-        )
     names = tuple(getattr(sc, "clearance_joint_names", (str(getattr(sc.joint, "name", "A")),)))
+    if model == "flexible" and kind != "slider-crank":
+        if not linkages:
+            raise CliError(
+                f"{flag} flexible models the slider-crank only here (this mechanism is a {kind}; "
+                "'simulate --model flexible' models it): use rigid"
+            )
+        if len(names) > 1:
+            raise CliError(
+                f"{flag} flexible has one clearance joint for a {kind}; clearance at {', '.join(names)} needs "
+                "--model rigid"
+            )
+        return
     if model not in ("rigid", "flexible") and len(names) > 1:
         raise CliError(
             f"{flag} {model} has one clearance joint; clearance at {', '.join(names)} "

@@ -130,6 +130,12 @@ def summary(res: SimulationResult) -> dict[str, object]:
             defl = res.extras["midspan_deflection"][steady]
             data["midspan_deflection_min"] = float(defl.min()) if defl.size else None
             data["midspan_deflection_max"] = float(defl.max()) if defl.size else None
+        for name, defl_b in res.extras.get("midspan_deflections", {}).items():  # every link of a linkage
+            d_b = defl_b[steady]
+            data[f"midspan_deflection_{name}_min"] = float(d_b.min()) if d_b.size else None
+            data[f"midspan_deflection_{name}_max"] = float(d_b.max()) if d_b.size else None
+        if "flexible_links" in res.extras:
+            data["flexible_links"] = list(res.extras["flexible_links"])
         if "first_bending_frequency" in res.extras:
             data["first_bending_frequency"] = res.extras["first_bending_frequency"]
     contact = res.extras["contact"]
@@ -199,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--revolutions: {exc}") from None
     n_per = samples_per_revolution(args.revolutions, args.samples_per_revolution)
     sc = contact_scenario(args)
-    check_model_supports(sc, args.model)
+    check_model_supports(sc, args.model, linkages=True)
     sim = get_simulator(args.model)
     kwargs = simulator_settings(args, sim)
     kwargs.update(samples_per_revolution=n_per, progress=not args.quiet)

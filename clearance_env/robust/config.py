@@ -157,6 +157,9 @@ SCHEMA: dict[str, dict[str, str]] = {
         "elements_coupler": f"coupler elements, an integer in {ELEMENTS_RANGE}",
         "structural_damping": f"structural damping ratio at the first coupler mode [-], in {STRUCTURAL_DAMPING_RANGE}",
         "rotary_inertia": "rotary inertia of the sections, true or false",
+        "flexible": "names of the flexible links (moving bodies; the others rigid bodies), e.g. ['coupler', 'rocker'] "
+        "(default: every link; the slider-crank: its crank and coupler); a linkage other than the slider-crank "
+        "also takes tables [links.NAME] of one link's own youngs_modulus [Pa] and elements",
     },
     "operating": {"omega": f"crank speed [rad/s]: a number or [low, high] in {OMEGA_RANGE}"},
     "clearance": {
@@ -227,6 +230,8 @@ _FIELD_TO_KEY = {
     },
     "ClearanceJoint.name": ("clearance", "joint"),
     **{f"FlexibleLinks.{k}": ("links", k) for k in SCHEMA["links"]},
+    "FlexibleLinks.link_youngs_modulus": ("links", "[links.NAME] youngs_modulus"),
+    "FlexibleLinks.link_elements": ("links", "[links.NAME] elements"),
     "FlexibleLinks.damping_ratio": ("links", "structural_damping"),
     "OperatingEnvelope.omega": ("operating", "omega"),
     "OperatingEnvelope.clearance": ("clearance", "radius"),
@@ -586,8 +591,11 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             if not isinstance(value, dict):
                 raise _fail(source, key, f"must be a table [{key}]")
             allowed = _allowed_keys(key, value)
-            if key == "clearance":  # per-joint tables [clearance.NAME]: checked when the joints are read
-                allowed = (*allowed, *(k for k, v in value.items() if isinstance(v, dict)))
+            if key in (
+                "clearance",
+                "links",
+            ):  # per-joint tables [clearance.NAME], per-link [links.NAME]: checked
+                allowed = (*allowed, *(k for k, v in value.items() if isinstance(v, dict)))  # when read
             unknown = sorted(set(value) - set(allowed))
             if unknown:
                 kind = f" for type = {value.get('type', 'slider-crank')!r}" if key == "mechanism" else ""
@@ -609,9 +617,25 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
 
     # flexible links
     links_kw: dict[str, Any] = {}
+    link_e: dict[str, float] = {}
+    link_n: dict[str, int] = {}
     for key, value in sec["links"].items():
         where = f"[links] {key}"
-        if key in ("elements_crank", "elements_coupler"):
+        if isinstance(value, dict):  # [links.NAME]: one link's own modulus and mesh
+            for sub, v in value.items():
+                at = f"[links.{key}] {sub}"
+                if sub == "youngs_modulus":
+                    link_e[key] = _number(source, at, v)
+                elif sub == "elements":
+                    link_n[key] = _integer(source, at, v, 1, 64)
+                else:
+                    raise _fail(source, at, "unknown key; allowed: youngs_modulus, elements")
+            continue
+        if key == "flexible":
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise _fail(source, where, f"{value!r} must be a list of link names, e.g. ['coupler']")
+            links_kw[key] = tuple(value)
+        elif key in ("elements_crank", "elements_coupler"):
             links_kw[key] = _integer(source, where, value, 1, 64)
         elif key == "rotary_inertia":
             if not isinstance(value, bool):
@@ -619,6 +643,10 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             links_kw[key] = value
         else:
             links_kw["damping_ratio" if key == "structural_damping" else key] = _number(source, where, value)
+    if link_e:
+        links_kw["link_youngs_modulus"] = link_e
+    if link_n:
+        links_kw["link_elements"] = link_n
     try:
         links = FlexibleLinks(**links_kw)
     except ValueError as exc:
@@ -746,7 +774,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
                 else " (the flexible links model the slider-crank with its clearance at A alone)"
             ),
         )
-    if model != "flexible" and "links" in data:
+    # a slider-crank's [links] serve its flexible verification; another linkage's serve `simulate --model flexible`
+    # (the flexible linkage model), its verification being rigid
+    if model != "flexible" and "links" in data and kind == "slider-crank":
         raise _fail(
             source,
             "[links]",
