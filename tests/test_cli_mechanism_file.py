@@ -324,8 +324,18 @@ def test_a_four_bar_file_names_its_flexible_links_and_their_own_modulus(
     assert data["flexible_links"] == ["coupler"] and data["settings"]["link_elements"] == [["coupler", 3]]
     assert data["midspan_deflection_crank_min"] == data["midspan_deflection_rocker_max"] == 0.0
     assert data["midspan_deflection_min"] == data["midspan_deflection_coupler_min"] < 0.0
-    code, out, err = cli(capsys, "simulate", "--config", str(cfg), "--model", "flexible", "--revolutions", "2",
-                         "--json", "--quiet", "--no-convergence-check", "--flexible-links", "coupler,rocker")  # fmt: skip
+    argv = [
+        "simulate",
+        "--config",
+        str(cfg),
+        "--model",
+        "flexible",
+        "--revolutions",
+        "2",
+        "--json",
+        "--quiet",
+    ]
+    code, out, err = cli(capsys, *argv, "--no-convergence-check", "--flexible-links", "coupler,rocker")
     assert code == 0, err
     data = json.loads(out)
     assert data["flexible_links"] == ["coupler", "rocker"] and data["midspan_deflection_rocker_min"] < 0.0
