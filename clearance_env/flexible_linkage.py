@@ -114,7 +114,6 @@ from .flexible import (
     _law_loads,
     _link_arrays,
     _psi_of,
-    _solve_dense,
     _solve_small,
     _step_workspace,
 )
@@ -460,6 +459,7 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
             root_index[r] = n
             n += 1
         flat[i] = root_index[r]
+    flat = _band_order(flat, beams, offsets, n)
     n_max = max(b.n_coordinates for b in beams)
     maps = -np.ones((len(beams), n_max), dtype=np.int64)
     scale = np.zeros(n)
@@ -492,6 +492,29 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
         dof_scale=scale,
         driver=drv,
     )
+
+
+def _band_order(flat: np.ndarray, beams: list[LinkageBeam], offsets: np.ndarray, n: int) -> np.ndarray:
+    """The reduced numbering permuted to a small bandwidth (reverse Cuthill-McKee on the coupling pattern: DOFs of
+    one node or of neighbouring nodes of a beam, all coordinates of a rigid link), so that the step's elimination
+    (:func:`_solve_profile`) works inside a narrow profile."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    rows, cols = [], []
+    for li, b in enumerate(beams):
+        red = flat[offsets[li] : offsets[li] + b.n_coordinates]
+        for i in range(b.n_coordinates):
+            for j in range(b.n_coordinates):
+                near = (not b.flexible) or abs(i // 4 - j // 4) <= 1
+                if near and red[i] >= 0 and red[j] >= 0:
+                    rows.append(red[i])
+                    cols.append(red[j])
+    pattern = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    order = reverse_cuthill_mckee(pattern, symmetric_mode=True)
+    position = np.empty(n, dtype=np.int64)
+    position[order] = np.arange(n)
+    return np.where(flat >= 0, position[np.maximum(flat, 0)], -1)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -724,6 +747,69 @@ def _assemble(t, km, nom, wk, Mr, Cr, Kr, fr):
 
 
 @njit(cache=True)
+def _solve_profile(S, B):
+    """B <- S^-1 B in place, S overwritten (Gaussian elimination with partial pivoting, as
+    :func:`clearance_env.flexible._solve_dense`, restricted to each pivot row's nonzero extent, fill-in included):
+    about ``n b^2`` operations for a bandwidth ``b`` (:func:`_band_order`) instead of ``n^3 / 3``. False when
+    singular."""
+    n = S.shape[0]
+    k = B.shape[1]
+    last = np.empty(n, dtype=np.int64)  # last nonzero column of each row
+    low = np.empty(n, dtype=np.int64)  # last nonzero row of each column
+    for r in range(n):
+        j = n - 1
+        while j > 0 and S[r, j] == 0.0:
+            j -= 1
+        last[r] = j
+    for c in range(n):
+        r = n - 1
+        while r > 0 and S[r, c] == 0.0:
+            r -= 1
+        low[c] = r
+    for c in range(n):
+        p = c
+        big = abs(S[c, c])
+        lr = low[c]
+        for r in range(c + 1, lr + 1):
+            v = abs(S[r, c])
+            if v > big:
+                big, p = v, r
+        if big == 0.0 or not math.isfinite(big):
+            return False
+        if p != c:
+            end = max(last[c], last[p])
+            for j in range(c, end + 1):
+                S[c, j], S[p, j] = S[p, j], S[c, j]
+            for j in range(k):
+                B[c, j], B[p, j] = B[p, j], B[c, j]
+            last[c], last[p] = last[p], last[c]
+        inv = 1.0 / S[c, c]
+        lc = last[c]
+        for j in range(c + 1, lc + 1):  # fill-in: rows up to lr in the pivot row's columns
+            if lr > low[j]:
+                low[j] = lr
+        for r in range(c + 1, lr + 1):
+            f = S[r, c] * inv
+            if f != 0.0:
+                S[r, c] = 0.0
+                for j in range(c + 1, lc + 1):
+                    S[r, j] -= f * S[c, j]
+                if lc > last[r]:
+                    last[r] = lc
+                for j in range(k):
+                    B[r, j] -= f * B[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / S[c, c]
+        lc = last[c]
+        for j in range(k):
+            v = B[c, j]
+            for m in range(c + 1, lc + 1):
+                v -= S[c, m] * B[m, j]
+            B[c, j] = v * inv
+    return True
+
+
+@njit(cache=True)
 def _sel(U, s2, s1, k):
     v = 0.0
     if s2[k] >= 0:
@@ -764,7 +850,7 @@ def _step(h, U, V, Acc, a, mats, km, cp, active, v_imp, F, sch, new, Fout, ws):
     unit = np.eye(2)
     for k in range(2):
         _add_joint_load(km, unit[k], sol, 1 + k)
-    if not _solve_dense(S, sol):
+    if not _solve_profile(S, sol):
         return False
     s2, s1 = km.joint_second, km.joint_first
     f = np.zeros(2)
@@ -828,7 +914,7 @@ def _consistent_acceleration(U, V, mats, km, F, out):
             S[i, j] = Mr[i, j]
         rhs[i, 0] = r
     _add_joint_load(km, F, rhs, 0)
-    if not _solve_dense(S, rhs):
+    if not _solve_profile(S, rhs):
         return False
     for i in range(n):
         out[i] = rhs[i, 0]
