@@ -76,6 +76,7 @@ nav:
       - Contact laws: models/contact.md
       - Rigid-link simulator: models/rigid.md
       - Flexible-link simulator: models/flexible.md
+      - Flexible links of any linkage: models/flexible-linkage.md
   - Design problem: design-problem.md
   - Robust design: robust-design.md
   - Design command: design-cli.md
@@ -127,6 +128,7 @@ nav:
       - clearance_env.fem.reduction: api/fem.reduction.md
       - clearance_env.flexible: api/flexible.md
       - clearance_env.flexible_multi: api/flexible_multi.md
+      - clearance_env.flexible_linkage: api/flexible_linkage.md
       - clearance_env.haines.hparams: api/haines.hparams.md
       - clearance_env.haines.compliant_criteria: api/haines.compliant_criteria.md
       - clearance_env.haines.search: api/haines.search.md
