@@ -77,7 +77,8 @@ against ``rtol d_ref`` and on every DOF, events on the cubic Hermite interpolant
 :mod:`clearance_env.simulation.statistics`).
 
 Outputs: the driving torque is the reaction at the crank's clamped slope (flexible crank) or ``l2`` times the
-transverse reaction of its tip (rigid crank); with ``clearance=False`` the joint force is the reaction of the
+transverse reaction of its tip (rigid crank; NaN when the coupler at its tip is rigid too: that link's axial row
+holds the forces at both its ends); with ``clearance=False`` the joint force is the reaction of the
 flexible side's node at the joint. ``midspan_deflection`` of a flexible link: its transverse displacement at
 ``l/2`` relative to the chord through its deformed ends (link frame); a rigid link's is zero.
 

@@ -51,10 +51,20 @@ def test_practically_rigid_links_reproduce_the_rigid_four_bar(
     measured 0.9 %). At B the nominal axial forces' geometric stiffness is off: it holds the free-flying coupler and
     rocker with forces they do not carry in flight (module docstring) and turns a grazing contact into none."""
     sc = _scenario(joint)
-    rigid = simulate_rigid(sc, revolutions=2.0).statistics
+    rigid_run = simulate_rigid(sc, revolutions=2.0)
+    rigid = rigid_run.statistics
     links = FlexibleLinks(**STIFF, flexible=flexible, geometric_stiffening=stiffening)
     res = simulate_flexible(sc, links=links, revolutions=2.0)
     assert res.success, res.message
+    # the driving torque (a flexible crank's clamped slope, a rigid crank's tip reaction) sample by sample: RMS
+    # within 1 % of its range (measured 0.2 %; the impacts' timing shifts the peaks slightly). Not given (NaN) when
+    # crank and coupler are both rigid (module docstring, Outputs).
+    tau, tau_rigid = res.driving_torque, rigid_run.driving_torque
+    assert res.t.size == rigid_run.t.size
+    if flexible is not None and not {"crank", "coupler"} & set(flexible):
+        assert np.all(np.isnan(tau))
+    else:
+        assert np.sqrt(np.mean((tau - tau_rigid)[res.steady] ** 2)) < 0.01 * np.ptp(tau_rigid[res.steady])
     st = res.statistics
     assert st.loss_events_per_rev == rigid.loss_events_per_rev > 0
     np.testing.assert_allclose(st.loss_crank_angles_deg, rigid.loss_crank_angles_deg, atol=0.1)
@@ -88,6 +98,8 @@ def test_quasi_static_coupler_is_a_simply_supported_beam_under_its_inertia_load(
     assert amplitude > 1e-7  # a measurable deflection (about 1 um)
     assert np.max(np.abs(defl - static)) < 2e-3 * amplitude
     np.testing.assert_allclose(res.normal_force[res.steady], nom.force_magnitude("A"), rtol=5e-3)
+    torque = res.driving_torque[res.steady]  # the rigid crank's: l2 times its tip's transverse reaction
+    assert np.max(np.abs(torque - nom.driving_torque)) < 5e-3 * np.ptp(nom.driving_torque)
 
 
 @pytest.mark.parametrize("flexible", [None, ("coupler",)], ids=["all", "coupler"])
