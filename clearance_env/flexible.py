@@ -242,7 +242,10 @@ MODES_RANGE = Interval(0, 256)
 
 @dataclass(frozen=True)
 class FlexibleLinks:
-    """Material, section, mesh and damping of the flexible crank and coupler (docs: models/flexible)."""
+    """Material, section, mesh and damping of the flexible crank and coupler (docs: models/flexible), and of the links
+    of any other linkage (docs: models/flexible-linkage): there the crank (the driven body) takes the crank's fields,
+    every other link the coupler's, ``link_youngs_modulus`` / ``link_elements`` override them link by link, and
+    ``flexible`` names the flexible links (the others rigid bodies)."""
 
     youngs_modulus: float = field(
         default=207e9,
