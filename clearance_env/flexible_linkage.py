@@ -109,11 +109,13 @@ from .flexible import (
     GeneralizedAlpha,
     _alpha_system,
     _alpha_update,
+    _attach_point_mass,
     _hermite,
     _joint_error_scale,
     _joint_state,
     _law_loads,
     _link_arrays,
+    _point_arm_stiffness,
     _psi_of,
     _solve_small,
     _step_workspace,
@@ -181,6 +183,9 @@ class LinkageBeam:
     """Rigid link: mesh DOFs per rigid coordinate ``(n_mesh, 3)``; flexible: None."""
     first_bending_frequency: float = math.nan
     """First pinned-pinned bending frequency of the bare beam [rad/s] (flexible links)."""
+    counterweight: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """(m [kg], x_c [m], b [m]): the link's counterweight at link station ``x_c = l/2 + a`` (from the first end)
+    and perpendicular offset ``b`` (zero mass: none)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,6 +212,8 @@ class FlexibleLinkageModel:
     dof_scale: np.ndarray = field(repr=False)
     driver: int
     """Index of the driven link."""
+    counterweights: tuple[Any, ...] = ()
+    """The scenario's counterweights with mass (lumped into their bodies in the nominal analysis)."""
 
 
 def flexible_bodies(linkage: Linkage, links: FlexibleLinks) -> tuple[str, ...]:
@@ -302,12 +309,13 @@ def require_linkage_scenario(scenario: Scenario, links: FlexibleLinks) -> None:
             f"the flexible linkage model has one clearance joint; clearance at {scenario.clearance_joint_names} "
             "(Scenario.extra_joints) needs the rigid model"
         )
-    for cw in scenario.counterweights:
-        if cw.mass > 0.0:
-            raise ValueError(
-                f"the flexible linkage model carries no counterweights; the one on {cw.body!r} (mass {cw.mass:g} "
-                "kg) would be left out: use the rigid model, or drop it"
-            )
+    carried = [cw.body for cw in scenario.counterweights if cw.mass > 0.0]
+    several = sorted({b for b in carried if carried.count(b) > 1})
+    if several:
+        raise ValueError(
+            f"Scenario.counterweights: {several} carry more than one counterweight; the flexible linkage model "
+            "takes at most one per link (lump them into one, or use the rigid model)"
+        )
     if links.clearance and float(getattr(scenario.joint.contact, "friction", 0.0)) > 0.0:
         raise ValueError(
             f"ClearanceJoint.contact.friction = {scenario.joint.contact.friction!r}: the flexible linkage model has "
@@ -350,6 +358,10 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
             f"ClearanceJoint.name = {joint_name!r} is the driver's pin: the flexible linkage model needs the crank "
             f"clamped to its shaft; allowed: {[j.name for j in source.joints if j.name != source.driver.joint]}"
         )
+    carried = tuple(c for c in scenario.counterweights if c.mass > 0.0)
+    unknown = [c.body for c in carried if c.body not in names]
+    if unknown:
+        raise ValueError(f"Counterweight.body: {unknown} not a moving body of the mechanism; allowed: {names}")
     kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
     beams: list[LinkageBeam] = []
     bodies: list[Body] = []
@@ -378,7 +390,8 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
             w1 = float(natural_frequencies(mk[1], mk[0], pinned, n_modes=1).frequencies[0])
         inertia = body.mass * length**2 / 12.0 + section.rotary_inertia_per_length * length
         bodies.append(Body(body.name, body.mass, inertia, dict(body.points), (0.5 * length, 0.0)))
-        beams.append(LinkageBeam(body.name, length, pts, is_flex, mesh, section, n_c, ends, basis, w1))
+        cw = next(((c.mass, 0.5 * length + c.a, c.b) for c in carried if c.body == body.name), (0.0, 0.0, 0.0))
+        beams.append(LinkageBeam(body.name, length, pts, is_flex, mesh, section, n_c, ends, basis, w1, cw))
     linkage = Linkage(
         bodies=tuple(bodies),
         joints=source.joints,
@@ -492,6 +505,7 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
         joint_first=reduced(joint_nodes["first"]),
         dof_scale=scale,
         driver=drv,
+        counterweights=carried,
     )
 
 
@@ -534,8 +548,11 @@ class LinkageKernel(NamedTuple):
     first_moment: np.ndarray
     rotary_load: np.ndarray
     geometric: np.ndarray
-    """(n_links, 3, n_max, n_max): W0, W1, W2 (zero without stiffening)."""
+    """(n_links, 6, n_max, n_max): W0, W1, W2, the counterweight's jump and its arm per unit F_x, F_y (zero
+    without stiffening)."""
     rho_a: np.ndarray
+    counterweight: np.ndarray
+    """(n_links, 3): (m, x_c, b) of each link's counterweight (zeros: none)."""
     beta: np.ndarray
     maps: np.ndarray
     pairs: np.ndarray
@@ -556,12 +573,24 @@ def _kernel_arrays(model: FlexibleLinkageModel) -> list[np.ndarray]:
     n_max = model.maps.shape[1]
     out = [np.zeros((nl, n_max, n_max)) for _ in range(4)]
     out += [np.zeros((nl, n_max, 2)), np.zeros((nl, n_max)), np.zeros((nl, n_max))]
-    geo = np.zeros((nl, 3, n_max, n_max))
+    geo = np.zeros((nl, 6, n_max, n_max))
     rho_a = np.zeros(nl)
     beta = np.zeros(nl)
+    cws = np.zeros((nl, 3))
     for li, b in enumerate(model.beams):
-        m, k, g, mt, p0, h0, h1r = _link_arrays(b.mesh, b.section)
-        w = link_geometric_moments(b.mesh) if model.links.geometric_stiffening else np.zeros((3, *m.shape))
+        arrays = _link_arrays(b.mesh, b.section)
+        m_c, x_c, b_c = b.counterweight
+        w = np.zeros((6, *arrays[0].shape))
+        if model.links.geometric_stiffening:
+            w[:3] = link_geometric_moments(b.mesh)
+            if m_c > 0.0:  # the jump of P at the counterweight's station and its arm (eq. 19b per unit force)
+                w[3] = link_geometric_moments(b.mesh, start=x_c)[0]
+                w[4] = _point_arm_stiffness(b.mesh, x_c, b_c, (1.0, 0.0))
+                w[5] = _point_arm_stiffness(b.mesh, x_c, b_c, (0.0, 1.0))
+        if m_c > 0.0:
+            _attach_point_mass(arrays, b.mesh, x_c, b_c, m_c)
+            cws[li] = b.counterweight
+        m, k, g, mt, p0, h0, h1r = arrays
         if b.basis is not None:
             phi = b.basis
             m, g, mt = (phi.T @ x @ phi for x in (m, g, mt))
@@ -577,7 +606,7 @@ def _kernel_arrays(model: FlexibleLinkageModel) -> list[np.ndarray]:
         geo[li, :, :nc, :nc] = w
         rho_a[li] = b.section.mass_per_length
         beta[li] = 2.0 * model.links.damping_ratio / b.first_bending_frequency if b.flexible else 0.0
-    return [*out, geo, rho_a, beta]
+    return [*out, geo, rho_a, cws, beta]
 
 
 def nominal_table(
@@ -585,7 +614,7 @@ def nominal_table(
 ) -> tuple[np.ndarray, ...]:
     """The tabulated nominal motion of the links (module docstring): ``(table, turns)``."""
     theta = 2.0 * np.pi * np.arange(samples) / samples
-    nom = nominal_solution(model.linkage, omega, theta, method="general")
+    nom = nominal_solution(model.linkage, omega, theta, model.counterweights, method="general")
     nl = len(model.beams)
     table = np.zeros((nl, 6, samples))
     turns = np.zeros(nl)
@@ -597,11 +626,16 @@ def nominal_table(
         turns[li] = round((gam[-1] + step_end - gam[0]) / (2.0 * math.pi))
         gd, gdd = nom.angular_velocity[:, li], nom.angular_acceleration[:, li]
         c, s = np.cos(gam), np.sin(gam)
-        half = 0.5 * b.length
         agx, agy = nom.com_acceleration[:, li, 0], nom.com_acceleration[:, li, 1]
-        # a_G = a_O + (gamma'' J - gamma'^2) R (l/2, 0)
-        aox = agx + gdd * half * s + gd * gd * half * c
-        aoy = agy - gdd * half * c + gd * gd * half * s
+        # a_G = a_O + (gamma'' J - gamma'^2) r_G, r_G = R (l/2, 0) (the body's centre of mass, its counterweight
+        # lumped in: r_G from the frame origin)
+        if b.counterweight[0] > 0.0:
+            rx = nom.com_position[:, li, 0] - nom.poses[:, li, 0]
+            ry = nom.com_position[:, li, 1] - nom.poses[:, li, 1]
+        else:
+            rx, ry = 0.5 * b.length * c, 0.5 * b.length * s
+        aox = agx + gdd * ry + gd * gd * rx
+        aoy = agy - gdd * rx + gd * gd * ry
         jt = joints[b.points[0]]
         f = nom.joint_forces[jt.name]
         sign = 1.0 if jt.second == b.name else -1.0
@@ -675,6 +709,10 @@ def _link_global(km, li, nom, Mg, Cg, Kg, fg):
     gd, gdd, aox, aoy, n0 = nom[li, 1], nom[li, 2], nom[li, 3], nom[li, 4], nom[li, 5]
     ra = km.rho_a[li]
     p0, p1, p2 = -n0, ra * aox, -0.5 * ra * gd * gd
+    m_c, x_c, b_c = km.counterweight[li, 0], km.counterweight[li, 1], km.counterweight[li, 2]
+    acx = aox - gdd * b_c - gd * gd * x_c  # the counterweight's rigid acceleration (link frame)
+    acy = aoy + gdd * x_c - gd * gd * b_c
+    p3, p4, p5 = m_c * acx, -m_c * acx, -m_c * acy  # P's jump beyond x_c; the d'Alembert force on the arm
     beta = km.beta[li]
     for i in range(n):
         for j in range(n):
@@ -687,6 +725,9 @@ def _link_global(km, li, nom, Mg, Cg, Kg, fg):
                 + p0 * W[0, i, j]
                 + p1 * W[1, i, j]
                 + p2 * W[2, i, j]
+                + p3 * W[3, i, j]
+                + p4 * W[4, i, j]
+                + p5 * W[5, i, j]
             )
         fg[i] = -(P0[i, 0] * aox + P0[i, 1] * aoy) + gd * gd * H0[i] - gdd * H1R[i]
     for q in range(km.n_pairs[li]):
