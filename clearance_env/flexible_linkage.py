@@ -1154,34 +1154,21 @@ def _link_residual(t, km, li, U, V, A, nom, wk, out):
 
 
 @njit(cache=True)
-def _sampled(km, t_out, out_u, out_v, out_a, n_done, members, torque_scale, contact_coef, out_f, pin_link, pin_rows,
-             pin_sign):  # fmt: skip
-    """At the samples: the driving torque (``torque_scale`` times the summed residual rows ``members`` (link,
-    coordinate) less the contact load on them, ``contact_coef . F``), the ideal pin's force (``pin_sign`` times
-    the residual rows ``pin_rows`` of link ``pin_link``, joint frame), every link's coordinates in its own frame
-    and the joint frames' angles."""
+def _sampled(km, t_out, out_u, out_v, out_a, n_done):
+    """At the samples: every link's eq. (29) residual over its coordinates (:func:`_link_residual`: the
+    generalized force the rest of the mechanism applies to it, rows as assembled: joint-frame translations at its
+    translation pairs, link frame elsewhere), every link's coordinates in its own frame, and the links' angles."""
     nl = km.sizes.size
     nmax = km.maps.shape[1]
     wk = np.zeros((4, nmax, nmax))
     nom = np.zeros((nl, 6))
-    res = np.zeros(nmax)
-    torque = np.zeros(n_done)
-    pin = np.zeros((n_done, 2))
+    resid = np.zeros((n_done, nl, nmax))
     local = np.zeros((n_done, nl, nmax))
     angles = np.zeros((n_done, nl))
     for k in range(n_done):
         U, V, A = out_u[k], out_v[k], out_a[k]
-        tau = 0.0
-        for m in range(members.shape[0]):
-            _link_residual(t_out[k], km, members[m, 0], U, V, A, nom, wk, res)
-            tau += res[members[m, 1]]
-        tau -= contact_coef[0] * out_f[k, 0] + contact_coef[1] * out_f[k, 1]
-        torque[k] = torque_scale * tau
-        if pin_link >= 0:
-            _link_residual(t_out[k], km, pin_link, U, V, A, nom, wk, res)
-            pin[k, 0] = pin_sign * res[pin_rows[0]]
-            pin[k, 1] = pin_sign * res[pin_rows[1]]
-        _nominal_at(t_out[k], km, nom)
+        for li in range(nl):
+            _link_residual(t_out[k], km, li, U, V, A, nom, wk, resid[k, li])
         for li in range(nl):
             angles[k, li] = nom[li, 0]
             mp = km.maps[li]
@@ -1194,7 +1181,7 @@ def _sampled(km, t_out, out_u, out_v, out_a, n_done, members, torque_scale, cont
                 ua, ub = local[k, li, a], local[k, li, b]
                 local[k, li, a] = c * ua + s * ub
                 local[k, li, b] = -s * ua + c * ub
-    return torque, pin, local, angles
+    return resid, local, angles
 
 
 def _to_fixed(angle: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -1203,49 +1190,97 @@ def _to_fixed(angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], -1)
 
 
-def _reaction_layout(model: FlexibleLinkageModel) -> tuple[Any, ...]:
-    """Rows of the driving torque and the ideal pin force (module docstring, Outputs)."""
-    drv = model.driver
-    b = model.beams[drv]
-    if b.flexible:
-        members = np.array([[drv, 2]], dtype=np.int64)
-        torque_scale = 1.0
-        coef = np.zeros(2)
-    else:  # the rigid crank: l2 times the transverse reaction of its tip, every coordinate tied to it included
-        names = [x.name for x in model.beams]
-        members_l = [[drv, 2]]
-        coef = np.zeros(2)
-        torque_scale = b.length
-        for jt in model.linkage.joints:
-            if jt.name != b.points[1]:
-                continue
-            other = jt.second if jt.first == b.name else jt.first
-            if other == GROUND:
-                continue
-            lo = names.index(other)
-            if not model.beams[lo].flexible:  # a rigid partner's rows mix its two ends: no torque
-                torque_scale = math.nan
-            elif model.links.clearance and jt.name == model.joint:
-                # the contact load on the crank tip's transverse coordinate (the joint frame is the crank's)
-                coef[1] = -1.0 if jt.first == b.name else 1.0
-            else:
-                e = model.beams[lo].points.index(jt.name)
-                members_l.append([lo, model.beams[lo].end_translations[e][1]])
-        members = np.array(members_l, dtype=np.int64)
-    pin_link, pin_rows, pin_sign = -1, np.zeros(2, dtype=np.int64), 1.0
-    if not model.links.clearance:
-        jt = {j.name: j for j in model.linkage.joints}[model.joint]
-        names = [x.name for x in model.beams]
-        for role, sign in (("second", 1.0), ("first", -1.0)):
-            body = getattr(jt, role)
-            if body == GROUND:
-                continue
-            li = names.index(body)
-            if model.beams[li].flexible:
-                e = model.beams[li].points.index(jt.name)
-                pin_link, pin_rows, pin_sign = li, np.array(model.beams[li].end_translations[e]), sign
+def _to_frame(angle: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Fixed-frame components into a frame at ``angle``: ``T(angle) v``."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], -1)
+
+
+class _Reactions:
+    """Joint forces from the links' residuals (module docstring, Outputs), fixed frame, ``(n, 2)`` [N].
+
+    A flexible link's rows at a joint node are the force on it there. A rigid link's rows ``(u_x, u_y(0),
+    u_y(l))`` (link frame) hold ``F_0x + F_lx``, ``F_0y``, ``F_ly`` of the forces at its two ends: the force at
+    one end is its transverse row and the axial row less the other end's axial force, which comes from the body on
+    the other side (a flexible link's rows, the contact force, or the next rigid link's rows in turn)."""
+
+    def __init__(self, model: FlexibleLinkageModel, resid: np.ndarray, angles: np.ndarray, contact: np.ndarray):
+        self.model, self.resid, self.angles, self.contact = model, resid, angles, contact
+        self.names = [b.name for b in model.beams]
+        self.joints = {j.name: j for j in model.linkage.joints}
+        self.n = resid.shape[0]
+
+    def _frame_angle(self, fr: int) -> np.ndarray:
+        return self.angles[:, fr] if fr >= 0 else np.zeros(self.n)
+
+    def _own_rows(self, li: int, joint: str) -> np.ndarray:
+        """Force on the flexible link ``li`` at ``joint`` from its own rows."""
+        b = self.model.beams[li]
+        cx, cy = b.end_translations[b.points.index(joint)]
+        rows = self.resid[:, li, [cx, cy]]
+        angle = self.angles[:, li]  # link frame unless the node is a translation pair in a joint frame
+        for q in range(int(self.model.n_pairs[li])):
+            if self.model.pairs[li, q, 0] == cx and self.model.pairs[li, q, 1] == cy:
+                angle = self._frame_angle(int(self.model.pairs[li, q, 2]))
+        return _to_fixed(angle, rows)
+
+    def _rigid_rows(self, li: int, joint: str, depth: int) -> np.ndarray:
+        """Force on the rigid link ``li`` at ``joint``: its rows less the other end's axial force."""
+        b = self.model.beams[li]
+        e = b.points.index(joint)
+        other = self.from_partner(li, b.points[1 - e], depth + 1)
+        other_link = _to_frame(self.angles[:, li], other)
+        r = self.resid[:, li]
+        local = np.stack([r[:, 0] - other_link[:, 0], r[:, 1 + e]], -1)
+        return _to_fixed(self.angles[:, li], local)
+
+    def _static(self, li: int) -> bool:
+        """The rigid driven crank: no coordinate, its rows hold the motor's unknown reaction."""
+        return li == self.model.driver and not self.model.beams[li].flexible
+
+    def on_link(self, li: int, joint: str, depth: int = 0) -> np.ndarray:
+        """Force on link ``li`` at ``joint``."""
+        if self.model.beams[li].flexible:
+            return self._own_rows(li, joint)
+        if self._static(li):
+            return self.from_partner(li, joint, depth)
+        return self._rigid_rows(li, joint, depth)
+
+    def from_partner(self, li: int, joint: str, depth: int = 0) -> np.ndarray:
+        """Force on link ``li`` at ``joint`` from the body on the joint's other side (NaN: not determined, a ground
+        pin's reaction on a rigid link)."""
+        jt = self.joints[joint]
+        role = "first" if jt.first == self.names[li] else "second"
+        partner = jt.second if role == "first" else jt.first
+        if self.model.links.clearance and joint == self.model.joint:
+            f = _to_fixed(self._frame_angle(self.model.joint_frame), self.contact)
+            return f if role == "second" else -f
+        lp = self.names.index(partner) if partner != GROUND else -1
+        if lp < 0 or self._static(lp) or depth > len(self.names):
+            return np.full((self.n, 2), math.nan)
+        return -self.on_link(lp, joint, depth + 1)
+
+    def driving_torque(self) -> np.ndarray:
+        """The motor's torque: the reaction at a flexible crank's clamped slope, or ``l2`` times the transverse
+        force the rigid crank's tip takes beyond its own inertia (its row ``u_y(l)`` less the joint's force)."""
+        drv = self.model.driver
+        b = self.model.beams[drv]
+        if b.flexible:
+            return self.resid[:, drv, 2].copy()
+        tip = _to_frame(self.angles[:, drv], self.from_partner(drv, b.points[1]))
+        return b.length * (self.resid[:, drv, 2] - tip[:, 1])
+
+    def joint_force(self, joint: str) -> np.ndarray:
+        """Force on the joint's second body from its first."""
+        jt = self.joints[joint]
+        sides = [(self.names.index(b), sign) for b, sign in ((jt.second, 1.0), (jt.first, -1.0)) if b != GROUND]
+        sides.sort(key=lambda side: not self.model.beams[side[0]].flexible)  # a flexible side's rows first
+        force = np.full((self.n, 2), math.nan)
+        for li, sign in sides:
+            force = sign * self.on_link(li, joint)
+            if np.all(np.isfinite(force)):
                 break
-    return members, torque_scale, coef, pin_link, pin_rows, pin_sign
+        return force
 
 
 def _midspan(beam: LinkageBeam, local: np.ndarray) -> np.ndarray:
@@ -1322,22 +1357,9 @@ def simulate_flexible_linkage(
     status, t_reached, nsol, nacc, nrej, out_u, out_v, out_a, out_f, out_mode, n_done = _integrate(
         km, contact.params, run, t_out, log_t, log_kind, acc
     )
-    members, torque_scale, coef, pin_link, pin_rows, pin_sign = _reaction_layout(model)
-    torque, pin, local, angles = _sampled(
-        km,
-        t_out,
-        out_u,
-        out_v,
-        out_a,
-        n_done,
-        members,
-        torque_scale,
-        coef,
-        out_f,
-        pin_link,
-        pin_rows,
-        pin_sign,
-    )
+    resid, local, angles = _sampled(km, t_out, out_u, out_v, out_a, n_done)
+    reactions = _Reactions(model, resid, angles, out_f[:n_done, :2])
+    torque = reactions.driving_torque()
     wall = time.perf_counter() - wall
     t = t_out[:n_done]
     frame_angle = angles[:, model.joint_frame] if model.joint_frame >= 0 else np.zeros(n_done)
@@ -1356,18 +1378,8 @@ def simulate_flexible_linkage(
         stats = ContactStatistics.from_log(
             acc, log_t, log_kind, omega, run.t_start, min(float(t_reached), run.t1), reference_force
         )
-    else:  # ideal pin: the flexible side's node reaction, statistics of the sampled force
-        if pin_link < 0:
-            force = np.full((n_done, 2), math.nan)
-        else:
-            jt = {j.name: j for j in model.linkage.joints}[model.joint]
-            names = [b.name for b in model.beams]
-            fr = -1
-            for body in (jt.first, jt.second):
-                if body != GROUND and not model.beams[names.index(body)].flexible:
-                    fr = names.index(body)
-            ang = angles[:, fr] if fr >= 0 else np.zeros(n_done)
-            force = _to_fixed(ang, pin)
+    else:  # ideal pin: the reaction of its tied coordinates, statistics of the sampled force
+        force = reactions.joint_force(model.joint)
         normal = np.hypot(force[:, 0], force[:, 1])
         in_contact = np.ones(n_done, dtype=bool)
         stats = statistics_from_trace(t, normal, omega, run.t_start, -np.inf, reference_force)

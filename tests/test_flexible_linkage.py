@@ -56,15 +56,12 @@ def test_practically_rigid_links_reproduce_the_rigid_four_bar(
     links = FlexibleLinks(**STIFF, flexible=flexible, geometric_stiffening=stiffening)
     res = simulate_flexible(sc, links=links, revolutions=2.0)
     assert res.success, res.message
-    # the driving torque (a flexible crank's clamped slope, a rigid crank's tip reaction) sample by sample: RMS
-    # within 1 % of its range (measured 0.2 %; the impacts' timing shifts the peaks slightly). Not given (NaN) when
-    # crank and coupler are both rigid (module docstring, Outputs).
+    # the driving torque (a flexible crank's clamped slope, a rigid crank's tip reaction, through a rigid coupler's
+    # rows when the coupler is rigid too) sample by sample: RMS within 1 % of its range (measured 0.2 %; the
+    # impacts' timing shifts the peaks slightly)
     tau, tau_rigid = res.driving_torque, rigid_run.driving_torque
     assert res.t.size == rigid_run.t.size
-    if flexible is not None and not {"crank", "coupler"} & set(flexible):
-        assert np.all(np.isnan(tau))
-    else:
-        assert np.sqrt(np.mean((tau - tau_rigid)[res.steady] ** 2)) < 0.01 * np.ptp(tau_rigid[res.steady])
+    assert np.sqrt(np.mean((tau - tau_rigid)[res.steady] ** 2)) < 0.01 * np.ptp(tau_rigid[res.steady])
     st = res.statistics
     assert st.loss_events_per_rev == rigid.loss_events_per_rev > 0
     np.testing.assert_allclose(st.loss_crank_angles_deg, rigid.loss_crank_angles_deg, atol=0.1)
@@ -164,8 +161,12 @@ def test_a_rigid_link_is_the_limit_of_a_stiff_beam(rigid: str) -> None:
         (FlexibleLinks(), _scenario("O2"), "driver's pin"),
         (
             FlexibleLinks(),
-            Scenario(mechanism=FB, counterweight=Counterweight(0.05, 0.0, 0.0)),
-            "carries no counterweights",
+            Scenario(
+                mechanism=FB,
+                counterweight=Counterweight(0.05, 0.0, 0.0),
+                extra_counterweights=(Counterweight(0.02, 0.01, 0.0),),
+            ),
+            r"\['coupler'\] carry more than one counterweight",
         ),
     ],
     ids=[
@@ -191,3 +192,78 @@ def test_flexible_links_validates_its_names() -> None:
         FlexibleLinks(flexible=("coupler", "coupler"))
     with pytest.raises(ValueError, match=r"FlexibleLinks.link_youngs_modulus\['rocker'\] = -1"):
         FlexibleLinks(link_youngs_modulus={"rocker": -1.0})
+
+
+CW = Counterweight(mass=0.2, a=0.12, b=0.05, body="coupler")
+
+
+@pytest.mark.parametrize("flexible", [None, ("crank", "rocker")], ids=["all", "rigid-coupler"])
+def test_practically_rigid_links_with_a_counterweight_reproduce_the_rigid_four_bar(
+    flexible: tuple[str, ...] | None,
+) -> None:
+    """E -> infinity with a 0.2 kg counterweight on the coupler (a = 0.12 m along it from its centre of mass:
+    beyond B, on the host element's rigid arm; b = 0.05 m across it): the steady revolution's losses, largest
+    contact force and peak impact force within 1 % of the rigid four-bar's with the same counterweight (measured:
+    0.3 %, 0.5 %, 0.1 %), the free-flight fraction within 2 % (measured 1.0-1.8 %), the driving torque's RMS
+    difference within 1 % of its range (measured 0.15 %)."""
+    sc = Scenario(mechanism=FB, joint=ClearanceJoint(name="A"), counterweight=CW).with_omega(100.0)
+    rigid_run = simulate_rigid(sc, revolutions=2.0)
+    rigid = rigid_run.statistics
+    res = simulate_flexible(sc, links=FlexibleLinks(**STIFF, flexible=flexible), revolutions=2.0)
+    assert res.success, res.message
+    st = res.statistics
+    assert st.loss_events_per_rev == rigid.loss_events_per_rev > 0
+    for name in ("max_contact_force", "peak_impact_force"):
+        assert getattr(st, name) == pytest.approx(getattr(rigid, name), rel=0.01), name
+    assert st.free_flight_fraction == pytest.approx(rigid.free_flight_fraction, rel=0.02)
+    tau, tau_rigid = res.driving_torque[res.steady], rigid_run.driving_torque[res.steady]
+    assert np.sqrt(np.mean((tau - tau_rigid) ** 2)) < 0.01 * np.ptp(tau_rigid)
+
+
+@pytest.mark.parametrize(
+    ("joint", "flexible"),
+    [("A", ("rocker",)), ("B", ("coupler",)), ("O4", ("coupler",))],
+    ids=["A-rigid-crank-and-coupler", "B-rigid-rocker", "O4-rigid-rocker"],
+)
+def test_reactions_of_rigid_links_give_the_nominal_torque_and_pin_force(
+    joint: str, flexible: tuple[str, ...]
+) -> None:
+    """Ideal joints, E -> infinity, the counterweight on the coupler, 10 rad/s: the driving torque (a rigid crank's
+    tip reaction, through the rigid coupler's rows when it is rigid too) and the force at the joint (the reaction
+    of its tied coordinates, a rigid link's rows less its other end's axial force where no flexible link is at the
+    joint) are the four-bar's nominal ones with that counterweight, within 1e-6 of their ranges (measured 2e-8)."""
+    sc = Scenario(mechanism=FB, joint=ClearanceJoint(name=joint), counterweight=CW).with_omega(10.0)
+    links = FlexibleLinks(**STIFF, clearance=False, flexible=flexible)
+    res = simulate_flexible(sc, links=links, revolutions=2.0, samples_per_revolution=360)
+    assert res.success, res.message
+    s = res.steady
+    nom = nominal_solution(FB, 10.0, res.crank_angle[s], (CW,))  # the closed form
+    assert np.max(np.abs(res.driving_torque[s] - nom.driving_torque)) < 1e-6 * np.ptp(nom.driving_torque)
+    force = nom.joint_forces[joint]
+    assert np.max(np.abs(res.contact_force[s] - force)) < 1e-6 * np.max(np.abs(force))
+
+
+def test_a_midspan_counterweight_adds_its_point_load_deflection() -> None:
+    """Coupler flexible, ideal joints, 10 rad/s, a 0.1 kg counterweight at its midpoint (a = b = 0): the coupler is a
+    simply supported beam under its own linear inertia load and the counterweight's point load ``-m a_y(l/2)`` at
+    midspan, so its midspan deflection relative to the chord is ``-(5 rhoA l / 384 + m / 48) a_y(l/2) l^3 / EI``
+    with ``a_y(l/2)`` from the closed-form kinematics with the counterweight: within 0.3 % of its amplitude."""
+    cw = Counterweight(mass=0.1, a=0.0, b=0.0, body="coupler")
+    sc = Scenario(mechanism=FB, joint=ClearanceJoint(name="A"), counterweight=cw).with_omega(10.0)
+    links = FlexibleLinks(clearance=False, rotary_inertia=False, flexible=("coupler",))
+    res = simulate_flexible(sc, links=links, revolutions=2.0, samples_per_revolution=360)
+    assert res.success, res.message
+    s = res.steady
+    nom = nominal_solution(FB, 10.0, res.crank_angle[s], (cw,))
+    phi = nom.poses[:, 1, 2]
+    acc = nom.com_acceleration[:, 1]  # the midpoint: the centre of mass, the counterweight being on it
+    a_y = -np.sin(phi) * acc[:, 0] + np.cos(phi) * acc[:, 1]
+    beam = build_linkage_model(sc, links).beams[1]
+    sec, length = beam.section, beam.length
+    ei = sec.youngs_modulus * sec.second_moment
+    static = -(5.0 * sec.mass_per_length * length / 384.0 + cw.mass / 48.0) * a_y * length**3 / ei
+    bare = -5.0 * sec.mass_per_length * length / 384.0 * a_y * length**3 / ei
+    defl = res.extras["midspan_deflection"][s]
+    amplitude = np.max(np.abs(static))
+    assert np.max(np.abs(static - bare)) > 0.3 * amplitude  # the counterweight: a third of the deflection
+    assert np.max(np.abs(defl - static)) < 3e-3 * amplitude

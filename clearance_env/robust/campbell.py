@@ -30,6 +30,16 @@ model's stiffness-proportional ``zeta_r = beta w_r / 2`` (``beta`` fixed by 2 % 
 pinned-pinned mode), so the lowest mode is the least damped and the narrowest resonance; the contact
 damping adds to it (neglected here: conservative for the step).
 
+* **linkage** (every mechanism but the slider-crank: the flexible linkage model of
+  :mod:`clearance_env.flexible_linkage`, e.g. the four-bar): the lowest mode of the whole linkage with its
+  clearance joint taken as an ideal pin, from that model's own reduced matrices at the frozen crank angle
+  (symmetric parts of its ``K`` and ``M``: geometric stiffness, spin softening and counterweights included) and
+  its modal damping ``zeta_r = phi^T C_s phi / (2 w_r)`` (``phi`` mass-normalized, ``C_s`` the symmetric part of
+  the damping matrix: every link's own stiffness-proportional ``beta``; the gyroscopic part is skew and drops
+  out). Its links have different ``beta``, so the diagram's one ``beta`` is the smallest ``2 zeta_r / w_r`` over
+  the frozen angles and speeds: ``zeta_min = beta w_min / 2`` is then at most the lowest mode's damping, and the
+  step below no coarser than the narrowest resonance of that mode asks.
+
 Step (the argument of the docs): a resonance of harmonic ``n`` with a mode ``w_r`` occupies, in omega,
 the half-power band ``omega* (1 +- zeta_r)`` (``omega* = w_r / n``): relative width ``2 zeta_r`` whatever
 ``n``. A geometric speed grid of ratio ``1 + 2 zeta_min`` therefore puts a sample inside every half-power
@@ -46,9 +56,9 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from ..params import Scenario
+from ..params import Scenario, SliderCrank
 
-__all__ = ["CampbellDiagram", "campbell_diagram", "coupler_tip_mass", "crank_angles_modes"]
+__all__ = ["CampbellDiagram", "campbell_diagram", "coupler_tip_mass", "crank_angles_modes", "linkage_modes"]
 
 _ANGLES = 36
 
@@ -162,6 +172,34 @@ def crank_angles_modes(
     return {"crank+coupler": out_c, "coupler": out_p, "beta": np.array(model.beta)}
 
 
+def linkage_modes(scenario: Scenario, links: Any = None, *, angles: int = _ANGLES) -> dict[str, np.ndarray]:
+    """Frozen-angle lowest mode of the flexible linkage model with its clearance joint as an ideal pin (module
+    docstring, "linkage") at ``angles`` crank angles of one revolution at ``scenario.omega``: ``{"linkage":
+    (angles, 1) frequency [rad/s], "damping_ratio": (angles,)}``."""
+    import dataclasses
+
+    from ..flexible import FlexibleLinks
+    from ..flexible_linkage import _assemble, build_linkage_model, kernel_of
+
+    links = dataclasses.replace(links or FlexibleLinks(), clearance=False)
+    model = build_linkage_model(scenario, links)
+    w = scenario.omega
+    km = kernel_of(model, w)
+    n, nl, nmax = model.n_dofs, len(model.beams), model.maps.shape[1]
+    mr, cr, kr, fr = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
+    wk, nom = np.zeros((4, nmax, nmax)), np.zeros((nl, 6))
+    freq, zeta = np.zeros((angles, 1)), np.zeros(angles)
+    for i, th in enumerate(np.linspace(0.0, 2.0 * np.pi, angles, endpoint=False)):
+        _assemble(th / w, km, nom, wk, mr, cr, kr, fr)
+        ks, ms, cs = (0.5 * (x + x.T) for x in (kr, mr, cr))
+        lam, vec = scipy.linalg.eigh(ks, ms, subset_by_index=(0, 0))
+        wr = math.sqrt(max(float(lam[0]), 0.0))
+        phi = vec[:, 0]  # mass-normalized by eigh
+        freq[i, 0] = wr
+        zeta[i] = float(phi @ cs @ phi) / (2.0 * wr) if wr > 0.0 else 0.0
+    return {"linkage": freq, "damping_ratio": zeta}
+
+
 @dataclass(frozen=True)
 class CampbellDiagram:
     """Bands of the link bending frequencies over an omega range (module docstring)."""
@@ -247,6 +285,20 @@ def campbell_diagram(
     if isinstance(harmonics, bool) or not isinstance(harmonics, int) or not 1 <= harmonics <= 500:
         raise ValueError(f"harmonics = {harmonics!r} must be an integer in [1, 500]")
     ws = np.linspace(0.8 * lo, 1.2 * hi, points)
+    if not isinstance(scenario.mechanism, SliderCrank):  # the flexible linkage model (module docstring, "linkage")
+        band, betas = [], []
+        for w in ws:
+            modes = linkage_modes(scenario.with_omega(float(w)), links)
+            f = modes["linkage"][:, 0]
+            band.append([float(f.min()), float(f.max())])
+            betas.append(float(np.min(2.0 * modes["damping_ratio"] / f)))
+        return CampbellDiagram(
+            omega=ws,
+            bands={"linkage": np.asarray(band)},
+            beta=min(betas),
+            envelope_omega=(float(lo), float(hi)),
+            harmonics=harmonics,
+        )
     bands: dict[str, list[list[float]]] = {"crank+coupler": [], "coupler": []}
     beta = 0.0
     for w in ws:

@@ -213,8 +213,7 @@ SCHEMA: dict[str, dict[str, str]] = {
         "x0.5-2 (true, the default) or at the point only (false)",
         "workers": "worker processes of the verification, an integer in [1, 64]",
         "model": 'link model of the verification: "flexible" (default for the slider-crank with its clearance '
-        'at A) or "rigid" (the only one otherwise: the flexible links model the slider-crank with its clearance '
-        "at A)",
+        'at A and the four-bar with one clearance joint other than O2) or "rigid" (the only one otherwise)',
     },
 }
 """Every section and key of the file, with what it takes (the ``--help`` of ``clearance-env design`` prints
@@ -758,8 +757,11 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
-    # the flexible links: the slider-crank, clearance at A alone
-    flexible_ok = kind == "slider-crank" and joint_names == ["A"]
+    # the flexible links: the slider-crank with its clearance at A alone (clearance_env.flexible), the four-bar with
+    # one clearance joint other than the driven pin O2 (clearance_env.flexible_linkage)
+    flexible_ok = (kind == "slider-crank" and joint_names == ["A"]) or (
+        kind == "four-bar" and len(joint_names) == 1 and joint_names[0] != "O2"
+    )
     models = ("flexible", "rigid") if flexible_ok else ("rigid",)
     model = ve.get("model", models[0])
     if model not in models:
@@ -771,7 +773,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
             + (
                 ""
                 if flexible_ok
-                else " (the flexible links model the slider-crank with its clearance at A alone)"
+                else " (the flexible links model the slider-crank with its clearance at A alone and the four-bar "
+                "with one clearance joint other than O2)"
             ),
         )
     # a slider-crank's [links] serve its flexible verification; another linkage's serve `simulate --model flexible`
