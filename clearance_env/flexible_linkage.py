@@ -76,15 +76,32 @@ Integration is that of :mod:`clearance_env.flexible` (generalized-alpha :func:`.
 against ``rtol d_ref`` and on every DOF, events on the cubic Hermite interpolant, statistics of
 :mod:`clearance_env.simulation.statistics`).
 
-Outputs: the driving torque is the reaction at the crank's clamped slope (flexible crank) or ``l2`` times the
-transverse reaction of its tip (rigid crank; NaN when the coupler at its tip is rigid too: that link's axial row
-holds the forces at both its ends); with ``clearance=False`` the joint force is the reaction of the
-flexible side's node at the joint. ``midspan_deflection`` of a flexible link: its transverse displacement at
-``l/2`` relative to the chord through its deformed ends (link frame); a rigid link's is zero.
+Counterweights
+--------------
+One point counterweight per link (``params.Counterweight``, ``body`` the link: ``m`` at ``a`` along the link from
+its centre of mass and ``b`` across it), attached by :func:`clearance_env.flexible._attach_point_mass` as on the
+slider-crank's links: consistently interpolated by the host element at ``x_c = l/2 + a`` (a rigid arm from the
+nearest end beyond an end), ``b`` carried by the section rotation (:func:`.fem.element.point_mass_matrices`); on a
+rigid link through ``Phi_r``. The nominal motion lumps it into its body (mass, centre of mass, inertia), so
+``a_O`` and ``N_0`` include it; the axial force jumps by ``m a_cx`` beyond ``x_c`` and the arm carries its
+d'Alembert force ``F = -m a_c`` (``a_c = a_O + (gamma'' J - gamma'^2)(x_c, b)``, link frame)::
 
-Neglected: gravity, joint friction, counterweights (refused), the axial forces' elastic and clearance-induced
-variations (as in :mod:`clearance_env.flexible`), any mass distribution other than the uniform beam (refused:
-centre of mass off mid-link, an inertia other than ``m l^2 / 12``).
+    K_G += m a_cx W_jump + F_x W_arm,x + F_y W_arm,y        (W_jump = int_{x_c}^{l} N_y'^T N_y' dx; eq. 19b)
+
+Outputs: from every link's residual of eq. (29) at the samples (the generalized force the rest of the mechanism
+applies to it). A flexible link's rows at a joint node are the force there; a rigid link's rows
+``(u_x, u_y(0), u_y(l))`` hold ``F_0x + F_lx``, ``F_0y``, ``F_ly`` (link frame), so the force at one end is its
+transverse row and its axial row less the other end's axial force, from the body on the other side (a flexible
+link, the contact force, or the next rigid link). The driving torque is the reaction at the crank's clamped slope
+(flexible crank) or ``l2`` times the transverse force the rigid crank's tip takes beyond its own inertia (through a
+rigid coupler's rows when the coupler is rigid too); with ``clearance=False`` the joint force is the reaction of
+the joint's tied coordinates (a flexible side's rows first, else a rigid side's). ``midspan_deflection`` of a
+flexible link: its transverse displacement at ``l/2`` relative to the chord through its deformed ends (link
+frame); a rigid link's is zero.
+
+Neglected: gravity, joint friction, a second counterweight on a link (refused), the axial forces' elastic and
+clearance-induced variations (as in :mod:`clearance_env.flexible`), any mass distribution other than the uniform
+beam (refused: centre of mass off mid-link, an inertia other than ``m l^2 / 12``).
 """
 
 from __future__ import annotations
@@ -327,8 +344,8 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
     """Beams, rigid links, coordinate maps and joint frames of the flexible linkage model (module docstring).
 
     Raises ``ValueError`` for a mechanism it does not carry (slider joints, non-binary or non-uniform links,
-    counterweights, friction, several clearance joints, adjacent rigid links with free coordinates) or for names
-    in ``links.flexible`` that are not moving bodies."""
+    two counterweights on a link, friction, several clearance joints, adjacent rigid links with free coordinates)
+    or for names in ``links.flexible`` that are not moving bodies."""
     links = links or FlexibleLinks()
     require_linkage_scenario(scenario, links)
     source = linkage_of(scenario.mechanism)
@@ -361,7 +378,9 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
     carried = tuple(c for c in scenario.counterweights if c.mass > 0.0)
     unknown = [c.body for c in carried if c.body not in names]
     if unknown:
-        raise ValueError(f"Counterweight.body: {unknown} not a moving body of the mechanism; allowed: {names}")
+        raise ValueError(
+            f"Counterweight.body: {unknown} not a moving body of the mechanism; allowed: {names}"
+        )
     kw = dict(depth=links.depth, density=links.density, rotary_inertia=links.rotary_inertia)
     beams: list[LinkageBeam] = []
     bodies: list[Body] = []
@@ -390,7 +409,9 @@ def build_linkage_model(scenario: Scenario, links: FlexibleLinks | None = None) 
             w1 = float(natural_frequencies(mk[1], mk[0], pinned, n_modes=1).frequencies[0])
         inertia = body.mass * length**2 / 12.0 + section.rotary_inertia_per_length * length
         bodies.append(Body(body.name, body.mass, inertia, dict(body.points), (0.5 * length, 0.0)))
-        cw = next(((c.mass, 0.5 * length + c.a, c.b) for c in carried if c.body == body.name), (0.0, 0.0, 0.0))
+        cw = next(
+            ((c.mass, 0.5 * length + c.a, c.b) for c in carried if c.body == body.name), (0.0, 0.0, 0.0)
+        )
         beams.append(LinkageBeam(body.name, length, pts, is_flex, mesh, section, n_c, ends, basis, w1, cw))
     linkage = Linkage(
         bodies=tuple(bodies),
@@ -1204,7 +1225,9 @@ class _Reactions:
     one end is its transverse row and the axial row less the other end's axial force, which comes from the body on
     the other side (a flexible link's rows, the contact force, or the next rigid link's rows in turn)."""
 
-    def __init__(self, model: FlexibleLinkageModel, resid: np.ndarray, angles: np.ndarray, contact: np.ndarray):
+    def __init__(
+        self, model: FlexibleLinkageModel, resid: np.ndarray, angles: np.ndarray, contact: np.ndarray
+    ):
         self.model, self.resid, self.angles, self.contact = model, resid, angles, contact
         self.names = [b.name for b in model.beams]
         self.joints = {j.name: j for j in model.linkage.joints}
@@ -1273,7 +1296,9 @@ class _Reactions:
     def joint_force(self, joint: str) -> np.ndarray:
         """Force on the joint's second body from its first."""
         jt = self.joints[joint]
-        sides = [(self.names.index(b), sign) for b, sign in ((jt.second, 1.0), (jt.first, -1.0)) if b != GROUND]
+        sides = [
+            (self.names.index(b), sign) for b, sign in ((jt.second, 1.0), (jt.first, -1.0)) if b != GROUND
+        ]
         sides.sort(key=lambda side: not self.model.beams[side[0]].flexible)  # a flexible side's rows first
         force = np.full((self.n, 2), math.nan)
         for li, sign in sides:

@@ -362,6 +362,19 @@ def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
         parse_study("[clearance]\njoint = 'B'\n[verification]\nmodel = 'flexible'\n", "m.toml")
 
 
+def test_a_four_bar_design_verifies_on_the_flexible_linkage_model() -> None:
+    """The four-bar with one clearance joint other than the driven pin O2 verifies on the flexible linkage model by
+    default; with the clearance at O2 (the crank clamped to its shaft in that model) on the rigid model only."""
+    assert load_study(ROOT / "examples" / "four_bar.toml").verification_model == "flexible"
+    head = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
+    assert parse_study(head + "[clearance]\njoint = 'O4'\n", "m.toml").verification_model == "flexible"
+    assert parse_study(head + "[clearance]\njoint = 'O2'\n", "m.toml").verification_model == "rigid"
+    with pytest.raises(
+        ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid.*other than O2"
+    ):
+        parse_study(head + "[clearance]\njoint = 'O2'\n[verification]\nmodel = 'flexible'\n", "m.toml")
+
+
 # -- the ranges the help states are the ranges the code accepts ------------------------------------------------
 
 _INTERVAL = re.compile(r"in ([\[(])([-+0-9.e]+), ([-+0-9.e]+)([\])])")

@@ -178,8 +178,12 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
     ("changes", "match"),
     [
         (
-            {"mechanism": FourBar(), "counterweight": Counterweight(0.05, 0.01, 0.0)},
-            "flexible linkage model carries no counterweights",
+            {
+                "mechanism": FourBar(),
+                "counterweight": Counterweight(0.05, 0.01, 0.0),
+                "extra_counterweights": (Counterweight(0.02, 0.0, 0.0),),
+            },
+            "more than one counterweight",
         ),
         ({"joint": ClearanceJoint(name="O2")}, "clearance at A .*or B"),
         (
@@ -188,7 +192,12 @@ def test_compiled_moving_frame_terms_equal_the_tested_python_fem(paper: Scenario
         ),
         ({"counterweight": Counterweight(0.05, 0.01, 0.0, body="slider")}, "crank and the coupler only"),
     ],
-    ids=["four-bar-counterweight", "joint-O2", "slider-counterweight", "design-counterweight-on-slider"],
+    ids=[
+        "four-bar-two-counterweights-on-a-link",
+        "joint-O2",
+        "slider-counterweight",
+        "design-counterweight-on-slider",
+    ],
 )
 def test_flexible_model_refuses_what_it_does_not_carry(changes: dict, match: str) -> None:
     """A scenario the flexible model would simulate as something else (the slider-crank at A, counterweights on

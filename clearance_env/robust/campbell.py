@@ -285,7 +285,9 @@ def campbell_diagram(
     if isinstance(harmonics, bool) or not isinstance(harmonics, int) or not 1 <= harmonics <= 500:
         raise ValueError(f"harmonics = {harmonics!r} must be an integer in [1, 500]")
     ws = np.linspace(0.8 * lo, 1.2 * hi, points)
-    if not isinstance(scenario.mechanism, SliderCrank):  # the flexible linkage model (module docstring, "linkage")
+    if not isinstance(
+        scenario.mechanism, SliderCrank
+    ):  # the flexible linkage model (module docstring, "linkage")
         band, betas = [], []
         for w in ws:
             modes = linkage_modes(scenario.with_omega(float(w)), links)
