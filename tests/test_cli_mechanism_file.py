@@ -294,17 +294,30 @@ def test_a_four_bar_out_of_its_transmission_range_is_refused_by_the_key() -> Non
     assert msg.startswith("m.toml: [mechanism]") and "transmission angle" in msg and "180 deg" in msg
 
 
-def test_a_flexible_scan_of_a_four_bar_is_refused_naming_the_option(
+def test_a_flexible_scan_of_a_four_bar_runs_the_flexible_linkage_model(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """``simulate --model flexible`` models the four-bar (the flexible linkage model); ``scan`` does not."""
-    cfg = str(ROOT / "examples" / "four_bar.toml")
+    """``scan --fidelity flexible`` of a four-bar file is the flexible linkage model on the file's four-bar with the
+    design's coupler counterweight: its row's statistics are those of ``simulate_flexible`` on that scenario."""
+    from clearance_env.flexible import simulate_flexible
+    from clearance_env.scan import scan_scenario
+
+    cfg = ROOT / "examples" / "four_bar.toml"
     designs = tmp_path / "d.csv"
-    designs.write_text("m,a,b\n0,0,0\n")
-    argv = ["scan", "--config", cfg, "--designs-file", str(designs), "--fidelity", "flexible"]
-    argv += ["--out", str(tmp_path / "s.jsonl")]
+    designs.write_text("m,a,b\n0.198,-0.0911,-0.0833\n")
+    out = tmp_path / "s.jsonl"
+    argv = ["scan", "--config", str(cfg), "--designs-file", str(designs), "--fidelity", "flexible", "--quiet"]
+    argv += ["--omega", "150", "--clearance", "3e-4", "--revolutions", "2", "--out", str(out)]
     code, _, err = cli(capsys, *argv)
-    assert one_line_status_2(code, err) and "flexible models the slider-crank only" in err
+    assert code in (0, 1), err
+    row = json.loads(out.read_text().splitlines()[0])
+    assert row["fidelity"] == "flexible" and row["status"] == 0
+    config = {"source": str(cfg), "text": cfg.read_text(encoding="utf-8")}
+    sc = scan_scenario(row["design"], {"omega": 150.0, "clearance": 3e-4}, config)
+    assert sc.counterweight.mass == 0.198 and type(sc.mechanism).__name__ == "FourBar"
+    ref = simulate_flexible(sc, revolutions=2.0).statistics
+    for key in ("loss_events_per_rev", "max_contact_force", "free_flight_fraction"):
+        assert row["statistics"][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
 
 
 def test_a_four_bar_file_names_its_flexible_links_and_their_own_modulus(

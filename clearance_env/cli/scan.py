@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     config = None
     study = study_from_args(args)  # checked here: one line naming the key
     if study is not None:
-        check_model_supports(study.scenario, args.fidelity, "--fidelity")
+        check_model_supports(study.scenario, args.fidelity, "--fidelity", linkages=True)
         config = {"source": study.source, "text": args.config.read_text(encoding="utf-8")}
     conditions = scan_conditions(
         omega=args.omega,
