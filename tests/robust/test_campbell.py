@@ -86,3 +86,21 @@ def test_step_and_crossings_follow_the_bands() -> None:
         assert r["half_power_width"] == pytest.approx(2 * r["damping_ratio"] * r["omega"])
     with pytest.raises(ValueError, match="points"):
         campbell_diagram(sc, None, (80.0, 150.0), points=1)
+
+
+def test_the_linkage_mode_of_a_lone_flexible_coupler_has_its_stiffness_proportional_damping() -> None:
+    """Four-bar, coupler alone flexible (crank and rocker rigid), 10 rad/s: the linkage's lowest mode is damped by the
+    coupler's own ``beta`` alone, ``zeta_r = beta w_r / 2`` (the geometric and spin terms are ~1e-4 of ``K`` at this
+    speed), and lies below the coupler's pinned-pinned first mode (the rigid rocker lets its end B move)."""
+    from clearance_env.flexible_linkage import build_linkage_model
+    from clearance_env.params import ClearanceJoint, FourBar, Scenario
+    from clearance_env.robust.campbell import linkage_modes
+
+    sc = Scenario(mechanism=FourBar(), joint=ClearanceJoint(name="A")).with_omega(10.0)
+    links = FlexibleLinks(flexible=("coupler",))
+    modes = linkage_modes(sc, links, angles=6)
+    beam = build_linkage_model(sc, links).beams[1]
+    beta = 2.0 * links.damping_ratio / beam.first_bending_frequency
+    w_r = modes["linkage"][:, 0]
+    np.testing.assert_allclose(modes["damping_ratio"], 0.5 * beta * w_r, rtol=1e-3)
+    assert np.all(w_r < beam.first_bending_frequency)
