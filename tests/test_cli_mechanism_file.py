@@ -276,8 +276,10 @@ def test_a_four_bar_with_two_free_counterweights_has_six_design_variables() -> N
     ]
     sc = study.scenario_for([0.1, 0.0, 0.0, 0.2, 0.05, -0.05])
     assert [(c.body, c.mass) for c in sc.counterweights] == [("coupler", 0.1), ("rocker", 0.2)]
-    with pytest.raises(ValueError, match="model the slider-crank with its clearance at A"):
-        parse_study(text + "[verification]\nmodel = 'flexible'\n", "m.toml")
+    # one counterweight per link: the flexible linkage model carries them (its verification on request)
+    assert (
+        parse_study(text + "[verification]\nmodel = 'flexible'\n", "m.toml").verification_model == "flexible"
+    )
     # [links] serve `simulate --model flexible` (the flexible linkage model), the verification staying rigid
     assert parse_study(text + "[links]\ndepth = 0.01\n", "m.toml").links.depth == 0.01
 
@@ -376,11 +378,14 @@ def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
 
 
 def test_a_four_bar_design_verifies_on_the_flexible_linkage_model() -> None:
-    """The four-bar with one clearance joint other than the driven pin O2 verifies on the flexible linkage model by
-    default; with the clearance at O2 (the crank clamped to its shaft in that model) on the rigid model only."""
-    assert load_study(ROOT / "examples" / "four_bar.toml").verification_model == "flexible"
+    """The four-bar with one clearance joint other than the driven pin O2 verifies on the flexible linkage model on
+    request (rigid by default); with the clearance at O2 (the crank clamped to its shaft in that model) on the rigid
+    model only."""
+    assert load_study(ROOT / "examples" / "four_bar.toml").verification_model == "rigid"
+    assert load_study(ROOT / "examples" / "four_bar_flexible.toml").verification_model == "flexible"
     head = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
-    assert parse_study(head + "[clearance]\njoint = 'O4'\n", "m.toml").verification_model == "flexible"
+    flex = "[verification]\nmodel = 'flexible'\n"
+    assert parse_study(head + "[clearance]\njoint = 'O4'\n" + flex, "m.toml").verification_model == "flexible"
     assert parse_study(head + "[clearance]\njoint = 'O2'\n", "m.toml").verification_model == "rigid"
     with pytest.raises(
         ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid.*other than O2"

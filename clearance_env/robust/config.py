@@ -213,7 +213,8 @@ SCHEMA: dict[str, dict[str, str]] = {
         "x0.5-2 (true, the default) or at the point only (false)",
         "workers": "worker processes of the verification, an integer in [1, 64]",
         "model": 'link model of the verification: "flexible" (default for the slider-crank with its clearance '
-        'at A and the four-bar with one clearance joint other than O2) or "rigid" (the only one otherwise)',
+        'at A; for the four-bar with one clearance joint other than O2 on request) or "rigid" (the four-bar\'s '
+        "default, the only one otherwise)",
     },
 }
 """Every section and key of the file, with what it takes (the ``--help`` of ``clearance-env design`` prints
@@ -762,7 +763,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     flexible_ok = (kind == "slider-crank" and joint_names == ["A"]) or (
         kind == "four-bar" and len(joint_names) == 1 and joint_names[0] != "O2"
     )
-    models = ("flexible", "rigid") if flexible_ok else ("rigid",)
+    # the four-bar's default stays rigid (its flexible verification asks some 600 points at the Campbell step)
+    models = ("flexible", "rigid") if kind == "slider-crank" and flexible_ok else ("rigid", "flexible")
+    models = models if flexible_ok else ("rigid",)
     model = ve.get("model", models[0])
     if model not in models:
         raise _fail(
