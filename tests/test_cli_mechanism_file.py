@@ -276,10 +276,12 @@ def test_a_four_bar_with_two_free_counterweights_has_six_design_variables() -> N
     ]
     sc = study.scenario_for([0.1, 0.0, 0.0, 0.2, 0.05, -0.05])
     assert [(c.body, c.mass) for c in sc.counterweights] == [("coupler", 0.1), ("rocker", 0.2)]
-    with pytest.raises(ValueError, match="model the slider-crank with its clearance at A"):
-        parse_study(text + "[verification]\nmodel = 'flexible'\n", "m.toml")
-    with pytest.raises(ValueError, match=r"\[links\]: .* remove \[links\]"):
-        parse_study(text + "[links]\ndepth = 0.01\n", "m.toml")  # it would be ignored
+    # one counterweight per link: the flexible linkage model carries them (its verification on request)
+    assert (
+        parse_study(text + "[verification]\nmodel = 'flexible'\n", "m.toml").verification_model == "flexible"
+    )
+    # [links] serve `simulate --model flexible` (the flexible linkage model), the verification staying rigid
+    assert parse_study(text + "[links]\ndepth = 0.01\n", "m.toml").links.depth == 0.01
 
 
 def test_a_four_bar_out_of_its_transmission_range_is_refused_by_the_key() -> None:
@@ -294,20 +296,73 @@ def test_a_four_bar_out_of_its_transmission_range_is_refused_by_the_key() -> Non
     assert msg.startswith("m.toml: [mechanism]") and "transmission angle" in msg and "180 deg" in msg
 
 
-@pytest.mark.parametrize("command", ["simulate", "scan"])
-def test_the_flexible_model_of_a_four_bar_is_refused_naming_the_option(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str
+def test_a_flexible_scan_of_a_four_bar_runs_the_flexible_linkage_model(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    cfg = str(ROOT / "examples" / "four_bar.toml")
-    if command == "simulate":
-        argv = ["simulate", "--config", cfg, "--model", "flexible"]
-    else:
-        designs = tmp_path / "d.csv"
-        designs.write_text("m,a,b\n0,0,0\n")
-        argv = ["scan", "--config", cfg, "--designs-file", str(designs), "--fidelity", "flexible"]
-        argv += ["--out", str(tmp_path / "s.jsonl")]
+    """``scan --fidelity flexible`` of a four-bar file is the flexible linkage model on the file's four-bar with the
+    design's coupler counterweight: its row's statistics are those of ``simulate_flexible`` on that scenario."""
+    from clearance_env.flexible import simulate_flexible
+    from clearance_env.scan import scan_scenario
+
+    cfg = ROOT / "examples" / "four_bar.toml"
+    designs = tmp_path / "d.csv"
+    designs.write_text("m,a,b\n0.198,-0.0911,-0.0833\n")
+    out = tmp_path / "s.jsonl"
+    argv = ["scan", "--config", str(cfg), "--designs-file", str(designs), "--fidelity", "flexible", "--quiet"]
+    argv += ["--omega", "150", "--clearance", "3e-4", "--revolutions", "2", "--out", str(out)]
     code, _, err = cli(capsys, *argv)
-    assert one_line_status_2(code, err) and "flexible models the slider-crank only" in err
+    assert code in (0, 1), err
+    row = json.loads(out.read_text().splitlines()[0])
+    assert row["fidelity"] == "flexible" and row["status"] == 0
+    config = {"source": str(cfg), "text": cfg.read_text(encoding="utf-8")}
+    sc = scan_scenario(row["design"], {"omega": 150.0, "clearance": 3e-4}, config)
+    assert sc.counterweight.mass == 0.198 and type(sc.mechanism).__name__ == "FourBar"
+    ref = simulate_flexible(sc, revolutions=2.0).statistics
+    for key in ("loss_events_per_rev", "max_contact_force", "free_flight_fraction"):
+        assert row["statistics"][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
+
+
+def test_a_four_bar_file_names_its_flexible_links_and_their_own_modulus(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """``[links] flexible`` and ``[links.NAME]`` reach the flexible linkage model; ``--flexible-links`` replaces the
+    file's list; ``--json`` reports every link's midspan deflection (a rigid link's: zero)."""
+    cfg = tmp_path / "fb.toml"
+    text = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
+    cfg.write_text(
+        text + "[links]\nflexible = ['coupler']\n[links.coupler]\nyoungs_modulus = 1e12\nelements = 3\n"
+    )
+    code, out, err = cli(capsys, "simulate", "--config", str(cfg), "--model", "flexible", "--revolutions", "2",
+                         "--json", "--quiet", "--no-convergence-check")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["flexible_links"] == ["coupler"] and data["settings"]["link_elements"] == [["coupler", 3]]
+    assert data["midspan_deflection_crank_min"] == data["midspan_deflection_rocker_max"] == 0.0
+    assert data["midspan_deflection_min"] == data["midspan_deflection_coupler_min"] < 0.0
+    argv = [
+        "simulate",
+        "--config",
+        str(cfg),
+        "--model",
+        "flexible",
+        "--revolutions",
+        "2",
+        "--json",
+        "--quiet",
+    ]
+    code, out, err = cli(capsys, *argv, "--no-convergence-check", "--flexible-links", "coupler,rocker")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["flexible_links"] == ["coupler", "rocker"] and data["midspan_deflection_rocker_min"] < 0.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text + "[links]\nflexible = ['slider']\n")
+    code, _, err = cli(capsys, "simulate", "--config", str(bad), "--model", "flexible", "--revolutions", "2")
+    assert (
+        one_line_status_2(code, err)
+        and "FlexibleLinks.flexible" in err
+        and "slider" in err
+        and "allowed" in err
+    )
 
 
 def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
@@ -320,6 +375,22 @@ def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
     assert load_study(cfg).verification_model == "rigid"  # the design's verification too
     with pytest.raises(ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid"):
         parse_study("[clearance]\njoint = 'B'\n[verification]\nmodel = 'flexible'\n", "m.toml")
+
+
+def test_a_four_bar_design_verifies_on_the_flexible_linkage_model() -> None:
+    """The four-bar with one clearance joint other than the driven pin O2 verifies on the flexible linkage model on
+    request (rigid by default); with the clearance at O2 (the crank clamped to its shaft in that model) on the rigid
+    model only."""
+    assert load_study(ROOT / "examples" / "four_bar.toml").verification_model == "rigid"
+    assert load_study(ROOT / "examples" / "four_bar_flexible.toml").verification_model == "flexible"
+    head = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
+    flex = "[verification]\nmodel = 'flexible'\n"
+    assert parse_study(head + "[clearance]\njoint = 'O4'\n" + flex, "m.toml").verification_model == "flexible"
+    assert parse_study(head + "[clearance]\njoint = 'O2'\n", "m.toml").verification_model == "rigid"
+    with pytest.raises(
+        ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid.*other than O2"
+    ):
+        parse_study(head + "[clearance]\njoint = 'O2'\n[verification]\nmodel = 'flexible'\n", "m.toml")
 
 
 # -- the ranges the help states are the ranges the code accepts ------------------------------------------------
