@@ -231,17 +231,16 @@ _NY = 5
 
 
 @njit(cache=True, inline="always")
-def _slider_crank_terms(closed, t, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
+def _slider_crank_terms(closed, c, s, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
     """Kind 1, the slider-crank with its clearance at A: ``joint_terms`` (module docstring of
     :mod:`clearance_env.mechanism.compiled`) from :func:`clearance_env.nominal.coupler_terms`, which works in the
     absolute journal coordinates ``q = p + x``; hence ``(a_x, a_y) = p''``, the crank pin's acceleration.
     ``closed = (l2, l3, s, m_c, com_x, com_y, I_A, m4)``. ``j = dphi/dq_y = -1 / (l3 cos phi)``; where the coupler
     cannot reach the journal (``|sin phi| >= 1``: a trial stage of a step flung far from the pin) ``ok`` is False
     and every term NaN, which makes the integrator reject the step. ``power`` is NaN: the crank's work rate
-    ``F . p' + omega r_p F_t`` needs the contact force (:func:`_work_rate`)."""
+    ``F . p' + omega r_p F_t`` needs the contact force (:func:`_work_rate`). ``(c, s) = (cos, sin)(omega t)``."""
     nan = math.nan
     length, offset = closed[1], closed[2]
-    c, s = math.cos(omega * t), math.sin(omega * t)
     px, py = closed[0] * c, closed[0] * s
     pvy = omega * px
     pax, pay = -omega * omega * px, -omega * omega * py
@@ -259,16 +258,15 @@ def _slider_crank_terms(closed, t, omega, x0, x1, xd0, xd1):  # type: ignore[no-
 
 
 @njit(cache=True)
-def _four_bar_a_terms(t, omega, x0, x1, xd0, xd1, l2, l3, l4, l1, sigma, m_c, com_x, com_y, i_a, i_o4):  # type: ignore[no-untyped-def]
+def _four_bar_a_terms(c, s, omega, x0, x1, xd0, xd1, l2, l3, l4, l1, sigma, m_c, com_x, com_y, i_a, i_o4):  # type: ignore[no-untyped-def]
     """Kind 2, the four-bar with its clearance at A: ``joint_terms`` from
     :func:`clearance_env.mechanism.four_bar.four_bar_terms` (absolute journal coordinates ``q = p + x``, hence
     ``(a_x, a_y) = p''``); ``g`` is the coupler's rate per unit journal velocity, so the relative rotation rate of
     coupler and crank is ``g . q' - omega``. The parameters are ``four_bar_closed(...)`` (scalars: no array
     crosses this call, which is not inlined, so that the slider-crank's path stays lean). ``ok`` is False
     (every term NaN) where the coupler and the rocker cannot close on the journal. ``power`` is NaN, as for
-    kind 1."""
+    kind 1. ``(c, s) = (cos, sin)(omega t)``."""
     nan = math.nan
-    c, s = math.cos(omega * t), math.sin(omega * t)
     px, py = l2 * c, l2 * s
     vx, vy = -omega * py + xd0, omega * px + xd1
     pax, pay = -omega * omega * px, -omega * omega * py
@@ -281,14 +279,15 @@ def _four_bar_a_terms(t, omega, x0, x1, xd0, xd1, l2, l3, l4, l1, sigma, m_c, co
 
 
 @njit(cache=True, inline="always")
-def _closed_terms(kind, closed, t, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
-    """``joint_terms`` of the closed-form kinds (1, 2) from ``kind`` and ``closed`` alone."""
+def _closed_terms(kind, closed, c, s, omega, x0, x1, xd0, xd1):  # type: ignore[no-untyped-def]
+    """``joint_terms`` of the closed-form kinds (1, 2) from ``kind`` and ``closed`` alone, at the crank angle
+    ``omega t`` given by ``(c, s) = (cos, sin)(omega t)`` (computed once for the terms and the work rate)."""
     if kind == KIND_SLIDER_CRANK:
-        return _slider_crank_terms(closed, t, omega, x0, x1, xd0, xd1)
+        return _slider_crank_terms(closed, c, s, omega, x0, x1, xd0, xd1)
     if kind == KIND_FOUR_BAR:
-        c = closed
+        p = closed
         return _four_bar_a_terms(
-            t, omega, x0, x1, xd0, xd1, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
+            c, s, omega, x0, x1, xd0, xd1, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
         )
     nan = math.nan
     return False, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan
@@ -308,17 +307,18 @@ def _joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws):  # type: ignore[no-untyped
     flattened into some eighty arguments) made the slider-crank's run twice as slow."""
     if cm.kind == KIND_GENERAL:
         return general.joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws)
-    return _closed_terms(cm.kind, cm.closed, t, omega, x0, x1, xd0, xd1)
+    return _closed_terms(cm.kind, cm.closed, math.cos(omega * t), math.sin(omega * t), omega, x0, x1, xd0, xd1)
 
 
 @njit(cache=True, inline="always")
-def _work_rate(kind, closed, t, omega, fx, fy, ft, pin_radius, power):  # type: ignore[no-untyped-def]
+def _work_rate(kind, closed, c, s, omega, fx, fy, ft, pin_radius, power):  # type: ignore[no-untyped-def]
     """Rate of the energy-check quadrature ``W``. Kinds 1 and 2 (clearance at the crank pin A): the work rate of
     the crank through the pin on the coupler side, ``F_c . p' + omega r_p F_t``, which is also the motor's power
-    ``tau omega`` (``tau = p x F_c + r_p F_t``); the general kind: the driver's power from ``joint_terms``."""
+    ``tau omega`` (``tau = p x F_c + r_p F_t``); the general kind: the driver's power from ``joint_terms``.
+    ``(c, s) = (cos, sin)(omega t)``."""
     if kind == KIND_SLIDER_CRANK or kind == KIND_FOUR_BAR:
         l2 = closed[0]
-        px, py = l2 * math.cos(omega * t), l2 * math.sin(omega * t)
+        px, py = l2 * c, l2 * s
         return fx * (-omega * py) + fy * (omega * px) + omega * pin_radius * ft
     return power
 
@@ -331,7 +331,7 @@ def _force(t, y, cm, omega, cp, active, v_imp, ws):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True, inline="always")
-def _derivatives(terms, t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
+def _derivatives(terms, c, s, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
     """``dy`` from the joint's terms: the contact force, the 2x2 solve, the work rate."""
     ok, m11, m12, m22, hx, hy, gx, gy, slip_rate, ax, ay, power = terms
     if not ok:  # outside the mechanism's reach: no derivative (the step is rejected)
@@ -347,7 +347,7 @@ def _derivatives(terms, t, y, kind, closed, omega, cp, active, v_imp, dy):  # ty
     dy[1] = y[3]
     dy[2] = (m22 * rx - m12 * ry) / det - ax
     dy[3] = (m11 * ry - m12 * rx) / det - ay
-    dy[4] = _work_rate(kind, closed, t, omega, fx, fy, ft, cp.pin_radius, power)
+    dy[4] = _work_rate(kind, closed, c, s, omega, fx, fy, ft, cp.pin_radius, power)
     return ft
 
 
@@ -358,7 +358,7 @@ def _rhs_general(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no
     the friction moment's share along ``w`` is taken, ``r_p F_t (slip - g . x')`` (the relative rotation rate
     that the crank's own rotation causes), so that ``tau`` is the torque the motor applies."""
     terms = general.joint_terms(cm, t, omega, y[0], y[1], y[2], y[3], ws)
-    ft = _derivatives(terms, t, y, cm.kind, cm.closed, omega, cp, active, v_imp, dy)
+    ft = _derivatives(terms, 1.0, 0.0, y, cm.kind, cm.closed, omega, cp, active, v_imp, dy)  # W' set below
     if terms[0]:
         drift = terms[8] - terms[6] * y[2] - terms[7] * y[3]
         dy[4] = general.joint_power(cm, omega, dy[2], dy[3], ws) - cp.pin_radius * ft * drift
@@ -367,8 +367,9 @@ def _rhs_general(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no
 @njit(cache=True)
 def _rhs_closed(t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
     """The state's derivative for the closed-form kinds (a compiled call with few arguments)."""
-    terms = _closed_terms(kind, closed, t, omega, y[0], y[1], y[2], y[3])
-    _derivatives(terms, t, y, kind, closed, omega, cp, active, v_imp, dy)
+    c, s = math.cos(omega * t), math.sin(omega * t)
+    terms = _closed_terms(kind, closed, c, s, omega, y[0], y[1], y[2], y[3])
+    _derivatives(terms, c, s, y, kind, closed, omega, cp, active, v_imp, dy)
 
 
 @njit(cache=True, inline="always")
@@ -380,7 +381,7 @@ def _rhs(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no-untyped
         _rhs_closed(t, y, cm.kind, cm.closed, omega, cp, active, v_imp, dy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _gap(y, cp):
     """Penetration and its rate at state y."""
     d = math.sqrt(y[0] * y[0] + y[1] * y[1])
@@ -389,19 +390,19 @@ def _gap(y, cp):
     return d - cp.clearance, (y[0] * y[2] + y[1] * y[3]) / d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _psi(y, cp, v_imp):
     delta, ddot = _gap(y, cp)
     return contact_switch(delta, ddot, cp, v_imp)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _normal_force(y, cp, active, v_imp):  # type: ignore[no-untyped-def]
     """F_n at state ``y`` (it does not depend on the rotation slip, which enters the friction force only)."""
     return contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, 0.0)[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dense(theta, r1, r2, r3, r4, r5, out):
     t1 = 1.0 - theta
     for i in range(_NY):
@@ -418,7 +419,9 @@ def _copy(src, dst):  # type: ignore[no-untyped-def]
 def _integrate_start(cm, cp, run, t_out):
     """The state of a run at ``run.t0`` (``run.y0``) with its output buffers: what :func:`_integrate_resume`
     advances. ``(scalars (t, h, v_imp), counts (nfev, nacc, nrej, status, j_out, active), y, k1, fbuf, out_y,
-    out_f, out_mode, acc, ws)``; every array is updated in place by each resumed chunk. ``ws`` holds the
+    out_vimp, out_mode, acc, ws)``; every array is updated in place by each resumed chunk. A sample holds the
+    state (dense output), the contact mode and the impact velocity of its contact phase: what the contact force
+    there depends on (:func:`_sampled_forces` evaluates it when the histories are read). ``ws`` holds the
     mechanism's work arrays (``run.ws0``, copied): row 0 for the integration's stages, row 1 for the output
     samples, so that the samples taken cannot change the trajectory's arithmetic, row 2 the stages' array at the
     last accepted step."""
@@ -429,7 +432,7 @@ def _integrate_start(cm, cp, run, t_out):
     k1 = np.zeros(_NY)
     n_out = t_out.size
     out_y = np.zeros((n_out, _NY))
-    out_f = np.zeros((n_out, 4))
+    out_vimp = np.zeros(n_out)
     out_mode = np.zeros(n_out, dtype=np.bool_)
     acc = new_accumulator()
     fbuf = np.zeros(5)
@@ -442,14 +445,13 @@ def _integrate_start(cm, cp, run, t_out):
     # record samples at t0
     while j_out < n_out and t_out[j_out] <= t:
         out_y[j_out, :] = y
-        fx, fy, fn, ft = _force(t, y, cm, omega, cp, active, v_imp, ws_out)
-        out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2], out_f[j_out, 3] = fx, fy, fn, ft
+        out_vimp[j_out] = v_imp
         out_mode[j_out] = active
         j_out += 1
     push_force_sample(fbuf, t, _normal_force(y, cp, active, v_imp))
     scalars = np.array([t, run.h0, v_imp])
     counts = np.array([1, 0, 0, 0, j_out, 1 if active else 0], dtype=np.int64)
-    return scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc, ws
+    return scalars, counts, y, k1, fbuf, out_y, out_vimp, out_mode, acc, ws
 
 
 @njit(cache=True)
@@ -457,7 +459,7 @@ def _integrate(cm, cp, run, t_out, log_t, log_kind):
     """One run to its end (or failure) in one call."""
     state = _integrate_start(cm, cp, run, t_out)
     _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, run.max_steps)
-    scalars, counts, y, _k1, _fbuf, out_y, out_f, out_mode, acc, _ws = state
+    scalars, counts, y, _k1, _fbuf, out_y, out_vimp, out_mode, acc, _ws = state
     return (
         counts[3],
         scalars[0],
@@ -466,7 +468,7 @@ def _integrate(cm, cp, run, t_out, log_t, log_kind):
         counts[1],
         counts[2],
         out_y,
-        out_f,
+        out_vimp,
         out_mode,
         acc,
         scalars[2],
@@ -503,8 +505,8 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
     """Advance the run ``state`` (:func:`_integrate_start`) until ``run.t1``, a failure, or ``pause_at``
     accepted steps in all (status 0 with ``t < run.t1``: call again to go on). The state carries everything a
     step depends on, so a run cut into any chunks computes exactly the numbers of an uncut one."""
-    scalars, counts, y, k1, fbuf, out_y, out_f, out_mode, acc, ws = state
-    ws_int, ws_out, ws_acc = ws[0], ws[1], ws[2]
+    scalars, counts, y, k1, fbuf, out_y, out_vimp, out_mode, acc, ws = state
+    ws_int, ws_acc = ws[0], ws[2]
     general_kind = cm.kind == KIND_GENERAL
     kind, closed = cm.kind, cm.closed
     omega = run.omega
@@ -630,10 +632,8 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
             f_lo = min(f_lo, lo_q)
             f_hi = max(f_hi, hi_q)
         while j_out < n_out and t_out[j_out] <= t_end:
-            _dense((t_out[j_out] - t) / h, r1, r2, r3, r4, r5, yd)
-            out_y[j_out, :] = yd
-            fx, fy, fn, ft = _force(t_out[j_out], yd, cm, omega, cp, active, v_imp, ws_out)
-            out_f[j_out, 0], out_f[j_out, 1], out_f[j_out, 2], out_f[j_out, 3] = fx, fy, fn, ft
+            _dense((t_out[j_out] - t) / h, r1, r2, r3, r4, r5, out_y[j_out])
+            out_vimp[j_out] = v_imp
             out_mode[j_out] = active
             j_out += 1
         if not adhesive:  # the refined minimum of a non-adhesive law at a graze: no negative force
@@ -749,7 +749,7 @@ def _integrate_many_body(mi, mech, cps, runs, rtols, atols, y0s, ws0s, nws, t_ou
         r = runs[i]
         ws0 = ws0s[i, :, : nws[i]].copy()
         run = RunSettings(r[0], r[1], r[2], rtols[i], atols[i], r[3], r[4], int(r[5]), y0s[i], r[6], ws0)
-        st, t, _y, nfev, nacc, nrej, _oy, _of, _om, acc, _v, _a = _integrate(
+        st, t, _y, nfev, nacc, nrej, _oy, _ov, _om, acc, _v, _a = _integrate(
             cm, cp, run, t_out, logs_t[i], logs_kind[i]
         )
         accs[i] = acc
@@ -1294,7 +1294,7 @@ def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_k
     omega = scenario.omega
     wall = time.perf_counter()
     state = _integrate_start(cm, contact.params, run, t_out)
-    scalars, counts, _y, _k1, _fbuf, out_y, out_f, out_mode, acc, _ws = state
+    scalars, counts, _y, _k1, _fbuf, out_y, out_vimp, out_mode, acc, _ws = state
 
     def advance(pause_at: int) -> tuple[float, int, int]:
         _integrate_resume(cm, contact.params, run, t_out, log_t, log_kind, state, pause_at)
@@ -1311,6 +1311,9 @@ def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_k
         acc, log_t, log_kind, omega, run.t_start, min(t_reached, run.t1), reference_force
     )
     n_log = int(acc[N_LOG])
+    forces = SampledForces(
+        cm, contact.params, omega, t_out[:n_done], out_y[:n_done], out_mode[:n_done], out_vimp[:n_done], run.ws0[1]
+    )
     return _assemble_result(
         scenario,
         cm,
@@ -1320,7 +1323,7 @@ def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_k
         nrej,
         t_out[:n_done],
         out_y[:n_done],
-        out_f[:n_done],
+        forces,
         out_mode[:n_done],
         stats,
         run.t_start,
@@ -1332,10 +1335,56 @@ def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_k
             "contact": contact,
             "work_by_crank": out_y[:n_done, 4],  # views of the kernel's output, as the other arrays are
             "journal_offset_rate": out_y[:n_done, 2:4],
-            "tangential_force": out_f[:n_done, 3],
+            # frictionless: F_t is 0 at every sample, no force evaluation needed
+            "tangential_force": forces.array[:, 3] if contact.params.friction > 0.0 else np.zeros(n_done),
             "compiled_mechanism": cm,
         },
     )
+
+
+@njit(cache=True)
+def _sampled_forces(cm, cp, omega, t, out_y, out_mode, out_vimp, ws):  # type: ignore[no-untyped-def]
+    """``(F_x, F_y, F_n, F_t)`` at the output samples, from each sample's state, mode and impact velocity: the
+    kernel's contact force (:func:`_force`), with the general kind's warm start ``ws`` followed sample to sample
+    from the run's start. Without friction the rotation slip does not enter the force (no joint terms)."""
+    n = t.size
+    out_f = np.zeros((n, 4))
+    frictionless = not cp.friction > 0.0
+    for j in range(n):
+        y = out_y[j]
+        if frictionless:
+            fx, fy, fn, ft = contact_force(y[0], y[1], y[2], y[3], cp, out_vimp[j], out_mode[j], 0.0)
+        else:
+            fx, fy, fn, ft = _force(t[j], y, cm, omega, cp, out_mode[j], out_vimp[j], ws)
+        out_f[j, 0], out_f[j, 1], out_f[j, 2], out_f[j, 3] = fx, fy, fn, ft
+    return out_f
+
+
+class SampledForces:
+    """The contact force at a run's output samples, ``(n, 4)`` ``F_x, F_y, F_n, F_t``, evaluated once on first
+    access (:attr:`array`) from the samples' states, modes and impact velocities (:func:`_sampled_forces`)."""
+
+    def __init__(self, cm, cp, omega, t, out_y, out_mode, out_vimp, ws0) -> None:  # type: ignore[no-untyped-def]
+        self._inputs = (cm, cp, float(omega), t, out_y, out_mode, out_vimp, ws0)
+        self._array: np.ndarray | None = None
+
+    @property
+    def array(self) -> np.ndarray:
+        if self._array is None:
+            cm, cp, omega, t, out_y, out_mode, out_vimp, ws0 = self._inputs
+            self._array = _sampled_forces(
+                cm, cp, omega, np.ascontiguousarray(t), np.ascontiguousarray(out_y), np.ascontiguousarray(out_mode),
+                np.ascontiguousarray(out_vimp), ws0.copy(),
+            )  # fmt: skip
+        return self._array
+
+
+def _force_xy(forces: SampledForces) -> np.ndarray:
+    return forces.array[:, 0:2]
+
+
+def _force_normal(forces: SampledForces) -> np.ndarray:
+    return forces.array[:, 2]
 
 
 def _assemble_result(
@@ -1347,7 +1396,7 @@ def _assemble_result(
     nrej: int,
     t: np.ndarray,
     out_y: np.ndarray,
-    out_f: np.ndarray,
+    forces: SampledForces,
     out_mode: np.ndarray,
     stats: ContactStatistics,
     t_start: float,
@@ -1368,18 +1417,18 @@ def _assemble_result(
         nrejected=int(nrej),
         t=t,
         crank_angle=th,
-        contact_force=out_f[:, 0:2],
-        normal_force=out_f[:, 2],
+        contact_force=Deferred(_force_xy, (forces,)),
+        normal_force=Deferred(_force_normal, (forces,)),
         penetration=Deferred(_penetration, (x, scenario.clearance)),
         in_contact=out_mode,
         journal_offset=x,
         driving_torque=(
-            Deferred(_driving_torque, (scenario, th, out_f))
+            Deferred(_driving_torque, (scenario, th, forces))
             if cm.kind != KIND_GENERAL
-            else Deferred(_general_torque, (scenario, cm, t, out_y, out_f))
+            else Deferred(_general_torque, (scenario, cm, t, out_y, forces))
         ),
         slider_force=(
-            Deferred(_slider_guide_force, (scenario, th, out_y, out_f))
+            Deferred(_slider_guide_force, (scenario, th, out_y, forces))
             if cm.kind == KIND_SLIDER_CRANK
             else None
         ),
@@ -1398,8 +1447,9 @@ def _penetration(x: np.ndarray, clearance: float) -> np.ndarray:
     return np.hypot(x[:, 0], x[:, 1]) - clearance
 
 
-def _driving_torque(scenario: Scenario, th: np.ndarray, out_f: np.ndarray) -> np.ndarray:
+def _driving_torque(scenario: Scenario, th: np.ndarray, forces: SampledForces) -> np.ndarray:
     """Motor torque on the crank [N m] from the sampled contact forces at crank angles ``th``."""
+    out_f = forces.array
     l2, r_p = scenario.mechanism.crank_length, scenario.joint.pin_radius
     p = l2 * np.stack([np.cos(th), np.sin(th)], -1)
     force, ft = out_f[:, 0:2], out_f[:, 3]
@@ -1450,13 +1500,13 @@ def _general_samples(
     )  # fmt: skip
 
 
-def _general_torque(scenario: Scenario, cm: CompiledMechanism, t, out_y, out_f) -> np.ndarray:  # type: ignore[no-untyped-def]
+def _general_torque(scenario: Scenario, cm: CompiledMechanism, t, out_y, forces) -> np.ndarray:  # type: ignore[no-untyped-def]
     """Motor torque on the crank [N m] at the samples, general kind."""
-    return _general_samples(scenario, cm, t, out_y, out_f)[0]
+    return _general_samples(scenario, cm, t, out_y, forces.array)[0]
 
 
 def _slider_guide_force(
-    scenario: Scenario, th: np.ndarray, out_y: np.ndarray, out_f: np.ndarray
+    scenario: Scenario, th: np.ndarray, out_y: np.ndarray, forces: SampledForces
 ) -> np.ndarray:
     """Normal force on the slider from its guide [N]: eq. (4.1) solved for the journal's acceleration at each
     sample, then the coupler's motion and joint forces (vectorized)."""
@@ -1466,7 +1516,7 @@ def _slider_guide_force(
     p = l2 * np.stack([np.cos(th), np.sin(th)], -1)
     pv = omega * l2 * np.stack([-np.sin(th), np.cos(th)], -1)
     x, xd = out_y[:, 0:2], out_y[:, 2:4]
-    force, ft = out_f[:, 0:2], out_f[:, 3]
+    force, ft = forces.array[:, 0:2], forces.array[:, 3]
     q, qd = p + x, pv + xd
     body = coupler_body(mech, cw)
     m11, m12, m22, hx, hy = coupler_terms(q[:, 1], qd[:, 1], *body.as_tuple())
