@@ -364,12 +364,18 @@ def _rhs_general(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no
         dy[4] = general.joint_power(cm, omega, dy[2], dy[3], ws) - cp.pin_radius * ft * drift
 
 
-@njit(cache=True)
-def _rhs_closed(t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
-    """The state's derivative for the closed-form kinds (a compiled call with few arguments)."""
-    c, s = math.cos(omega * t), math.sin(omega * t)
+@njit(cache=True, inline="always")
+def _rhs_closed_at(c, s, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
+    """The state's derivative for the closed-form kinds at the crank angle ``(c, s) = (cos, sin)(omega t)``
+    (inlined in the kernel: no array crosses a call)."""
     terms = _closed_terms(kind, closed, c, s, omega, y[0], y[1], y[2], y[3])
     _derivatives(terms, c, s, y, kind, closed, omega, cp, active, v_imp, dy)
+
+
+@njit(cache=True, inline="always")
+def _rhs_closed(t, y, kind, closed, omega, cp, active, v_imp, dy):  # type: ignore[no-untyped-def]
+    """The state's derivative for the closed-form kinds at time ``t``."""
+    _rhs_closed_at(math.cos(omega * t), math.sin(omega * t), y, kind, closed, omega, cp, active, v_imp, dy)
 
 
 @njit(cache=True, inline="always")
@@ -556,12 +562,13 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
                 ytmp[i] = y[i] + h * (
                     _A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i]
                 )
-            _rhs_closed(t + h, ytmp, kind, closed, omega, cp, active, v_imp, k6)
+            c_end, s_end = math.cos(omega * (t + h)), math.sin(omega * (t + h))  # stages 6 and 7 share t + h
+            _rhs_closed_at(c_end, s_end, ytmp, kind, closed, omega, cp, active, v_imp, k6)
             for i in range(_NY):
                 ynew[i] = y[i] + h * (
                     _A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i]
                 )
-            _rhs_closed(t + h, ynew, kind, closed, omega, cp, active, v_imp, k7)
+            _rhs_closed_at(c_end, s_end, ynew, kind, closed, omega, cp, active, v_imp, k7)
         nfev += 6
         err = 0.0
         for i in range(4):
@@ -660,7 +667,8 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
                 y[i] = ynew[i]
                 k1[i] = k7[i]
             t = t + h
-            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
+            # err < 1.8e-4: 0.9 err^-0.2 > 5.04, beyond the cap (the same factor without the pow)
+            fac = 5.0 if err < 1.8e-4 else min(5.0, max(0.2, 0.9 * err**-0.2))
             h *= fac
         if general_kind:
             _copy(ws_int, ws_acc)

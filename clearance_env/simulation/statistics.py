@@ -70,7 +70,7 @@ def new_accumulator() -> np.ndarray:
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def record_interval(
     acc: np.ndarray, t0: float, t1: float, t_start: float, active: bool, f_min: float, f_max: float
 ) -> None:
@@ -91,7 +91,7 @@ def record_interval(
         acc[_MIN_F] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def record_transition(
     acc: np.ndarray, log_t: np.ndarray, log_kind: np.ndarray, t: float, t_start: float, kind: int
 ) -> bool:
@@ -107,7 +107,7 @@ def record_transition(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def push_force_sample(buf: np.ndarray, t: float, f: float) -> tuple[float, float]:
     """Feed one force sample of the current contact phase; return refined (low, high) extremes.
 
@@ -133,7 +133,7 @@ def push_force_sample(buf: np.ndarray, t: float, f: float) -> tuple[float, float
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reset_force_samples(buf: np.ndarray) -> None:
     buf[4] = 0.0
 
