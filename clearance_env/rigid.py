@@ -142,6 +142,8 @@ __all__ = [
 ]
 
 _coupler_terms = njit(cache=True)(coupler_terms)
+# the contact law inlined in the kernel (the same Python function as contact.contact_force, hence the same numbers)
+_contact_force = njit(cache=True, inline="always")(contact_force.py_func)
 # error_model="numpy": a division by zero where the dyad cannot close gives inf/NaN (a rejected step), not a raise
 _four_bar_terms = njit(cache=True, error_model="numpy")(four_bar_terms)
 
@@ -327,7 +329,7 @@ def _work_rate(kind, closed, c, s, omega, fx, fy, ft, pin_radius, power):  # typ
 def _force(t, y, cm, omega, cp, active, v_imp, ws):  # type: ignore[no-untyped-def]
     """Contact force on the clearance joint's second body ``(F_x, F_y, F_n, F_t)`` at state ``y``."""
     slip_rate = _joint_terms(cm, t, omega, y[0], y[1], y[2], y[3], ws)[8]
-    return contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
+    return _contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
 
 
 @njit(cache=True, inline="always")
@@ -338,7 +340,7 @@ def _derivatives(terms, c, s, y, kind, closed, omega, cp, active, v_imp, dy):  #
         for i in range(dy.size):
             dy[i] = math.nan
         return 0.0
-    fx, fy, _fn, ft = contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
+    fx, fy, _fn, ft = _contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, cp.pin_radius * slip_rate)
     det = m11 * m22 - m12 * m12
     rx, ry = fx - hx, fy + gy * cp.pin_radius * ft - hy
     if gx != 0.0:  # (kind 1 has g_x = 0: its arithmetic stays today's)
@@ -405,7 +407,7 @@ def _psi(y, cp, v_imp):
 @njit(cache=True, inline="always")
 def _normal_force(y, cp, active, v_imp):  # type: ignore[no-untyped-def]
     """F_n at state ``y`` (it does not depend on the rotation slip, which enters the friction force only)."""
-    return contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, 0.0)[2]
+    return _contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, 0.0)[2]
 
 
 @njit(cache=True, inline="always")
