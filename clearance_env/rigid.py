@@ -144,6 +144,7 @@ __all__ = [
 _coupler_terms = njit(cache=True)(coupler_terms)
 # the contact law inlined in the kernel (the same Python function as contact.contact_force, hence the same numbers)
 _contact_force = njit(cache=True, inline="always")(contact_force.py_func)
+_contact_switch = njit(cache=True, inline="always")(contact_switch.py_func)
 # error_model="numpy": a division by zero where the dyad cannot close gives inf/NaN (a rejected step), not a raise
 _four_bar_terms = njit(cache=True, error_model="numpy")(four_bar_terms)
 
@@ -390,24 +391,41 @@ def _rhs(t, y, cm, omega, cp, active, v_imp, ws, dy):  # type: ignore[no-untyped
 
 
 @njit(cache=True, inline="always")
-def _gap(y, cp):
-    """Penetration and its rate at state y."""
-    d = math.sqrt(y[0] * y[0] + y[1] * y[1])
+def _gap4(x0, x1, xd0, xd1, cp):  # type: ignore[no-untyped-def]
+    """Penetration and its rate at the offset ``x`` with rate ``x'``."""
+    d = math.sqrt(x0 * x0 + x1 * x1)
     if d == 0.0:
         return -cp.clearance, 0.0
-    return d - cp.clearance, (y[0] * y[2] + y[1] * y[3]) / d
+    return d - cp.clearance, (x0 * xd0 + x1 * xd1) / d
+
+
+@njit(cache=True, inline="always")
+def _gap(y, cp):
+    """Penetration and its rate at state y."""
+    return _gap4(y[0], y[1], y[2], y[3], cp)
+
+
+@njit(cache=True, inline="always")
+def _psi4(x0, x1, xd0, xd1, cp, v_imp):  # type: ignore[no-untyped-def]
+    delta, ddot = _gap4(x0, x1, xd0, xd1, cp)
+    return _contact_switch(delta, ddot, cp, v_imp)
 
 
 @njit(cache=True, inline="always")
 def _psi(y, cp, v_imp):
-    delta, ddot = _gap(y, cp)
-    return contact_switch(delta, ddot, cp, v_imp)
+    return _psi4(y[0], y[1], y[2], y[3], cp, v_imp)
+
+
+@njit(cache=True, inline="always")
+def _normal_force4(x0, x1, xd0, xd1, cp, active, v_imp):  # type: ignore[no-untyped-def]
+    """F_n at the offset ``x`` with rate ``x'`` (it does not depend on the rotation slip, which enters the friction
+    force only)."""
+    return _contact_force(x0, x1, xd0, xd1, cp, v_imp, active, 0.0)[2]
 
 
 @njit(cache=True, inline="always")
 def _normal_force(y, cp, active, v_imp):  # type: ignore[no-untyped-def]
-    """F_n at state ``y`` (it does not depend on the rotation slip, which enters the friction force only)."""
-    return _contact_force(y[0], y[1], y[2], y[3], cp, v_imp, active, 0.0)[2]
+    return _normal_force4(y[0], y[1], y[2], y[3], cp, active, v_imp)
 
 
 @njit(cache=True, inline="always")
@@ -415,6 +433,14 @@ def _dense(theta, r1, r2, r3, r4, r5, out):
     t1 = 1.0 - theta
     for i in range(_NY):
         out[i] = r1[i] + theta * (r2[i] + t1 * (r3[i] + theta * (r4[i] + t1 * r5[i])))
+
+
+@njit(cache=True, inline="always")
+def _dense_offset(theta, r1, r2, r3, r4, r5, out, at):  # type: ignore[no-untyped-def]
+    """The dense output's offset and rate ``(x0, x1, x0', x1')`` at ``theta`` into ``out[at:at + 4]``."""
+    t1 = 1.0 - theta
+    for i in range(4):
+        out[at + i] = r1[i] + theta * (r2[i] + t1 * (r3[i] + theta * (r4[i] + t1 * r5[i])))
 
 
 @njit(cache=True, inline="always")
@@ -523,6 +549,7 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
     ynew = np.zeros(_NY)
     ytmp = np.zeros(_NY)
     yd = np.zeros(_NY)
+    yq = np.zeros(16)  # offsets and rates at the quarter points of a step
     k2, k3, k4 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
     k5, k6, k7 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
     r1, r2, r3, r4, r5 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
@@ -606,8 +633,9 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
         th_lo = 0.0
         for q in range(1, 5):
             th_q = 0.25 * q
-            _dense(th_q, r1, r2, r3, r4, r5, yd)
-            s_q = _psi(yd, cp, v_imp)
+            a = 4 * (q - 1)
+            _dense_offset(th_q, r1, r2, r3, r4, r5, yq, a)
+            s_q = _psi4(yq[a], yq[a + 1], yq[a + 2], yq[a + 3], cp, v_imp)
             if (active and s_q <= 0.0) or ((not active) and s_q > 0.0):
                 th_hi = th_q
                 switched = True
@@ -635,8 +663,10 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
         f_hi = -np.inf
         for q in range(1, 5):
             th_q = 0.25 * q * th_end
-            _dense(th_q, r1, r2, r3, r4, r5, yd)
-            fq = _normal_force(yd, cp, active, v_imp)
+            a = 4 * (q - 1)
+            if switched:  # else the switch check's points (th_end = 1): the dense output is in yq already
+                _dense_offset(th_q, r1, r2, r3, r4, r5, yq, a)
+            fq = _normal_force4(yq[a], yq[a + 1], yq[a + 2], yq[a + 3], cp, active, v_imp)
             lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
             f_lo = min(f_lo, lo_q)
             f_hi = max(f_hi, hi_q)
