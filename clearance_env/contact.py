@@ -97,6 +97,7 @@ __all__ = [
     "contact_potential",
     "contact_scales",
     "contact_switch",
+    "contact_switch_sign",
     "cycle_mean_inertia",
     "kelvin_voigt_normal_force",
     "lankarani_nikravesh_normal_force",
@@ -310,6 +311,26 @@ def contact_switch(delta: float, delta_dot: float, cp: ContactParams, v_impact: 
         return delta / e
     v0 = v_impact if v_impact > V_IMPACT_FLOOR else V_IMPACT_FLOOR
     a = delta / e
+    b = 1.0 + 0.75 * (1.0 - cp.restitution * cp.restitution) * delta_dot / v0
+    return a if a < b else b
+
+
+@njit(cache=True)
+def contact_switch_sign(delta: float, delta_dot: float, cp: ContactParams, v_impact: float) -> float:
+    """A function with the sign of :func:`contact_switch` (and its NaNs) without its divisions by the clearance,
+    for the integrators' check of a mode switch at a step's points (the zero itself is located on ``psi``).
+
+    ``psi`` is the smaller of terms each divided by ``e > 0`` (or not divided, the LN law's second); the smaller of
+    the undivided terms, taken with the same comparison, is positive exactly when ``psi`` is.
+    """
+    if cp.law == KELVIN_VOIGT:
+        a = delta
+        b = delta + (cp.damping / cp.stiffness) * delta_dot
+        return a if a < b else b
+    if cp.law == KELVIN_VOIGT_EQ32:
+        return delta
+    v0 = v_impact if v_impact > V_IMPACT_FLOOR else V_IMPACT_FLOOR
+    a = delta
     b = 1.0 + 0.75 * (1.0 - cp.restitution * cp.restitution) * delta_dot / v0
     return a if a < b else b
 

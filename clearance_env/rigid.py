@@ -78,6 +78,7 @@ from .contact import (
     contact_potential,
     contact_scales,
     contact_switch,
+    contact_switch_sign,
     cycle_mean_inertia,
     resolve_contact,
 )
@@ -145,6 +146,7 @@ _coupler_terms = njit(cache=True)(coupler_terms)
 # the contact law inlined in the kernel (the same Python function as contact.contact_force, hence the same numbers)
 _contact_force = njit(cache=True, inline="always")(contact_force.py_func)
 _contact_switch = njit(cache=True, inline="always")(contact_switch.py_func)
+_contact_switch_sign = njit(cache=True, inline="always")(contact_switch_sign.py_func)
 # error_model="numpy": a division by zero where the dyad cannot close gives inf/NaN (a rejected step), not a raise
 _four_bar_terms = njit(cache=True, error_model="numpy")(four_bar_terms)
 
@@ -550,6 +552,7 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
     ytmp = np.zeros(_NY)
     yd = np.zeros(_NY)
     yq = np.zeros(16)  # offsets and rates at the quarter points of a step
+    fq_step = np.zeros(4)  # the normal force there
     k2, k3, k4 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
     k5, k6, k7 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
     r1, r2, r3, r4, r5 = np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY), np.zeros(_NY)
@@ -635,7 +638,10 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
             th_q = 0.25 * q
             a = 4 * (q - 1)
             _dense_offset(th_q, r1, r2, r3, r4, r5, yq, a)
-            s_q = _psi4(yq[a], yq[a + 1], yq[a + 2], yq[a + 3], cp, v_imp)
+            x0, x1, xd0, xd1 = yq[a], yq[a + 1], yq[a + 2], yq[a + 3]
+            delta, ddot = _gap4(x0, x1, xd0, xd1, cp)
+            s_q = _contact_switch_sign(delta, ddot, cp, v_imp)  # psi's sign (the zero is located on psi)
+            fq_step[q - 1] = _normal_force4(x0, x1, xd0, xd1, cp, active, v_imp)  # for an unswitched step
             if (active and s_q <= 0.0) or ((not active) and s_q > 0.0):
                 th_hi = th_q
                 switched = True
@@ -664,14 +670,19 @@ def _integrate_resume(cm, cp, run, t_out, log_t, log_kind, state, pause_at):
         for q in range(1, 5):
             th_q = 0.25 * q * th_end
             a = 4 * (q - 1)
-            if switched:  # else the switch check's points (th_end = 1): the dense output is in yq already
+            if switched:
                 _dense_offset(th_q, r1, r2, r3, r4, r5, yq, a)
-            fq = _normal_force4(yq[a], yq[a + 1], yq[a + 2], yq[a + 3], cp, active, v_imp)
+                fq = _normal_force4(yq[a], yq[a + 1], yq[a + 2], yq[a + 3], cp, active, v_imp)
+            else:  # the switch check's points (th_end = 1)
+                fq = fq_step[q - 1]
             lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
             f_lo = min(f_lo, lo_q)
             f_hi = max(f_hi, hi_q)
         while j_out < n_out and t_out[j_out] <= t_end:
-            _dense((t_out[j_out] - t) / h, r1, r2, r3, r4, r5, out_y[j_out])
+            th_s = (t_out[j_out] - t) / h
+            t1_s = 1.0 - th_s
+            for i in range(_NY):  # _dense into the sample's row
+                out_y[j_out, i] = r1[i] + th_s * (r2[i] + t1_s * (r3[i] + th_s * (r4[i] + t1_s * r5[i])))
             out_vimp[j_out] = v_imp
             out_mode[j_out] = active
             j_out += 1

@@ -16,6 +16,7 @@ from clearance_env.contact import (
     contact_law,
     contact_potential,
     contact_switch,
+    contact_switch_sign,
     kelvin_voigt_normal_force,
     lankarani_nikravesh_normal_force,
     resolve_contact,
@@ -94,6 +95,20 @@ def test_switch_positive_exactly_when_force_active(law: str) -> None:
             assert (psi > 0) == (f > 0)
         else:
             assert (psi > 0) == (delta > 0)
+
+
+@pytest.mark.parametrize("law", ["kv", "kv-eq32", "ln"])
+def test_switch_sign_has_the_sign_of_the_switching_function(law: str) -> None:
+    """The integrators' division-free mode check agrees with psi everywhere, at grazing and switching states too."""
+    p = prm(law)
+    rng = np.random.default_rng(2)
+    deltas = np.concatenate([rng.uniform(-1e-6, 3e-6, 300), [0.0, -0.0, 1e-300, -1e-300, 5e-324]])
+    for delta in deltas:
+        for ddot in (rng.normal(scale=0.5), 0.0, -delta * p.stiffness / max(p.damping, 1e-300)):
+            for v_imp in (0.3, 0.0):
+                psi = contact_switch(delta, ddot, p, v_imp)
+                sign = contact_switch_sign(delta, ddot, p, v_imp)
+                assert (psi > 0.0) == (sign > 0.0) and (psi <= 0.0) == (sign <= 0.0), (delta, ddot, v_imp)
 
 
 @pytest.mark.parametrize("restitution", [0.9, 0.95, 0.99])
