@@ -3,7 +3,9 @@
 Floors: a run <= 0.1 s; on the original design at the default 3600 samples a revolution, ``simulate_rigid``
 <= 9 ms and within 20 % of its compiled kernel (the same integrator call with the same output grid, timed
 alternately with it, so the ratio holds under any load: everything outside the kernel, i.e. the setup, the
-statistics and the result assembly, costs at most a fifth of it). The four-bar of ``examples/four_bar.toml``
+statistics and the result assembly, costs at most a fifth of it). The kernel samples the state, the contact
+mode and the impact velocity; the sampled contact forces are evaluated when first read (the row "... sampled
+contact forces read" times a call that reads them, against the call alone). The four-bar of ``examples/four_bar.toml``
 (clearance at A, 50 um, Kelvin-Voigt 1e8 N/m, zeta 0.1) costs at most twice the slider-crank's run (a ratio
 timed alternately with it). The general kernel (kind 0) is reported against the slider-crank's closed form on
 the same run (a ratio), and on the four-bar with its clearance at B (no closed form there).
@@ -53,6 +55,13 @@ def cases() -> list[Case]:
             repeat=20,
             reference=_kernel(orig),
             ratio_floor=1.2,
+        ),
+        Case(
+            "simulate_rigid and its sampled contact forces read, 3600/rev",
+            lambda: simulate_rigid(orig, revolutions=4).normal_force,
+            floor=None,
+            repeat=20,
+            reference=lambda: simulate_rigid(orig, revolutions=4),
         ),
         Case(
             "simulate_rigid, 4 rev @100 rad/s, original, 360/rev",

@@ -30,7 +30,10 @@ points of every step, its first zero located on the dense output (the Illinois r
 the state is taken from the dense output, the mode switched and the RK restarted. Contacts are not
 stiff here (an undamped oscillator of ~0.4 ms period against a 63 ms revolution) and explicit steps
 resolve them; compiled SciPy-style alternatives lack event location in compiled mode and SciPy's own
-``solve_ivp`` pays a Python call per stage (see ``benchmarks/bench_rigid.py``).
+``solve_ivp`` pays a Python call per stage (see ``benchmarks/bench_rigid.py``). The output samples hold the
+dense-output state, the mode and the impact velocity; their contact forces (and the histories derived from them)
+are evaluated with the kernel's own contact law when first read, while the statistics (force extremes with their
+parabolic refinement, free flight, events) are accumulated in the kernel from the steps themselves.
 
 Error control. The contact force depends on the penetration ``delta = |x| - e``, a fraction ``F / (k e)`` of the
 clearance that spans 1 to 1e-6 over the documented envelope (e up to 5e-4 m, k up to 1e11 N/m, 30-300 rad/s).
@@ -312,7 +315,9 @@ def _joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws):  # type: ignore[no-untyped
     flattened into some eighty arguments) made the slider-crank's run twice as slow."""
     if cm.kind == KIND_GENERAL:
         return general.joint_terms(cm, t, omega, x0, x1, xd0, xd1, ws)
-    return _closed_terms(cm.kind, cm.closed, math.cos(omega * t), math.sin(omega * t), omega, x0, x1, xd0, xd1)
+    return _closed_terms(
+        cm.kind, cm.closed, math.cos(omega * t), math.sin(omega * t), omega, x0, x1, xd0, xd1
+    )
 
 
 @njit(cache=True, inline="always")
@@ -458,12 +463,12 @@ def _integrate_start(cm, cp, run, t_out):
     out_vimp, out_mode, acc, ws)``; every array is updated in place by each resumed chunk. A sample holds the
     state (dense output), the contact mode and the impact velocity of its contact phase: what the contact force
     there depends on (:func:`_sampled_forces` evaluates it when the histories are read). ``ws`` holds the
-    mechanism's work arrays (``run.ws0``, copied): row 0 for the integration's stages, row 1 for the output
-    samples, so that the samples taken cannot change the trajectory's arithmetic, row 2 the stages' array at the
-    last accepted step."""
+    mechanism's work arrays (``run.ws0``, copied): row 0 for the integration's stages, row 1 unused here (the
+    sampled forces start from ``run.ws0``'s row 1, their own warm start, so that they cannot change the
+    trajectory's arithmetic), row 2 the stages' array at the last accepted step."""
     omega = run.omega
     ws = run.ws0.copy()
-    ws_int, ws_out = ws[0], ws[1]
+    ws_int = ws[0]
     y = run.y0.copy()
     k1 = np.zeros(_NY)
     n_out = t_out.size
@@ -1363,7 +1368,14 @@ def _run(scenario, cm, contact, run, reference_force, m_eff, t_out, log_t, log_k
     )
     n_log = int(acc[N_LOG])
     forces = SampledForces(
-        cm, contact.params, omega, t_out[:n_done], out_y[:n_done], out_mode[:n_done], out_vimp[:n_done], run.ws0[1]
+        cm,
+        contact.params,
+        omega,
+        t_out[:n_done],
+        out_y[:n_done],
+        out_mode[:n_done],
+        out_vimp[:n_done],
+        run.ws0[1],
     )
     return _assemble_result(
         scenario,
