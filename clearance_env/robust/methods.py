@@ -75,7 +75,8 @@ import itertools
 import math
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -88,12 +89,23 @@ from .envelope import (
     EnvelopeEvaluation,
     EnvelopePoint,
     OperatingEnvelope,
+    PointResult,
     RobustRequirement,
     evaluate_envelope,
+    evaluate_point,
 )
-from .verify import verify_design
+from .verify import golden_section, verify_design
 
-__all__ = ["METHODS", "SEED_DESIGN_MARGIN", "EnvelopeSearch", "robust_design"]
+__all__ = [
+    "DIP_TOLERANCE",
+    "DIP_WINDOW_STEPS",
+    "METHODS",
+    "SEED_DESIGN_MARGIN",
+    "DipConstraint",
+    "EnvelopeSearch",
+    "dip_minima",
+    "robust_design",
+]
 
 SEED_DESIGN_MARGIN = 1.4
 """The seed's largest design margin M (its Table 2, eq. 33)."""
@@ -117,6 +129,146 @@ METHODS = (
 """Names accepted by :func:`robust_design`."""
 
 _EVAL_KEYS = ("omega_samples", "revolutions", "transient_revolutions", "simulation_options")
+
+
+DIP_WINDOW_STEPS = 1.5
+"""Half-width of a dip constraint's omega window in local steps of the verification's dense pass
+(``relative_step x omega``; :class:`DipConstraint`)."""
+DIP_TOLERANCE = 0.05
+"""Length [rad/s] to which a dip constraint's window minimization narrows its bracket."""
+
+
+@dataclass(frozen=True)
+class DipConstraint:
+    r"""A repaired dip: the smallest contact margin of a design over an omega window at one clearance and
+    stiffness,
+
+    .. math:: w_\text{dip}(x) = \min_{\omega \in [\omega_c - h,\ \omega_c + h] \cap [\omega_{lo},
+        \omega_{hi}]} \text{contact\_margin}(x; \omega, e, k) \ \ge\ r,
+
+    found for each design by golden-section search on the window (:func:`dip_minima`, the refinement of
+    :func:`clearance_env.robust.verify.golden_section`) to ``tolerance``.
+
+    Why a window and not a point: the dip is a link bending mode meeting a crank harmonic, ``n omega =
+    omega_r(x)`` (:mod:`clearance_env.robust.campbell`); the mode's frequency depends on the counterweight, so
+    the dip's speed moves with the design (about 1 rad/s between successive designs of the paper envelope)
+    and a fixed point falls beside it. The dip is about ``2 zeta omega`` wide (1.8 rad/s at 90 rad/s for the
+    preset's zeta = 1 %); a window of half-width ``h`` = 1.5 local steps of the dense pass
+    (:data:`DIP_WINDOW_STEPS`; 2.7 rad/s at 90 rad/s) holds the dip's minimum (it lies between the failing
+    speed's two grid neighbours, one step either side: the verification's own refinement bracket) plus half
+    a step of travel. Golden section assumes one minimum in the window: the window is narrower than the gap
+    between crossings of one mode with neighbouring harmonics (``omega / n`` = 5.3 rad/s at 90 rad/s, n = 17);
+    a second dip inside it that the search misses is found by the next verification.
+    """
+
+    omega: float
+    """Centre of the window [rad/s] (the failing speed of the verification)."""
+    clearance: float
+    """Radial clearance [m] of the dip."""
+    stiffness: float
+    """Contact stiffness of the dip (the envelope's unit)."""
+    half_width: float
+    """Half-width h [rad/s] of the window, > 0."""
+    tolerance: float = DIP_TOLERANCE
+    """Bracket length [rad/s] at which the golden-section search stops, in (0, 2 h]."""
+
+    def __post_init__(self) -> None:
+        own = type(self).__name__
+        for name in ("omega", "clearance", "stiffness", "half_width"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{own}.{name} = {v!r} must be a positive finite number")
+            object.__setattr__(self, name, float(v))
+        t = self.tolerance
+        if (
+            isinstance(t, bool)
+            or not isinstance(t, int | float)
+            or not (math.isfinite(t) and 0.0 < t <= 2.0 * self.half_width)
+        ):
+            raise ValueError(
+                f"{own}.tolerance = {t!r} must be a number in (0, 2 half_width = {2 * self.half_width:g}]"
+            )
+        object.__setattr__(self, "tolerance", float(t))
+
+    def window(self, envelope: OperatingEnvelope) -> tuple[float, float]:
+        """The window [rad/s] inside the envelope's speed range."""
+        lo = max(envelope.omega[0], self.omega - self.half_width)
+        hi = min(envelope.omega[1], self.omega + self.half_width)
+        return (lo, hi) if hi >= lo else (envelope.omega[0], envelope.omega[0])
+
+    def at(self, omega: float) -> EnvelopePoint:
+        """The envelope point of the dip's line at ``omega``."""
+        return EnvelopePoint(float(omega), self.clearance, self.stiffness)
+
+    def covers(self, point: EnvelopePoint) -> bool:
+        """Whether ``point`` lies on the dip's line inside its window."""
+        return (
+            point.clearance == self.clearance
+            and point.stiffness == self.stiffness
+            and abs(point.omega - self.omega) <= self.half_width
+        )
+
+    def merged(self, point: EnvelopePoint, half_width: float) -> DipConstraint:
+        """The smallest window holding this one and ``point +- half_width`` (same line)."""
+        lo = min(self.omega - self.half_width, point.omega - half_width)
+        hi = max(self.omega + self.half_width, point.omega + half_width)
+        return DipConstraint(0.5 * (lo + hi), self.clearance, self.stiffness, 0.5 * (hi - lo), self.tolerance)
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "omega": self.omega,
+            "clearance": self.clearance,
+            "stiffness": self.stiffness,
+            "half_width": self.half_width,
+            "tolerance": self.tolerance,
+        }
+
+
+class _Below(Exception):
+    """A window minimization met a margin below the threshold (the design fails there)."""
+
+
+def dip_minima(
+    dips: Sequence[DipConstraint],
+    envelope: OperatingEnvelope,
+    margins: Callable[[list[EnvelopePoint]], list[float]],
+    stop_below: float | None = None,
+) -> list[tuple[float, float]] | None:
+    """Each dip constraint's window minimum ``(omega_min, margin_min)`` for one design (:class:`DipConstraint`).
+
+    All windows are minimized in lockstep by :func:`clearance_env.robust.verify.golden_section` (one batch of
+    ``margins(points)`` per iteration, one new speed per unfinished window) to each constraint's tolerance; the
+    smallest margin seen in a window is its minimum. A window reduced to one speed (an envelope of one speed)
+    is that point. ``stop_below``: return None at the first margin below it (a feasibility test; the points
+    evaluated so far are the caller's)."""
+
+    def f(items: list[tuple[int, float]]) -> list[float]:
+        out = []
+        for j, w in items:  # one at a time, so that a screening stops at the first failing point
+            (v,) = margins([dips[j].at(w)])
+            if stop_below is not None and v < stop_below:
+                raise _Below
+            out.append(v)
+        return out
+
+    windows = [d.window(envelope) for d in dips]
+    wide = [j for j, (lo, hi) in enumerate(windows) if hi > lo]
+    try:
+        found: dict[int, tuple[float, float]] = {}
+        for j, (lo, hi) in enumerate(windows):
+            if hi <= lo:
+                found[j] = (lo, f([(j, lo)])[0])
+        if wide:
+            res = golden_section(
+                [windows[j] for j in wide],
+                lambda items: f([(wide[i], w) for i, w in items]),
+                [dips[j].tolerance for j in wide],
+            )
+            for j, (w, v, _) in zip(wide, res, strict=True):
+                found[j] = (float(w), float(v))
+    except _Below:
+        return None
+    return [found[j] for j in range(len(dips))]
 
 
 class _Stop(Exception):
@@ -160,7 +312,12 @@ class EnvelopeSearch:
         self.required = requirement.min_force_ratio
         """The requirement the search enforces (raised by :meth:`repair`)."""
         self.extra_points: list[EnvelopePoint] = []
+        """Fixed points evaluated besides the envelope's (:meth:`repair` ``points=``)."""
+        self.dips: list[DipConstraint] = []
+        """Dip constraints (:meth:`repair` ``dips=``): each design's margin minimum over each window."""
         self._hot: list[EnvelopePoint] = []
+        self._dip_points: dict[bytes, dict[EnvelopePoint, PointResult]] = {}
+        """Simulations of the dip windows, per design (a window search reuses the points it has run)."""
 
     @property
     def exhausted(self) -> bool:
@@ -173,10 +330,24 @@ class EnvelopeSearch:
             self.problem.bounds.upper,
         )
 
-    def repair(self, points: list[EnvelopePoint], step: float) -> None:
-        """Add ``points`` to every later evaluation and raise the enforced requirement by ``step``."""
+    def repair(
+        self,
+        step: float,
+        *,
+        points: Sequence[EnvelopePoint] = (),
+        dips: Sequence[DipConstraint] = (),
+    ) -> None:
+        """Raise the enforced requirement by ``step`` and add to every later evaluation fixed ``points`` and
+        dip constraints ``dips``. A dip whose centre lies in the window of a constraint on the same line
+        widens that window to hold both (:meth:`DipConstraint.merged`) instead of adding one."""
         self.extra_points += [p for p in points if p not in self.extra_points]
         self._hot = [*points, *self._hot][:4]
+        for d in dips:
+            i = next((i for i, c in enumerate(self.dips) if c.covers(d.at(d.omega))), None)
+            if i is None:
+                self.dips.append(d)
+            else:
+                self.dips[i] = self.dips[i].merged(d.at(d.omega), d.half_width)
         self.required = min(self.required + step, 1.0)
         self._cache.clear()
         self.best = None
@@ -202,15 +373,25 @@ class EnvelopeSearch:
             return cached
         if self.exhausted:
             raise _Stop("budget")
+        t0 = time.perf_counter()
+        (dip_points, dips_complete), dip_calls = self._dip_windows(
+            x, key, self.required if feasibility else None
+        )
         kwargs = dict(self.evaluate_options)
-        kwargs["extra_points"] = [*kwargs.get("extra_points", ()), *self.extra_points]
-        if feasibility:
-            kwargs["first"] = list(self._hot)
-            kwargs["stop_below"] = self.required
-        if self.problem.space is not None:
-            kwargs["space"] = self.problem.space
-        ev = evaluate_envelope(self.problem.scenario, self.envelope, x, self.fidelity, **kwargs)
-        if not ev.complete or ev.worst_margin < self.required:
+        if dips_complete:
+            kwargs["extra_points"] = [*kwargs.get("extra_points", ()), *self.extra_points]
+            if feasibility:
+                kwargs["first"] = list(self._hot)
+                kwargs["stop_below"] = self.required
+            if self.problem.space is not None:
+                kwargs["space"] = self.problem.space
+            ev = evaluate_envelope(self.problem.scenario, self.envelope, x, self.fidelity, **kwargs)
+            if dip_points:
+                ev = _with_points(ev, dip_points, dip_calls, ev.complete, time.perf_counter() - t0)
+        else:  # a dip window fails the feasibility test: the evaluation stops there
+            ev = _with_points(None, dip_points, dip_calls, False, time.perf_counter() - t0, self, x)
+        in_dip = any(d.covers(ev.worst_point) for d in self.dips)  # the dips are screened first anyway
+        if (not ev.complete or ev.worst_margin < self.required) and not in_dip:
             self._hot = [ev.worst_point, *(p for p in self._hot if p != ev.worst_point)][:4]
         self._cache[key] = ev
         for fid, n in ev.simulator_calls.items():
@@ -249,9 +430,88 @@ class EnvelopeSearch:
     def margin(self, x: ArrayLike) -> float:
         return self.evaluate(x).worst_margin
 
+    def _dip_windows(
+        self, x: np.ndarray, key: bytes, stop_below: float | None
+    ) -> tuple[tuple[list[PointResult], bool], Counter[str]]:
+        """The dip constraints of ``x`` (:func:`dip_minima`): the results of each window's minimum, worst
+        first (with every point a stopped screening ran), whether every window was completed, and the new
+        simulations by fidelity."""
+        calls: Counter[str] = Counter()
+        if not self.dips:
+            return ([], True), calls
+        done = self._dip_points.setdefault(key, {})
+        opts = {k: self.evaluate_options[k] for k in _POINT_KEYS if k in self.evaluate_options}
+
+        def margins(points: list[EnvelopePoint]) -> list[float]:
+            out = []
+            for pt in points:
+                if pt not in done:
+                    done[pt] = evaluate_point(
+                        self.problem.scenario,
+                        self.envelope,
+                        x,
+                        pt,
+                        self.fidelity,
+                        space=self.problem.space,
+                        **opts,
+                    )
+                    calls[self.fidelity] += 1
+                out.append(done[pt].margin)
+            return out
+
+        minima = dip_minima(self.dips, self.envelope, margins, stop_below)
+        if minima is None:  # stopped at a failing point: it is the worst seen so far
+            seen = sorted(
+                (r for d in self.dips for p, r in done.items() if d.covers(p)), key=lambda r: r.margin
+            )
+            return (seen[:1], False), calls
+        results = sorted(
+            (done[d.at(w)] for d, (w, _) in zip(self.dips, minima, strict=True)), key=lambda r: r.margin
+        )
+        return (results, True), calls
+
     @property
     def best_feasible(self) -> bool:
         return self.best is not None and self.best[0][0] == 0.0
+
+
+_POINT_KEYS = ("revolutions", "transient_revolutions", "simulation_options")
+"""The options of :func:`clearance_env.robust.envelope.evaluate_envelope` that a single point takes."""
+
+
+def _with_points(
+    ev: EnvelopeEvaluation | None,
+    points: list[PointResult],
+    calls: Counter[str],
+    complete: bool,
+    wall_time_s: float,
+    search: EnvelopeSearch | None = None,
+    x: np.ndarray | None = None,
+) -> EnvelopeEvaluation:
+    """``ev`` with the dip constraints' window minima ``points`` and their ``calls`` added (or, ``ev`` None,
+    the evaluation of design ``x`` of ``search`` made of them only)."""
+    pts = tuple(points) + (ev.points if ev is not None else ())
+    worst = min(pts, key=lambda r: (r.margin, r.point))
+    total = Counter(calls)
+    if ev is not None:
+        total.update(ev.simulator_calls)
+    if ev is None:
+        assert search is not None and x is not None
+        design = tuple(float(v) for v in x)
+        names = search.problem.names
+    else:
+        design, names = ev.design, ev.names
+    return EnvelopeEvaluation(
+        design=design,
+        fidelity=ev.fidelity if ev is not None else search.fidelity,  # type: ignore[union-attr]
+        worst_margin=float(worst.margin),
+        worst_point=worst.point,
+        points=pts,
+        simulator_calls=dict(total),
+        wall_time_s=wall_time_s,
+        complete=complete,
+        names=tuple(names),
+    )
 
 
 def _options(options: dict[str, Any] | None, allowed: dict[str, Any], method: str) -> dict[str, Any]:
@@ -438,6 +698,20 @@ def _repair_points(verification: Any, limit: int = 6) -> list[EnvelopePoint]:
     return chosen
 
 
+def _repair_dips(
+    verification: Any, half_width: float | None, tolerance: float, limit: int = 6
+) -> list[DipConstraint]:
+    """The dip constraints of a failing verification: one window per failing dip (:func:`_repair_points`),
+    centred on its worst point, of half-width ``half_width`` [rad/s] or, None, :data:`DIP_WINDOW_STEPS` local
+    steps of the dense pass (``coverage["speeds"]["dense_relative_step"] x omega``)."""
+    rel = float(verification.coverage.get("speeds", {}).get("dense_relative_step", 0.02))
+    out = []
+    for p in _repair_points(verification, limit):
+        h = DIP_WINDOW_STEPS * rel * p.omega if half_width is None else float(half_width)
+        out.append(DipConstraint(p.omega, p.clearance, p.stiffness, h, min(tolerance, 2.0 * h)))
+    return out
+
+
 def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, callback, eval_opts, name):
     # type: ignore[no-untyped-def]
     t0 = time.perf_counter()
@@ -451,7 +725,9 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "step": 0.1,
             "min_step": 0.0125,
             "repair_step": 0.05,
-            "max_repairs": 3,
+            "max_repairs": 6,
+            "dip_window": None,
+            "dip_tolerance": DIP_TOLERANCE,
             "verify": True,
             "verify_options": {},
         },
@@ -553,8 +829,16 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             )
             if verification.passed or search.exhausted or attempt == int(opts["max_repairs"]):
                 break
-            search.repair(_repair_points(verification), float(opts["repair_step"]))
+            new_dips = _repair_dips(verification, opts["dip_window"], float(opts["dip_tolerance"]))
+            search.repair(float(opts["repair_step"]), dips=new_dips)
             repairs += 1
+            stages.append(
+                {
+                    "stage": f"repair {attempt}",
+                    "dip_constraints": [d.as_dict() for d in search.dips],
+                    "required": search.required,
+                }
+            )
     except _Stop as stop:
         message = f"stopped: {stop}"
     if x is None:
@@ -581,8 +865,10 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         else (
             f"{message}; the design does not meet the requirement"
             + (
-                f": the dense verification still fails after {repairs} repair(s) (its failing points "
-                "joined the search and the enforced requirement was raised each time)"
+                f": the dense verification still fails after {repairs} repair(s) (each failing dip became a "
+                "dip constraint, the minimum margin over an omega window, and the enforced requirement was "
+                f"raised each time, to {search.required:.3g}); raise options['max_repairs'] or widen "
+                "options['dip_window']"
                 if verification is not None
                 else ""
             )
@@ -597,6 +883,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         stages=stages,
         verification=verification,
         required=search.required,
+        dip_constraints=[d.as_dict() for d in search.dips],
     )
 
 
