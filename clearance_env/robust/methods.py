@@ -42,12 +42,26 @@ Methods (``robust_design(method=...)``):
   from the calibrated design accepts only feasible moves that lower J (initial step ``options["step"]`` 0.1,
   halved down to ``options["min_step"]``). (4) The flexible verification
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
-  its failing points join the search's point set, the enforced requirement rises by ``options["repair_step"]``
-  (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (3) times; the result says so when
-  the last design still fails (the failing points added are the worst of each dip, at most 6). The loop's
-  verifications screen (``stop_at_failure=True``): a design that fails stops at the first failing chunk of
-  the dense pass, a design that passes it gets the full refinement, so the returned verification of a
-  passing design is complete.
+  each failing dip (its worst point; points within 2 % in speed on one clearance and stiffness are one dip,
+  at most 6) becomes a **dip constraint** (:class:`DipConstraint`), the enforced requirement rises by
+  ``options["repair_step"]`` (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (6) times;
+  the result says so when the last design still fails. A dip constraint is not a fixed point but
+
+      w_dip(x) = min_{omega in [omega_c - h, omega_c + h]} contact_margin(x; omega, e_dip, k_dip) >= r,
+
+  the minimum over an omega window at the dip's clearance and stiffness, found for every design by a
+  golden-section search of the window (:func:`dip_minima`, the verification's refinement
+  :func:`clearance_env.robust.verify.golden_section`) to ``options["dip_tolerance"]`` (0.05 rad/s): the dip
+  is a link mode meeting a crank harmonic, ``n omega = omega_r(x)``, and moves in omega when the design
+  changes the mode, so a fixed point falls beside it. Half-width ``h``: ``options["dip_window"]`` [rad/s],
+  or by default :data:`DIP_WINDOW_STEPS` (1.5) local steps of the verification's dense pass (the dip's
+  minimum lies within one step of the failing dense speed, and half a step more lets it move; 2.7 rad/s at
+  90 rad/s on the paper envelope). A new dip inside the window of a constraint on the same line widens that
+  window. The search screens the dip constraints first (they are the ones the last design failed), then the
+  envelope's points; every window simulation counts in ``budget`` (about 12 a window and design). The
+  loop's verifications screen (``stop_at_failure=True``): a design that fails stops at the first failing
+  chunk of the dense pass, a design that passes it gets the full refinement, so the returned verification
+  of a passing design is complete.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -62,10 +76,9 @@ Every result is a :class:`scipy.optimize.OptimizeResult` with ``x, fun (J), nit,
 message,
 history, simulator_calls`` (by fidelity, ``"chart"`` counting h-parameter evaluations), ``wall_time_s``,
 ``method``, ``worst_margin`` (at the method's own fidelity; the chart margin for chart methods) and, for
-``"multi-fidelity"``, ``verification``. ``budget`` counts simulator calls (the refinement's for
-``"multi-fidelity"``, the verification not included); chart methods take no simulator budget. Deterministic
-for
-a given ``seed``.
+``"multi-fidelity"``, ``verification``, ``stages`` and ``dip_constraints``. ``budget`` counts simulator
+calls (the refinement's for ``"multi-fidelity"``, the verification not included); chart methods take no
+simulator budget. Deterministic for a given ``seed``.
 """
 
 from __future__ import annotations
