@@ -261,6 +261,8 @@ def run(args: argparse.Namespace) -> int:
         "method": method,
         "method_success": bool(res.success),
         "method_message": str(res.message),
+        "dip_constraints": list(res.get("dip_constraints") or []),
+        "search_stages": list(res.get("stages") or []),
         "simulator_calls": calls,
         "wall_time_s": float(
             res.wall_time_s + (0.0 if res.get("verification") else verification.wall_time_s)
