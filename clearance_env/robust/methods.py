@@ -714,14 +714,38 @@ def _repair_points(verification: Any, limit: int = 6) -> list[EnvelopePoint]:
 def _repair_dips(
     verification: Any, half_width: float | None, tolerance: float, limit: int = 6
 ) -> list[DipConstraint]:
-    """The dip constraints of a failing verification: one window per failing dip (:func:`_repair_points`),
-    centred on its worst point, of half-width ``half_width`` [rad/s] or, None, :data:`DIP_WINDOW_STEPS` local
-    steps of the dense pass (``coverage["speeds"]["dense_relative_step"] x omega``)."""
+    """The dip constraints of a failing verification, worst first, at most ``limit``: on each (clearance,
+    stiffness) line the failing points form bands (successive failing speeds at most
+    :data:`DIP_WINDOW_STEPS` local steps apart: neighbouring speeds of the dense pass, or a dip's refined
+    points), and each band becomes one window from its lowest speed - h to its highest + h, with ``h`` =
+    ``half_width`` [rad/s] or, None, :data:`DIP_WINDOW_STEPS` local steps of the dense pass
+    (``coverage["speeds"]["dense_relative_step"] x omega``). A single failing speed gives the window
+    ``omega +- h``; a band of failing neighbours is one dip (or one broad loss), not one window each."""
     rel = float(verification.coverage.get("speeds", {}).get("dense_relative_step", 0.02))
+
+    def h_at(w: float) -> float:
+        return DIP_WINDOW_STEPS * rel * w if half_width is None else float(half_width)
+
+    lines: dict[tuple[float, float], list[Any]] = {}
+    for p in verification.failing:
+        lines.setdefault((p.point.clearance, p.point.stiffness), []).append(p)
+    bands: list[tuple[float, list[Any]]] = []
+    for pts in lines.values():
+        pts = sorted(pts, key=lambda r: r.point.omega)
+        band = [pts[0]]
+        for r in pts[1:]:
+            if r.point.omega - band[-1].point.omega <= h_at(band[-1].point.omega):
+                band.append(r)
+            else:
+                bands.append((min(q.margin for q in band), band))
+                band = [r]
+        bands.append((min(q.margin for q in band), band))
     out = []
-    for p in _repair_points(verification, limit):
-        h = DIP_WINDOW_STEPS * rel * p.omega if half_width is None else float(half_width)
-        out.append(DipConstraint(p.omega, p.clearance, p.stiffness, h, min(tolerance, 2.0 * h)))
+    for _, band in sorted(bands, key=lambda b: b[0])[:limit]:
+        lo = band[0].point.omega - h_at(band[0].point.omega)
+        hi = band[-1].point.omega + h_at(band[-1].point.omega)
+        e, k = band[0].point.clearance, band[0].point.stiffness
+        out.append(DipConstraint(0.5 * (lo + hi), e, k, 0.5 * (hi - lo), min(tolerance, hi - lo)))
     return out
 
 
