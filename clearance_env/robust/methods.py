@@ -42,8 +42,8 @@ Methods (``robust_design(method=...)``):
   from the calibrated design accepts only feasible moves that lower J (initial step ``options["step"]`` 0.1,
   halved down to ``options["min_step"]``). (4) The flexible verification
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
-  each failing dip (its worst point; points within 2 % in speed on one clearance and stiffness are one dip,
-  at most 6) becomes a **dip constraint** (:class:`DipConstraint`), the enforced requirement rises by
+  each failing dip (a band of neighbouring failing speeds on one clearance and stiffness; at most 6)
+  becomes a **dip constraint** (:class:`DipConstraint`), the enforced requirement rises by
   ``options["repair_step"]`` (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (6) times;
   the result says so when the last design still fails. A dip constraint is not a fixed point but
 
@@ -56,8 +56,9 @@ Methods (``robust_design(method=...)``):
   changes the mode, so a fixed point falls beside it. Half-width ``h``: ``options["dip_window"]`` [rad/s],
   or by default :data:`DIP_WINDOW_STEPS` (1.5) local steps of the verification's dense pass (the dip's
   minimum lies within one step of the failing dense speed, and half a step more lets it move; 2.7 rad/s at
-  90 rad/s on the paper envelope). A new dip inside the window of a constraint on the same line widens that
-  window. The search screens the dip constraints first (they are the ones the last design failed), then the
+  90 rad/s on the paper envelope). Neighbouring failing speeds of one line (a band) share one window, from
+  the lowest - h to the highest + h. A new dip inside the window of a constraint on the same line widens
+  that window. The search screens the dip constraints first (they are the ones the last design failed), then the
   envelope's points; every window simulation counts in ``budget`` (about 12 a window and design). The
   loop's verifications screen (``stop_at_failure=True``): a design that fails stops at the first failing
   chunk of the dense pass, a design that passes it gets the full refinement, so the returned verification

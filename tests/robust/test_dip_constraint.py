@@ -178,3 +178,18 @@ def test_multi_fidelity_says_so_when_the_repairs_run_out(monkeypatch: pytest.Mon
     assert [d["omega"] for d in res.dip_constraints] == [175.0, 190.0]
     repairs = [s for s in res.stages if s["stage"].startswith("repair")]
     assert [len(s["dip_constraints"]) for s in repairs] == [1, 2]
+
+
+def test_neighbouring_failing_speeds_make_one_window() -> None:
+    """Failing speeds one dense step (2 %) apart on one line are one band, hence one window from the lowest
+    - h to the highest + h; a failing speed farther away, or on another line, has its own; worst first."""
+    v = _failing(
+        (84.0, 3e-4, 0.05), (85.68, 3e-4, 0.02), (87.39, 3e-4, 0.06), (120.0, 3e-4, 0.09), (86.0, 5e-5, 0.07)
+    )
+    dips = _repair_dips(v, None, 0.05)
+    assert len(dips) == 3
+    band, single = dips[0], dips[2]
+    assert band.window(WIDE) == pytest.approx((84.0 - 0.03 * 84.0, 87.39 + 0.03 * 87.39))
+    assert (dips[1].clearance, dips[1].omega) == (5e-5, 86.0)
+    assert single.window(WIDE) == pytest.approx((120.0 - 3.6, 120.0 + 3.6))
+    assert [d.half_width for d in _repair_dips(v, 2.0, 0.05)][1:] == [2.0, 2.0]
