@@ -693,25 +693,6 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
     return bounds.from_unit(u), nit
 
 
-def _repair_points(verification: Any, limit: int = 6) -> list[EnvelopePoint]:
-    """The failing points of a verification that go back into the search: the worst of each dip (points
-    within 2 % in speed on the same clearance and stiffness count as one), at most ``limit``, worst first."""
-    chosen: list[EnvelopePoint] = []
-    for p in verification.failing:
-        q = p.point
-        if any(
-            c.clearance == q.clearance
-            and c.stiffness == q.stiffness
-            and abs(c.omega - q.omega) <= 0.02 * q.omega
-            for c in chosen
-        ):
-            continue
-        chosen.append(q)
-        if len(chosen) == limit:
-            break
-    return chosen
-
-
 def _repair_dips(
     verification: Any, half_width: float | None, tolerance: float, limit: int = 6
 ) -> list[DipConstraint]:

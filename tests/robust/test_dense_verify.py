@@ -155,29 +155,6 @@ def test_steady_point_judges_exactly_the_last_window() -> None:
     assert r.revolutions in (6, 12)
 
 
-def test_repair_points_take_the_worst_of_each_dip() -> None:
-    """The loop feeds back one point per failing dip (2 % in speed on one line), worst first, at most 6."""
-    from types import SimpleNamespace
-
-    from clearance_env.robust.methods import _repair_points
-
-    def sp(w: float, e: float, r: float) -> SteadyPoint:
-        return SteadyPoint(EnvelopePoint(w, e, 1e8), r, 100 * r, r, 0.0, 100.0, 8, True)
-
-    failing = sorted(
-        [sp(95.0, 3e-4, 0.01), sp(95.8, 3e-4, 0.03), sp(108.0, 3e-4, 0.05), sp(95.5, 5e-5, 0.08)],
-        key=lambda p: p.margin,
-    )
-    pts = _repair_points(SimpleNamespace(failing=failing))
-    assert pts == [
-        EnvelopePoint(95.0, 3e-4, 1e8),
-        EnvelopePoint(108.0, 3e-4, 1e8),
-        EnvelopePoint(95.5, 5e-5, 1e8),
-    ]
-    many = [sp(80.0 * 1.05**i, 3e-4, 0.01 * i) for i in range(10)]
-    assert len(_repair_points(SimpleNamespace(failing=many))) == 6
-
-
 def test_design_cli_prints_coverage_dips_and_the_failing_verdict(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
     """The design command's text and JSON outputs of a verification (synthetic: a dip at 95.3 rad/s)."""
     import json
