@@ -696,39 +696,44 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
 def _repair_dips(
     verification: Any, half_width: float | None, tolerance: float, limit: int = 6
 ) -> list[DipConstraint]:
-    """The dip constraints of a failing verification, worst first, at most ``limit``: on each (clearance,
-    stiffness) line the failing points form bands (successive failing speeds at most
-    :data:`DIP_WINDOW_STEPS` local steps apart: neighbouring speeds of the dense pass, or a dip's refined
-    points), and each band becomes one window from its lowest speed - h to its highest + h, with ``h`` =
-    ``half_width`` [rad/s] or, None, :data:`DIP_WINDOW_STEPS` local steps of the dense pass
-    (``coverage["speeds"]["dense_relative_step"] x omega``). A single failing speed gives the window
-    ``omega +- h``; a band of failing neighbours is one dip (or one broad loss), not one window each."""
+    """The dip constraints of a failing verification, worst first, at most ``limit`` (:class:`DipConstraint`).
+
+    The failing points are taken worst first. A point inside a window already chosen on its (clearance,
+    stiffness) line widens that window to ``omega +- h`` (a band of neighbouring failing speeds, e.g. a dip
+    the dense pass saw at two speeds or a broad loss, is one window); a point on an interior line of the
+    envelope (its clearance or stiffness not at an extreme: the verification's neighbourhood and interior
+    lines) whose speed lies inside a window chosen on another line is the same dip seen off its worst line
+    and is dropped; any other point opens the window ``omega +- h``. ``h`` = ``half_width`` [rad/s] or, None,
+    :data:`DIP_WINDOW_STEPS` local steps of the dense pass (``coverage["speeds"]["dense_relative_step"] x
+    omega``)."""
     rel = float(verification.coverage.get("speeds", {}).get("dense_relative_step", 0.02))
+    env = getattr(verification, "envelope", None)
 
     def h_at(w: float) -> float:
         return DIP_WINDOW_STEPS * rel * w if half_width is None else float(half_width)
 
-    lines: dict[tuple[float, float], list[Any]] = {}
-    for p in verification.failing:
-        lines.setdefault((p.point.clearance, p.point.stiffness), []).append(p)
-    bands: list[tuple[float, list[Any]]] = []
-    for pts in lines.values():
-        pts = sorted(pts, key=lambda r: r.point.omega)
-        band = [pts[0]]
-        for r in pts[1:]:
-            if r.point.omega - band[-1].point.omega <= h_at(band[-1].point.omega):
-                band.append(r)
-            else:
-                bands.append((min(q.margin for q in band), band))
-                band = [r]
-        bands.append((min(q.margin for q in band), band))
-    out = []
-    for _, band in sorted(bands, key=lambda b: b[0])[:limit]:
-        lo = band[0].point.omega - h_at(band[0].point.omega)
-        hi = band[-1].point.omega + h_at(band[-1].point.omega)
-        e, k = band[0].point.clearance, band[0].point.stiffness
-        out.append(DipConstraint(0.5 * (lo + hi), e, k, 0.5 * (hi - lo), min(tolerance, hi - lo)))
-    return out
+    def interior(p: EnvelopePoint) -> bool:
+        return env is not None and (
+            p.clearance not in env.clearance or p.stiffness not in env.stiffness  # type: ignore[operator]
+        )
+
+    windows: list[list[Any]] = []  # [clearance, stiffness, lo, hi]
+    for r in verification.failing:
+        p, h = r.point, h_at(r.point.omega)
+        own = next(
+            (w for w in windows if (w[0], w[1]) == (p.clearance, p.stiffness) and w[2] <= p.omega <= w[3]),
+            None,
+        )
+        if own is not None:
+            own[2], own[3] = min(own[2], p.omega - h), max(own[3], p.omega + h)
+        elif interior(p) and any(w[2] <= p.omega <= w[3] for w in windows):
+            continue
+        elif len(windows) < limit:
+            windows.append([p.clearance, p.stiffness, p.omega - h, p.omega + h])
+    return [
+        DipConstraint(0.5 * (lo + hi), e, k, 0.5 * (hi - lo), min(tolerance, hi - lo))
+        for e, k, lo, hi in windows
+    ]
 
 
 def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, callback, eval_opts, name):

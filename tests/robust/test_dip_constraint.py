@@ -193,3 +193,15 @@ def test_neighbouring_failing_speeds_make_one_window() -> None:
     assert (dips[1].clearance, dips[1].omega) == (5e-5, 86.0)
     assert single.window(WIDE) == pytest.approx((120.0 - 3.6, 120.0 + 3.6))
     assert [d.half_width for d in _repair_dips(v, 2.0, 0.05)][1:] == [2.0, 2.0]
+
+    # the same failing points off the worst line (interior stiffness 1e8 of WIDE) inside its window: dropped
+    off_line = _failing((89.5, 3e-4, 0.02), (88.9, 3e-4, 0.05))
+    off_line.failing = [
+        *off_line.failing,
+        SteadyPoint(EnvelopePoint(89.4, 2.7e-4, 2e8), 0.06, 6.0, 0.06, 0.0, 100.0, 8, True),
+        SteadyPoint(EnvelopePoint(125.0, 2.7e-4, 2e8), 0.08, 8.0, 0.08, 0.0, 100.0, 8, True),
+    ]
+    off_line.envelope = WIDE
+    dips = _repair_dips(off_line, None, 0.05)
+    assert [(d.clearance, d.stiffness) for d in dips] == [(3e-4, 1e8), (2.7e-4, 2e8)]
+    assert dips[0].window(WIDE) == pytest.approx((88.9 - 0.03 * 88.9, 89.5 + 0.03 * 89.5))
