@@ -748,7 +748,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "refine_fidelity": "flexible",
             "step": 0.1,
             "min_step": 0.0125,
-            "repair_step": 0.05,
+            "repair_step": 0.02,
             "max_repairs": 6,
             "dip_window": None,
             "dip_tolerance": DIP_TOLERANCE,
@@ -807,6 +807,12 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                     break
                 lo = m
             if hi is None:
+                if attempt > 0:
+                    message = (
+                        f"{message}; after repair {attempt} no chart margin of the ladder (up to "
+                        f"{ladder[-1]:g}) gave a design feasible at the raised requirement {search.required:.3g} "
+                        "and the dip constraints, so the last verified design is returned"
+                    )
                 break
             for _ in range(int(opts["bisections"])):
                 mid = 0.5 * ((lo if lo is not None else 0.0) + hi)
