@@ -44,7 +44,10 @@ Methods (``robust_design(method=...)``):
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
   each failing dip (a band of neighbouring failing speeds on one clearance and stiffness; at most 6)
   becomes a **dip constraint** (:class:`DipConstraint`), the enforced requirement rises by
-  ``options["repair_step"]`` (0.05), and (2)-(4) are redone, at most ``options["max_repairs"]`` (6) times;
+  ``options["repair_step"]`` (0.02: it covers the gap between the search's 4-revolution margin and the
+  verification's steady one, 0.005 measured in the dip at 89.56 rad/s of ``examples/paper.toml``; a step of
+  0.05 left no chart-family design feasible after 4 repairs there), and (2)-(4) are redone, at most
+  ``options["max_repairs"]`` (6) times;
   the result says so when the last design still fails. A dip constraint is not a fixed point but
 
       w_dip(x) = min_{omega in [omega_c - h, omega_c + h]} contact_margin(x; omega, e_dip, k_dip) >= r,

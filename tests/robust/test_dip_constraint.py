@@ -174,7 +174,7 @@ def test_multi_fidelity_says_so_when_the_repairs_run_out(monkeypatch: pytest.Mon
     )
     assert len(seen) == 3 and not res.success and res.status == 5
     assert "still fails after 2 repair(s)" in res.message and "dip constraint" in res.message
-    assert res.required == pytest.approx(0.2)
+    assert res.required == pytest.approx(0.1 + 2 * 0.02)  # the default requirement step
     assert [d["omega"] for d in res.dip_constraints] == [175.0, 190.0]
     repairs = [s for s in res.stages if s["stage"].startswith("repair")]
     assert [len(s["dip_constraints"]) for s in repairs] == [1, 2]
@@ -205,3 +205,30 @@ def test_neighbouring_failing_speeds_make_one_window() -> None:
     dips = _repair_dips(off_line, None, 0.05)
     assert [(d.clearance, d.stiffness) for d in dips] == [(3e-4, 1e8), (2.7e-4, 2e8)]
     assert dips[0].window(WIDE) == pytest.approx((88.9 - 0.03 * 88.9, 89.5 + 0.03 * 89.5))
+
+
+def test_multi_fidelity_says_so_when_no_design_is_feasible_after_a_repair(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A requirement raised to 1 (contact force at least the mean bearing force) leaves no chart design
+    feasible: the loop stops after that repair and says why, with the last verified design."""
+    monkeypatch.setattr(methods, "verify_design", lambda *a, **kw: _failing((175.0, 1e-4, 0.05)))
+    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
+    res = robust_design(
+        problem,
+        ENV,
+        "multi-fidelity",
+        budget=400,
+        options={
+            "refine_fidelity": "rigid",
+            "repair_step": 0.9,
+            "ladder": (0.25, 1.0, 4.0),
+            "bisections": 0,
+            "step": 0.1,
+            "min_step": 0.1,
+            "omega_samples": 0,
+        },
+    )
+    assert not res.success and res.status == 5 and res.required == 1.0
+    assert "after repair 1 no chart margin of the ladder (up to 4)" in res.message
+    assert "still fails after 1 repair(s)" in res.message
