@@ -25,6 +25,12 @@ statistics) and, for the flexible model, the coupler's midspan deflection:
   bodies; first, with every joint ideal, Exudyn's reactions at A, B and O4 against a closed-form inverse
   dynamics coded in the script (two-circle positions, differentiated loop equations, Newton-Euler per
   link), which fixes the reaction sign convention.
+* :mod:`validation.exudyn_flexible_four_bar`: the same four-bar with flexible links, Exudyn's ANCF cable elements
+  for the coupler (and the rocker), the crank rigid, joint A ideal or with the clearance: the force at A and the
+  links' midspan deflections; checked against the package's rigid four-bar in the stiff limit (E x 1e4), against
+  the quasi-static deflection of a pinned-pinned beam under its d'Alembert load, and against
+  ``simulate_flexible`` with ``FlexibleLinks(flexible=...)`` where the package has a flexible four-bar;
+  convergence with the step halved and the elements doubled.
 * :mod:`validation.exudyn_two_joint`: clearance at A and B at once (the slider-crank's crank and wrist pins, the
   four-bar's crank and coupler-rocker pins), :func:`clearance_env.rigid_multi.simulate_rigid_multi` against the
   Exudyn models of the two scripts above with a Kelvin-Voigt connector at each of the two joints; per joint the
@@ -43,6 +49,7 @@ How to run (from the repository root, in a venv with the optional extras ``valid
     python -m validation.exudyn_counterweight  # writes results/exudyn_counterweight_comparison.{md,png}
     python -m validation.exudyn_four_bar       # writes results/exudyn_four_bar_comparison.{md,png}
     python -m validation.exudyn_two_joint      # writes results/exudyn_two_joint_comparison.{md,png}
+    python -m validation.exudyn_flexible_four_bar  # writes results/exudyn_flexible_four_bar_comparison.{md,png}
 
 Each takes several minutes on a 2-core machine; ``--help`` lists the options (designs, crank speed, run
 length, Exudyn steps, ``--no-write`` to print only). ``tests/validation`` builds both Exudyn models for the

@@ -636,8 +636,10 @@ def _rms_against(
     return f"{rms:.3g} ({100 * rel:.2f} %)"
 
 
-def study_table(runs: Sequence[tuple[str, FlexFourBarRun]], t_start: float) -> str:
-    """Runs of one case (step halved, elements doubled) against the last row, the finest."""
+def study_table(runs: Sequence[tuple[str, FlexFourBarRun | None]], t_start: float) -> str:
+    """Runs of one case (step halved, elements doubled) against the last one that ran, the finest.
+
+    A run given as None is a row saying that Exudyn's solver failed (its numbers are not used)."""
     header = [
         "variant",
         *RUN_HEADER,
@@ -647,9 +649,13 @@ def study_table(runs: Sequence[tuple[str, FlexFourBarRun]], t_start: float) -> s
         "steps (end / h)",
         "wall [s]",
     ]
-    fine = runs[-1][1]
+    done = [run for _, run in runs if run is not None]
+    fine = done[-1] if done else None
     rows = []
     for label, run in runs:
+        if run is None or fine is None:
+            rows.append([label, "Exudyn's solver failed", *[""] * (len(header) - 2)])
+            continue
         if run is fine:
             diffs = ["(finest)", "-", "-"]
         else:
@@ -790,6 +796,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         run = run_exudyn(data, w, case.contact, settings, revolutions, args.transient * 2 * math.pi / w, b)
         print(f"  Exudyn {settings.label()}, E = {settings.youngs_modulus:.3g}: {run.wall_time_s:.1f} s")
         return run
+
+    def study_runs(settings: FlexFourBarSettings) -> list[tuple[str, FlexFourBarRun | None]]:
+        """A study's run; where Exudyn's solver fails, that row and a retry at a 100 times looser absolute
+        Newton tolerance (the residual's round-off grows with the elements' axial stiffness EA / L_e)."""
+        try:
+            return [(settings.label(), ex(settings))]
+        except (RuntimeError, exu.SolverError) as exc:
+            print(f"  Exudyn {settings.label()}: FAILED ({exc})")
+        loose = replace(settings, newton_absolute_tolerance=100.0 * settings.newton_absolute_tolerance)
+        label = f"{loose.label()}, Newton abs. tol. {loose.newton_absolute_tolerance:g} N"
+        try:
+            return [(f"{settings.label()}: solver failed", None), (label, ex(loose))]
+        except (RuntimeError, exu.SolverError) as exc:
+            print(f"  Exudyn {label}: FAILED ({exc})")
+            return [(f"{settings.label()}: solver failed", None), (f"{label}: solver failed", None)]
 
     # ------------------------------------------------------------ steel runs
     steel = {name: ex(s) for name, s in cases.items()}
@@ -947,11 +968,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             doubled = replace(
                 s, coupler_elements=2 * s.coupler_elements, rocker_elements=2 * s.rocker_elements
             )
-            rows = [
-                (s.label(), steel[name]),
-                (doubled.label(), ex(doubled)),
-                (replace(s, step=0.5 * s.step).label(), ex(replace(s, step=0.5 * s.step))),
-            ]
+            rows: list[tuple[str, FlexFourBarRun | None]] = [(s.label(), steel[name])]
+            for variant in (doubled, replace(s, step=0.5 * s.step)):
+                rows += study_runs(variant)
             studies += ["", f"### {name}", "", study_table(rows, t0)]
 
     # ------------------------------------------------------------ report
