@@ -857,6 +857,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         for name, s in cases.items()
     }
+    # where the clearance case's remaining difference comes from: ten times stiffer links, half the step
+    c_stiff = stiff["(c) clearance, coupler flexible"].settings
+    stiffer_e = 10.0 * stiff_e
+    stiff[f"(c) at E x {10.0 * args.stiff_factor:g}"] = ex(
+        replace(
+            c_stiff,
+            youngs_modulus=stiffer_e,
+            newton_absolute_tolerance=10.0 * STIFF_NEWTON_ABSOLUTE_TOLERANCE,
+        ),
+        b=structural_damping(data, stiffer_e, DAMPING_RATIO)[0],
+    )
+    stiff[f"(c) at h = {0.5 * c_stiff.step:g} s"] = ex(
+        replace(c_stiff, step=0.5 * c_stiff.step), b=beta_stiff
+    )
     stiff_rows = []
     rigid_result = None
     if not args.exudyn_only:
@@ -1008,7 +1022,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "## Stiff limit: Exudyn at E x " + f"{args.stiff_factor:g} against clearance-env's rigid four-bar",
         "",
         "Ideal joints: the force vector at A against the package's nominal reaction; clearance: |F_A| against "
-        "`simulate_rigid` (the same explicit contact law), on its output grid; steady revolutions.",
+        "`simulate_rigid` (the same explicit contact law), on its output grid; steady revolutions. The last two "
+        "rows repeat case (c) with ten times stiffer links (Newton absolute tolerance x 10, the round-off "
+        "grows with EA) and with half the step: a difference that shrinks with E is the links' remaining "
+        "compliance, one that shrinks with h the step's.",
         "",
         stiff_table,
         "",
