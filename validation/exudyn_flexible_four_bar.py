@@ -70,7 +70,9 @@ The compared quantities and the package's side
   against the package's rigid four-bar: with ideal joints the package's nominal reaction at A
   (:func:`clearance_env.mechanism.analysis.joint_load_and_rate`), with the clearance
   :func:`clearance_env.rigid.simulate_rigid` on ``Scenario(mechanism=FourBar(...))`` with the same explicit
-  ``c`` (:func:`validation.exudyn_four_bar.package_scenario`).
+  ``c`` (:func:`validation.exudyn_four_bar.package_scenario`). The clearance case is repeated with links ten
+  times stiffer still and at half the step, to tell the links' remaining compliance from the step's error. The
+  stiff runs use a looser Newton absolute tolerance (:data:`STIFF_NEWTON_ABSOLUTE_TOLERANCE`).
 * Steel: the package's flexible four-bar, ``simulate_flexible(scenario, links=FlexibleLinks(flexible=(...),
   clearance=...))`` (:func:`run_package_flexible`), run when the package has it; where it does not, the report
   says "the package's flexible four-bar is not available" with the package's own message.
