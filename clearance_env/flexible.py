@@ -136,7 +136,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
@@ -242,7 +242,10 @@ MODES_RANGE = Interval(0, 256)
 
 @dataclass(frozen=True)
 class FlexibleLinks:
-    """Material, section, mesh and damping of the flexible crank and coupler (docs: models/flexible)."""
+    """Material, section, mesh and damping of the flexible crank and coupler (docs: models/flexible), and of the links
+    of any other linkage (docs: models/flexible-linkage): there the crank (the driven body) takes the crank's fields,
+    every other link the coupler's, ``link_youngs_modulus`` / ``link_elements`` override them link by link, and
+    ``flexible`` names the flexible links (the others rigid bodies)."""
 
     youngs_modulus: float = field(
         default=207e9,
@@ -312,8 +315,75 @@ class FlexibleLinks:
     support DOFs with their static constraint modes plus its ``m`` lowest fixed-interface modes (Craig-Bampton,
     :mod:`.fem.reduction`; capped at the link's interior DOF count, where the reduction is exact)."""
 
+    flexible: tuple[str, ...] | None = field(
+        default=None,
+        metadata={
+            **_cli(
+                "--flexible-links",
+                "comma-separated names of the flexible links, the others rigid (default: every moving link; "
+                "a linkage of binary links, e.g. the four-bar's crank,coupler,rocker)",
+                "NAMES",
+            ),
+            "parse": lambda text: tuple(p.strip() for p in str(text).split(",") if p.strip()),
+        },
+    )
+    """Names of the flexible links (moving bodies of the mechanism); the others are rigid bodies. None: every moving
+    link. The slider-crank's model (crank and coupler beams, the slider a point mass) takes None or both its links;
+    any other mechanism is the model of :mod:`clearance_env.flexible_linkage`."""
+
+    link_youngs_modulus: tuple[tuple[str, float], ...] = ()
+    """Per-link Young's moduli ``((body, E [Pa]), ...)`` (a mapping is accepted), each in [1e6, 1e17]: they replace
+    ``youngs_modulus`` / ``crank_youngs_modulus`` for the links named (the flexible linkage model only)."""
+    link_elements: tuple[tuple[str, int], ...] = ()
+    """Per-link element counts ``((body, n), ...)`` (a mapping is accepted), each an integer in [1, 64]: they replace
+    ``elements_crank`` / ``elements_coupler`` for the links named (the flexible linkage model only)."""
+
     def __post_init__(self) -> None:
         own = type(self).__name__
+        for name, kind in (("link_youngs_modulus", float), ("link_elements", int)):
+            raw = getattr(self, name)
+            items = raw.items() if isinstance(raw, Mapping) else raw
+            try:
+                pairs = [(k, v) for k, v in items]
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"{own}.{name} = {raw!r} must be a mapping or pairs (body name, value)"
+                ) from None
+            clean = []
+            for k, v in pairs:
+                if not isinstance(k, str) or not k:
+                    raise ValueError(f"{own}.{name}: key {k!r} must be a body name (a non-empty string)")
+                if kind is float:
+                    lo, hi = YOUNGS_MODULUS_RANGE.low, YOUNGS_MODULUS_RANGE.high
+                    clean.append((k, _check(own, f"{name}[{k!r}]", v, lo, hi, False)))
+                else:
+                    if (
+                        isinstance(v, bool)
+                        or not isinstance(v, int | np.integer)
+                        or not ELEMENTS_RANGE.contains(int(v))
+                    ):
+                        raise ValueError(
+                            f"{own}.{name}[{k!r}] = {v!r} must be an integer in {ELEMENTS_RANGE}"
+                        )
+                    clean.append((k, int(v)))
+            if len({k for k, _ in clean}) != len(clean):
+                raise ValueError(f"{own}.{name} = {raw!r} names a body twice")
+            object.__setattr__(self, name, tuple(sorted(clean)))
+        if self.flexible is not None:
+            names = (self.flexible,) if isinstance(self.flexible, str) else self.flexible
+            try:
+                names = tuple(names)
+            except TypeError:
+                raise ValueError(
+                    f"{own}.flexible = {self.flexible!r} must be None or a tuple of body names"
+                ) from None
+            bad = [n for n in names if not isinstance(n, str) or not n]
+            if bad or len(set(names)) != len(names):
+                raise ValueError(
+                    f"{own}.flexible = {self.flexible!r} must be None or a tuple of distinct body names "
+                    "(non-empty strings)"
+                )
+            object.__setattr__(self, "flexible", names)
         lo, hi = YOUNGS_MODULUS_RANGE.low, YOUNGS_MODULUS_RANGE.high
         object.__setattr__(
             self, "youngs_modulus", _check(own, "youngs_modulus", self.youngs_modulus, lo, hi, False)
@@ -533,6 +603,18 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
     """
     require_flexible_scenario(scenario)
     links = links or FlexibleLinks()
+    for name in ("link_youngs_modulus", "link_elements"):
+        if getattr(links, name):
+            raise ValueError(
+                f"FlexibleLinks.{name} = {getattr(links, name)!r}: the slider-crank's flexible model takes "
+                "youngs_modulus, crank_youngs_modulus, elements_crank and elements_coupler; allowed: ()"
+            )
+    if links.flexible is not None and set(links.flexible) != set(FLEXIBLE_BODIES):
+        raise ValueError(
+            f"FlexibleLinks.flexible = {links.flexible!r}: the slider-crank's flexible model has both its links "
+            f"flexible; allowed: None or {FLEXIBLE_BODIES} (a large crank_youngs_modulus gives a practically rigid "
+            "crank)"
+        )
     mech = scenario.mechanism
     carried = [cw for cw in scenario.counterweights if cw.mass > 0.0]
     on_coupler = [cw for cw in carried if cw.body == "coupler"]
@@ -1709,7 +1791,9 @@ def simulate_flexible(
 
     Same arguments and result as :func:`clearance_env.rigid.simulate_rigid`, plus ``links`` (material,
     mesh, damping, ``clearance=False`` for an ideal joint). ``extras`` holds ``midspan_deflection`` [m]
-    (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model.
+    (coupler, relative to the chord A-B), ``first_bending_frequency`` [rad/s] and the model. A mechanism other than
+    the slider-crank (a ``FourBar``, a ``Linkage`` of binary links) is the model of
+    :func:`clearance_env.flexible_linkage.simulate_flexible_linkage` (``links.flexible`` names its flexible links).
 
     Parameters
     ----------
@@ -1728,6 +1812,23 @@ def simulate_flexible(
     -------
     SimulationResult
     """
+    if not isinstance(scenario.mechanism, SliderCrank):  # a linkage of binary links: the general model
+        from .flexible_linkage import simulate_flexible_linkage
+
+        if initial_state is not None:
+            raise ValueError(
+                f"initial_state = {initial_state!r}: the flexible model of a {type(scenario.mechanism).__name__} "
+                "starts centred and undeformed; initial_state must be None"
+            )
+        return simulate_flexible_linkage(
+            scenario,
+            links=links,
+            revolutions=revolutions,
+            transient_revolutions=transient_revolutions,
+            samples_per_revolution=samples_per_revolution,
+            options=options,
+            effective_mass=effective_mass,
+        )
     options = options or FlexibleOptions()
     if getattr(scenario, "extra_joints", ()) or getattr(scenario.joint, "name", "A") == "B":
         return _simulate_several(
