@@ -50,7 +50,9 @@ Outputs (:class:`FlexFourBarRun`)
   convention fixed by :mod:`validation.exudyn_four_bar`'s ideal-joint check); its magnitude ``|F_A|``.
 * Midspan deflection of the coupler (and of a flexible rocker) relative to its chord:
   ``n . (r(l/2) - (r_0 + r_l) / 2)``, ``n`` the chord's unit normal (+90 deg from the chord's direction A -> B,
-  O4 -> B); the package's ``extras["midspan_deflection"]`` is the same quantity to first order.
+  O4 -> B); the package's ``extras["midspan_deflections"][link]`` (transverse displacement at ``l/2`` relative to
+  the chord through the deformed ends, in the nominal link frame: x from A to B, from O4 to B) is the same
+  quantity to first order.
 
 Quasi-static deflection (:func:`quasi_static_deflection`, the physical law the tests check)
 ---------------------------------------------------------------------------------------------
@@ -74,8 +76,11 @@ The compared quantities and the package's side
   times stiffer still and at half the step, to tell the links' remaining compliance from the step's error. The
   stiff runs use a looser Newton absolute tolerance (:data:`STIFF_NEWTON_ABSOLUTE_TOLERANCE`).
 * Steel: the package's flexible four-bar, ``simulate_flexible(scenario, links=FlexibleLinks(flexible=(...),
-  clearance=...))`` (:func:`run_package_flexible`), run when the package has it; where it does not, the report
-  says "the package's flexible four-bar is not available" with the package's own message.
+  clearance=..., rotary_inertia=False))`` (:func:`run_package_flexible`; no rotary inertia, as Exudyn's cable),
+  its default mesh. Its damping ``beta`` is per link at the link's own first mode (the rocker's is
+  ``(l4 / l3)^2`` of the coupler's), Exudyn's one ``beta`` (the coupler's) on both links; the report says so.
+  Where the package lacks the model, the report says "the package's flexible four-bar is not available" with
+  the package's own message.
 * Convergence: every case at the step halved and at the element count doubled (coupler and rocker).
 """
 
@@ -934,7 +939,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name, s in cases.items():
             run = steel[name]
             try:
-                pk = run_package_flexible(case, s.flexible, s.clearance, rev, tr, args.samples_per_revolution)
+                pk = run_package_flexible(
+                    case,
+                    s.flexible,
+                    s.clearance,
+                    rev,
+                    tr,
+                    args.samples_per_revolution,
+                    rotary_inertia=False,
+                )
             except PackageUnavailable as exc:
                 package_lines.append(f"**{exc}**; the table below lists Exudyn's results alone.")
                 break
@@ -1043,6 +1056,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         "## Steel: the package's flexible four-bar",
         "",
+        "clearance-env: `simulate_flexible(scenario, links=FlexibleLinks(flexible=..., clearance=..., "
+        "rotary_inertia=False))` (no rotary inertia of the sections, as Exudyn's cable), its default mesh (4 "
+        "quintic Hermite elements a flexible link), KED in the nominal link frame with the nominal axial "
+        "forces' geometric stiffness (Exudyn: geometrically exact). Deflection: the package's "
+        "`extras['midspan_deflections'][link]`, transverse displacement at l/2 relative to the chord through "
+        "the deformed ends in the nominal link frame (x from A to B, from O4 to B); Exudyn's is the same "
+        "relative to the deformed chord's normal (equal to first order). Damping: the package's beta is per "
+        "link at the link's own first pinned-pinned mode, so the coupler's is Exudyn's beta and the rocker's "
+        f"is (l4 / l3)^2 = {(data.rocker_length / data.coupler_length) ** 2:.3f} of it (Exudyn uses the "
+        "coupler's beta on both links: the rocker is damped at zeta = "
+        f"{DAMPING_RATIO * (data.coupler_length / data.rocker_length) ** 2:.4f} at its own mode); the "
+        "steady forced response well below the modes hardly depends on it. Same steady window (the revolutions "
+        "after the first discarded), differences on the package's output grid.",
+        "",
         *package_lines,
         "",
         *([package_table, ""] if package_table else []),
@@ -1055,6 +1082,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *wall_lines,
     ]
+    if args.no_studies:
+        parts += [
+            "",
+            "## Exudyn convergence: elements doubled, step halved",
+            "",
+            "Not run in this run (`--no-studies`); the full run's tables are in this file's version of git "
+            "commit bcc0129 (Exudyn alone, unchanged by this run's package comparison).",
+        ]
     if studies:
         parts += [
             "",

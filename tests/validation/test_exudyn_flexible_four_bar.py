@@ -17,8 +17,7 @@
   h = 5e-7 s with 4 or 8 coupler elements (0.98 % at 1e-6 s: the difference is the step's, not the mesh's;
   the rigid Exudyn model of the four-bar check gives 0.23 % at 1e-6 s); steel gives 55 %. Bound 1.5 %.
 * The package's flexible four-bar (``FlexibleLinks(flexible=...)``), where the package has it: pin force and
-  deflections within 2 % of Exudyn's (slow). Where the package does not have it the comparison function says
-  so, with :data:`NOT_AVAILABLE` (tested either way).
+  deflections within 2 % of Exudyn's (slow; ideal joints, coupler and rocker flexible).
 
 Skipped, with the reason, only when Exudyn (the optional extra ``validate``) is not installed.
 """
@@ -131,13 +130,9 @@ def test_settings_refuse_bad_values() -> None:
 def test_package_flexible_four_bar_agrees_with_exudyn() -> None:
     """Ideal joints, coupler and rocker flexible, steel, 3 revolutions at 100 rad/s (2 discarded: the start
     transient decays as exp(-zeta w1 t)): the package's pin force and deflections within 2 % (RMS of the
-    difference over the RMS) of Exudyn's. Until the package has a flexible four-bar, the comparison function
-    raises PackageUnavailable with its message (checked), and the comparison itself is skipped."""
-    try:
-        pk = ff.run_package_flexible(CASE, ("coupler", "rocker"), False, 3.0, 2.0, 3600)
-    except ff.PackageUnavailable as exc:
-        assert str(exc).startswith(ff.NOT_AVAILABLE)
-        pytest.skip(str(exc))
+    difference over the RMS) of Exudyn's. The package's sections without rotary inertia, as Exudyn's cable; its
+    damping is per link at the link's own first mode, Exudyn's one beta of the coupler's (module docstring)."""
+    pk = ff.run_package_flexible(CASE, ("coupler", "rocker"), False, 3.0, 2.0, 3600, rotary_inertia=False)
     settings = ff.FlexFourBarSettings(5e-6, 8, 8, clearance=False)
     run = ff.run_exudyn(EXAMPLE, OMEGA, None, settings, 3.0, 2.0 * CASE.period)
     t0 = 2.0 * CASE.period
