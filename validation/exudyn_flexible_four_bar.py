@@ -965,6 +965,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             package_rows.append(
                 [
                     name,
+                    "-"
+                    if not s.clearance
+                    else f"{res.statistics.loss_events_per_rev:.2f} / "
+                    f"{run.statistics.loss_events_per_rev:.2f}",
                     f"{fmax_p:.2f} / {fmax_e:.2f} ({_pct(fmax_e, fmax_p)})",
                     f"{d3_p} / {_um(float(np.max(np.abs(steady(run.t, run.coupler_deflection, t0)))))}",
                     f_cell,
@@ -977,6 +981,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         markdown_table(
             [
                 "case",
+                "losses / rev clearance-env / Exudyn",
                 "max |F_A| clearance-env / Exudyn [N]",
                 "coupler max |defl.| clearance-env / Exudyn [um]",
                 "RMS dF_A (rel.)",
