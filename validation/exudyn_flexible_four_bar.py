@@ -977,6 +977,59 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{pk.wall_time_s:.2f} / {run.wall_time_s:.1f}",
                 ]
             )
+    # the package's sensitivity to the damping: zeta raised to the rocker's in Exudyn (coupler's beta)
+    damping_rows: list[list[str]] = []
+    if package_rows:
+        zeta_rocker = DAMPING_RATIO * (data.coupler_length / data.rocker_length) ** 2
+        for name, s in cases.items():
+            if not s.clearance:
+                continue
+            runs_z = [
+                run_package_flexible(
+                    case,
+                    s.flexible,
+                    True,
+                    rev,
+                    tr,
+                    args.samples_per_revolution,
+                    rotary_inertia=False,
+                    damping_ratio=z,
+                )
+                for z in (DAMPING_RATIO, zeta_rocker)
+            ]
+            lo, hi = runs_z
+            cells = [
+                _rms_against(lo.result.t, lo.result.normal_force, hi.result.t, hi.result.normal_force, t0),
+                _rms_against(lo.result.t, lo.coupler_deflection, hi.result.t, hi.coupler_deflection, t0),
+                _rms_against(lo.result.t, lo.rocker_deflection, hi.result.t, hi.rocker_deflection, t0),
+            ]
+            damping_rows.append(
+                [
+                    name,
+                    f"{lo.result.statistics.loss_events_per_rev:.2f} / "
+                    f"{hi.result.statistics.loss_events_per_rev:.2f}",
+                    *cells,
+                ]
+            )
+        package_lines_after = [
+            "",
+            f"The package alone at zeta = {DAMPING_RATIO:g} against zeta = {zeta_rocker:.4f} (every link; "
+            "the latter is Exudyn's rocker damping at the rocker's own mode), clearance cases: how much of the "
+            "difference above the damping can make.",
+            "",
+            markdown_table(
+                [
+                    "case",
+                    f"losses / rev at {DAMPING_RATIO:g} / {zeta_rocker:.4f}",
+                    "RMS dF_A (rel.)",
+                    "RMS d(coupler defl.) [m] (rel.)",
+                    "RMS d(rocker defl.) [m] (rel.)",
+                ],
+                damping_rows,
+            ),
+        ]
+    else:
+        package_lines_after = []
     package_table = (
         markdown_table(
             [
@@ -1077,7 +1130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *package_lines,
         "",
-        *([package_table, ""] if package_table else []),
+        *([package_table, *package_lines_after, ""] if package_table else []),
         "Exudyn, steel, steady revolutions:",
         "",
         markdown_table(["case", *RUN_HEADER], [[n, *run_cells(r, t0)] for n, r in steel.items()]),
