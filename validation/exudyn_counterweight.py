@@ -17,7 +17,16 @@ independent code. The points (:data:`POINTS`):
   95 rad/s, e = 300 um, k = 1e8 and 2e8 N/m: a narrow dip of the minimum contact force, 94-96 rad/s, where
   the flexible crank matters;
 * the seed's margin-1.4 design (0.1605, -0.1177, -0.0542) at the reference point (100 rad/s, 50 um,
-  1e8 N/m), where both codes keep contact by a wide margin, and at 93 rad/s, 300 um, 1e8 N/m, in a dip.
+  1e8 N/m), where both codes keep contact by a wide margin, and at 93 rad/s, 300 um, 1e8 N/m, in a dip;
+* the design ``examples/paper.toml`` returns now, with the dip search (m = 0.16102 kg, a = -0.12656 m,
+  b = -0.03707 m), at the three worst points of its flexible verification
+  (``results/design_paper/design.json``), all at e = 300 um: 89.3636 rad/s with k = 5e7 N/m (min force
+  ratio 0.209, the worst), 90.8587 rad/s with 2e8 N/m (0.247) and 90.9061 rad/s with 5e7 N/m (0.264).
+  The requirement there is a minimum force of at least 0.1 x the mean nominal bearing force; the verdicts
+  give each code's ratio.
+
+Points 1-2 document that the earlier design lost contact in Exudyn inside a dip its envelope missed;
+points 5-7 check the current design where its margin is smallest.
 
 The Exudyn model
 ----------------
@@ -59,6 +68,7 @@ import numpy as np
 
 from clearance_env.contact import cycle_mean_inertia
 from clearance_env.flexible import FlexibleLinks, FlexibleOptions
+from clearance_env.nominal import mean_bearing_force
 from clearance_env.params import Counterweight, Scenario, preset
 
 from .common import (
@@ -92,7 +102,11 @@ from .exudyn_flexible import (
 MODULE = "validation.exudyn_counterweight"
 
 ROBUST_DESIGN = Counterweight(0.14666, -0.12613, -0.03911)
-"""The design ``clearance-env design --config examples/paper.toml`` returned when these points were chosen."""
+"""An earlier design of ``clearance-env design --config examples/paper.toml`` (before the dip search refined
+the envelope); its points 1-2 document where it failed."""
+ROBUST_DESIGN_DIPS = Counterweight(0.16102, -0.12656, -0.03707)
+"""The design ``clearance-env design --config examples/paper.toml`` returns now
+(``results/design_paper/design.json``, J = 3.7306e-3 kg m^2), rounded to 0.01 g and 0.01 mm."""
 SEED_MARGIN_14 = Counterweight(0.1605, -0.1177, -0.0542)
 """The seed's published design with flypast margin 1.4 (``REFERENCE_DESIGNS['margin-1.4']``)."""
 
@@ -134,8 +148,11 @@ POINTS: tuple[CheckPoint, ...] = (
     CheckPoint("robust design", ROBUST_DESIGN, 95.0, 3e-4, 2e8),
     CheckPoint("seed margin-1.4", SEED_MARGIN_14, 100.0, 5e-5, 1e8),
     CheckPoint("seed margin-1.4", SEED_MARGIN_14, 93.0, 3e-4, 1e8),
+    CheckPoint("robust design (dip search)", ROBUST_DESIGN_DIPS, 89.3636, 3e-4, 5e7),
+    CheckPoint("robust design (dip search)", ROBUST_DESIGN_DIPS, 90.8587, 3e-4, 2e8),
+    CheckPoint("robust design (dip search)", ROBUST_DESIGN_DIPS, 90.9061, 3e-4, 5e7),
 )
-"""The checked points, numbered 1-4 on the command line."""
+"""The checked points, numbered 1-7 on the command line (new points are appended: the numbers stay)."""
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -426,7 +443,8 @@ def agreement_table(results: Sequence[PointResult]) -> str:
 
 
 def verdict_lines(results: Sequence[PointResult]) -> list[str]:
-    """One line a point: do the default runs of both codes agree on contact kept / lost?"""
+    """One line a point: do the default runs of both codes agree on contact kept / lost? With each code's
+    minimum force over the mean nominal bearing force (the design requirement's ratio)."""
     out = []
     for r in results:
         pk, ex = r.package[0], r.exudyn[0]
@@ -440,8 +458,10 @@ def verdict_lines(results: Sequence[PointResult]) -> list[str]:
                 f"Exudyn {'loses' if lost_ex else 'keeps'} it"
             )
             agree = "DISAGREE"
+        f_ref = mean_bearing_force(r.scenario)
         out.append(
-            f"* {r.point.label}: {agree}: {what} (losses / rev {pk.losses_per_rev:.2f} / "
+            f"* {r.point.label}: {agree}: {what} (min F / mean nominal bearing force {pk.min_force / f_ref:.3f} / "
+            f"{ex.min_force / f_ref:.3f}, F_ref = {f_ref:.1f} N; losses / rev {pk.losses_per_rev:.2f} / "
             f"{ex.losses_per_rev:.2f}; min F {pk.min_force:.2f} / {ex.min_force:.2f} N at "
             f"{pk.min_force_angle_deg:.1f} / {ex.min_force_angle_deg:.1f} deg; max F {pk.max_force:.1f} / "
             f"{ex.max_force:.1f} N)."
@@ -644,6 +664,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             point, args.scan_package, args.scan_exudyn, args.revolutions, args.transient, base, known
         )
 
+    converged = [c for c in args.convergence if c in args.points]
     command = command_line(MODULE, argv)
     first = results[0].scenario
     parts = [
@@ -665,8 +686,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"* Exudyn: ANCF cable coupler ({args.elements} elements) and crank ({args.crank_elements} elements, "
         "clamped to the driven shaft), the counterweight a rigid body joined rigidly to the coupler's A node "
         "and its slope (rigid arm), generalized-alpha index 3, rho_inf 0.9, modified Newton 1e-8, fixed step "
-        f"{args.step:g} s with adaptiveStep as a safety net; one sample a step. Convergence runs at points "
-        f"{', '.join(str(c) for c in args.convergence)}: step halved, and both meshes doubled.",
+        f"{args.step:g} s with adaptiveStep as a safety net; one sample a step. "
+        + (
+            f"Convergence runs at points {', '.join(str(c) for c in converged)}: step halved, and both "
+            "meshes doubled."
+            if converged
+            else "No convergence runs in this report."
+        ),
         "* `min-F angle`: crank angle of the smallest sampled |F| in the steady revolutions (with contact "
         "lost, the first sample in free flight). `steps`: clearance-env's accepted steps; Exudyn's steps "
         "taken "
