@@ -3,8 +3,11 @@ r"""Cross-check of counterweighted designs at their worst operating points: Exud
 Run from the repository root: ``python -m validation.exudyn_counterweight`` (needs the optional extras
 ``validate`` and ``plot``; ``--help`` lists the options). It writes
 ``results/exudyn_counterweight_comparison.md`` (tables) and ``results/exudyn_counterweight_comparison.png``
-(figure) and prints the tables. Default run: four points, the Exudyn convergence runs at two of them and
-a speed scan, 56 minutes on a heavily loaded 2-core machine (load average 6-23).
+(figure) and prints the tables. Default run: points 1-4, the Exudyn convergence runs at two of them and
+a speed scan, 56 minutes on a heavily loaded 2-core machine (load average 6-23). The current robust design's
+points: ``python -m validation.exudyn_counterweight --points 5,6,7 --scan-point 0 --name
+exudyn_counterweight_robust`` writes ``results/exudyn_counterweight_robust.md`` and ``.png`` (2.7 minutes at
+load 3).
 ``tests/validation/test_exudyn_counterweight.py`` runs a short piece of it.
 
 Why these points
@@ -593,7 +596,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         description="Check counterweighted designs at their worst points: simulate_flexible against Exudyn.",
     )
     numbered = "; ".join(f"{i + 1}: {pt.label}" for i, pt in enumerate(POINTS))
-    p.add_argument("--points", type=_index_list, default=list(range(1, len(POINTS) + 1)), help=numbered)
+    p.add_argument(
+        "--points",
+        type=_index_list,
+        default=[1, 2, 3, 4],
+        help=f"{numbered} (default 1,2,3,4: results/exudyn_counterweight_comparison.md)",
+    )
     p.add_argument(
         "--convergence",
         type=_index_list,

@@ -100,3 +100,31 @@ def test_counterweight_steady_state_at_the_reference_point(paper: Scenario) -> N
     assert pk.losses_per_rev == ex.losses_per_rev == 0.0
     assert ex.min_force == pytest.approx(pk.min_force, rel=0.01)
     assert ex.max_force == pytest.approx(pk.max_force, rel=0.01)
+
+
+def test_current_design_points_are_the_verification_worst_points() -> None:
+    """Points 5-7 are the design and the three worst points of ``results/design_paper/design.json`` (the
+    output of ``clearance-env design --config examples/paper.toml``): regenerating that file with another
+    design or other worst points fails this until the points are updated."""
+    import json
+
+    from validation.common import ROOT
+
+    data = json.loads((ROOT / "results" / "design_paper" / "design.json").read_text())
+    design = exudyn_counterweight.ROBUST_DESIGN_DIPS
+    assert (design.mass, design.a, design.b) == pytest.approx(
+        (data["design"]["m"], data["design"]["a"], data["design"]["b"]), abs=1e-5
+    )
+    verified = [*data["verification"], *data["worst_neighbourhood"], *data["dips"]]
+    worst = sorted(
+        {(p["omega"], p["clearance"], p["stiffness"]): p["min_force_ratio"] for p in verified}.items(),
+        key=lambda item: item[1],
+    )
+    points = exudyn_counterweight.POINTS[4:7]
+    assert all(pt.design == design for pt in points)
+    # the worst point, the worst at 2e8 N/m, the worst at 5e7 N/m outside the first one's 0.5 rad/s band
+    first = worst[0][0]
+    stiff = next(key for key, _ in worst if key[2] == 2e8)
+    other = next(key for key, _ in worst if key[2] == 5e7 and abs(key[0] - first[0]) > 0.5)
+    for pt, key in zip(points, (first, stiff, other), strict=True):
+        assert (pt.omega, pt.clearance, pt.stiffness) == pytest.approx(key, abs=1e-4)
