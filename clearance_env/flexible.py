@@ -1206,6 +1206,64 @@ def _psi_of(x0, x1, xd0, xd1, cp, v_imp):
 
 
 @njit(cache=True)
+def _switch_in_step(h, j0, j1, cp, v_imp, active, hyst):
+    """Contact-mode switch inside an accepted step: ``(switched, th_end)``.
+
+    The switching function ``psi - target`` (``target = -hyst`` in contact, ``+hyst`` in flight: the hysteresis band
+    around ``psi = 0``) is evaluated on the cubic Hermite interpolant of the joint offset between the step's ends
+    ``j0 = (x0, x1, xd0, xd1)`` and ``j1`` at the quarter points; in the first quarter where it has crossed to the
+    other mode's side the crossing is bracketed to ``EVENT_XTOL`` of the step fraction. ``th_end`` is the bracket's
+    far end (the state there is in the new mode), 1.0 when the mode holds over the whole step.
+    """
+    switched = False
+    th_lo = 0.0
+    th_hi = 1.0
+    target = -hyst if active else hyst
+    for q in range(1, 5):
+        th_q = 0.25 * q
+        y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
+        s_q = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
+        if (active and s_q <= 0.0) or ((not active) and s_q > 0.0):
+            switched = True
+            th_hi = th_q
+            break
+        th_lo = th_q
+    if not switched:
+        return False, 1.0
+    y0, y1, yd0, yd1 = _joint_at(th_lo, h, j0, j1)
+    g_lo = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
+    y0, y1, yd0, yd1 = _joint_at(th_hi, h, j0, j1)
+    g_hi = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
+    br = event_bracket(th_lo, g_lo, th_hi, g_hi)
+    while event_bracket_open(br, EVENT_XTOL):
+        th_m = event_bracket_point(br)
+        y0, y1, yd0, yd1 = _joint_at(th_m, h, j0, j1)
+        g_m = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
+        new_side = (active and g_m <= 0.0) or ((not active) and g_m > 0.0)
+        br = event_bracket_update(br, th_m, g_m, new_side)
+    return True, br.hi
+
+
+@njit(cache=True)
+def _step_force_extremes(fbuf, t, h, th_end, j0, j1, cp, v_imp, active):
+    """Smallest and largest normal contact force on the accepted part ``[t, t + th_end h]`` of a step: ``(f_lo, f_hi)``.
+
+    The normal force of the current mode (no friction slip) at the four quarter points of the accepted part, from the
+    Hermite interpolant of the joint offset between ``j0`` and ``j1``, goes into the force sample buffer ``fbuf``;
+    its refined extremes (``push_force_sample``) give the bounds.
+    """
+    f_lo, f_hi = np.inf, -np.inf
+    for q in range(1, 5):
+        th_q = 0.25 * q * th_end
+        y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
+        fq = contact_force(y0, y1, yd0, yd1, cp, v_imp, active, 0.0)[2]
+        lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
+        f_lo = min(f_lo, lo_q)
+        f_hi = max(f_hi, hi_q)
+    return f_lo, f_hi
+
+
+@njit(cache=True)
 def _slip(model, cp, V, phid):
     """Sliding velocity of the links' relative rotation, r_p ((phi' + slope_A') - (omega + slope_tip'))."""
     sd = model.slope_dofs
@@ -1597,44 +1655,11 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
         if has_joint:
             j0 = _joint(U, V, jd)
             j1 = _joint(Un, Vn, jd)
-            th_lo = 0.0
-            th_hi = 1.0
-            target = -hyst if active else hyst
-            for q in range(1, 5):
-                th_q = 0.25 * q
-                y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
-                s_q = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                if (active and s_q <= 0.0) or ((not active) and s_q > 0.0):
-                    switched = True
-                    th_hi = th_q
-                    break
-                th_lo = th_q
-            if switched:
-                y0, y1, yd0, yd1 = _joint_at(th_lo, h, j0, j1)
-                g_lo = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                y0, y1, yd0, yd1 = _joint_at(th_hi, h, j0, j1)
-                g_hi = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                br = event_bracket(th_lo, g_lo, th_hi, g_hi)
-                while event_bracket_open(br, EVENT_XTOL):
-                    th_m = event_bracket_point(br)
-                    y0, y1, yd0, yd1 = _joint_at(th_m, h, j0, j1)
-                    g_m = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                    new_side = (active and g_m <= 0.0) or ((not active) and g_m > 0.0)
-                    br = event_bracket_update(br, th_m, g_m, new_side)
-                th_end = br.hi
+            switched, th_end = _switch_in_step(h, j0, j1, cp, v_imp, active, hyst)
         # accepted part [t, t + th_end h] of the step, in the current mode: samples and statistics
         t_end = t + th_end * h
-        f_lo, f_hi = np.inf, -np.inf
         if has_joint:
-            j0 = _joint(U, V, jd)
-            j1 = _joint(Un, Vn, jd)
-            for q in range(1, 5):
-                th_q = 0.25 * q * th_end
-                y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
-                fq = contact_force(y0, y1, yd0, yd1, cp, v_imp, active, 0.0)[2]
-                lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
-                f_lo = min(f_lo, lo_q)
-                f_hi = max(f_hi, hi_q)
+            f_lo, f_hi = _step_force_extremes(fbuf, t, h, th_end, j0, j1, cp, v_imp, active)
         else:
             f_lo, f_hi = 0.0, 0.0
         while j_out < n_out and t_out[j_out] <= t_end:

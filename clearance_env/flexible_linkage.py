@@ -133,9 +133,10 @@ from .flexible import (
     _law_loads,
     _link_arrays,
     _point_arm_stiffness,
-    _psi_of,
     _solve_small,
+    _step_force_extremes,
     _step_workspace,
+    _switch_in_step,
 )
 from .mechanism.analysis import nominal_solution
 from .mechanism.compiled import linkage_of
@@ -143,13 +144,6 @@ from .mechanism.description import GROUND, Body, Linkage, Revolute
 from .params import Scenario, SliderCrank
 from .simulation.grid import run_grid
 from .simulation.result import SimulationResult
-from .simulation.rootfind import (
-    EVENT_XTOL,
-    event_bracket,
-    event_bracket_open,
-    event_bracket_point,
-    event_bracket_update,
-)
 from .simulation.statistics import (
     IMPACT,
     LOSS,
@@ -1073,43 +1067,10 @@ def _integrate(km, cp, run, t_out, log_t, log_kind, acc):
         if has_joint:
             j0 = _joint(U, V, km)
             j1 = _joint(Un, Vn, km)
-            th_lo = 0.0
-            th_hi = 1.0
-            target = -hyst if active else hyst
-            for q in range(1, 5):
-                th_q = 0.25 * q
-                y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
-                s_q = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                if (active and s_q <= 0.0) or ((not active) and s_q > 0.0):
-                    switched = True
-                    th_hi = th_q
-                    break
-                th_lo = th_q
-            if switched:
-                y0, y1, yd0, yd1 = _joint_at(th_lo, h, j0, j1)
-                g_lo = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                y0, y1, yd0, yd1 = _joint_at(th_hi, h, j0, j1)
-                g_hi = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                br = event_bracket(th_lo, g_lo, th_hi, g_hi)
-                while event_bracket_open(br, EVENT_XTOL):
-                    th_m = event_bracket_point(br)
-                    y0, y1, yd0, yd1 = _joint_at(th_m, h, j0, j1)
-                    g_m = _psi_of(y0, y1, yd0, yd1, cp, v_imp) - target
-                    new_side = (active and g_m <= 0.0) or ((not active) and g_m > 0.0)
-                    br = event_bracket_update(br, th_m, g_m, new_side)
-                th_end = br.hi
+            switched, th_end = _switch_in_step(h, j0, j1, cp, v_imp, active, hyst)
         t_end = t + th_end * h
-        f_lo, f_hi = np.inf, -np.inf
         if has_joint:
-            j0 = _joint(U, V, km)
-            j1 = _joint(Un, Vn, km)
-            for q in range(1, 5):
-                th_q = 0.25 * q * th_end
-                y0, y1, yd0, yd1 = _joint_at(th_q, h, j0, j1)
-                fq = contact_force(y0, y1, yd0, yd1, cp, v_imp, active, 0.0)[2]
-                lo_q, hi_q = push_force_sample(fbuf, t + th_q * h, fq)
-                f_lo = min(f_lo, lo_q)
-                f_hi = max(f_hi, hi_q)
+            f_lo, f_hi = _step_force_extremes(fbuf, t, h, th_end, j0, j1, cp, v_imp, active)
         else:
             f_lo, f_hi = 0.0, 0.0
         while j_out < n_out and t_out[j_out] <= t_end:
