@@ -364,8 +364,9 @@ def rejudge(
     examples/paper.toml --out DIR``: same method, budget, seed and verification); the one refined on the
     rigid model is run again (its loop changes its design). Each finished row is appended to
     ``checkpoint`` (JSON lines; a rerun resumes from it). With ``time_limit`` [s] no row starts after it:
-    the rows not re-judged keep their old verdict and are marked "old verification" in the table. ``only``
-    restricts the run to those method labels."""
+    the rows not re-judged keep their old verdict, and a row that no run of this verification has judged is marked
+    "old verification" in the table (a row re-judged by an earlier call keeps that status). ``only`` restricts the
+    run to those method labels."""
     from .compare import _write
 
     report = json.loads(Path(report_path).read_text())
@@ -405,7 +406,8 @@ def rejudge(
         if checkpoint is not None:
             with open(checkpoint, "a") as fh:
                 fh.write(json.dumps(row, default=float) + "\n")
-    rows = [done.get(r["method"], {**r, "rejudged": False}) for r in old_rows]
+    # a row not re-judged now keeps what it was: re-judged by an earlier run of this verification, or not
+    rows = [done.get(r["method"], {**r, "rejudged": bool(r.get("rejudged", False))}) for r in old_rows]
     wall = sum(float(r.get("verification_wall_time_s") or 0.0) for r in rows if r.get("rejudged"))
     lines, data = robust_report(budget, seed, rows, wall)
     report["D"], report["D_lines"] = data, lines
