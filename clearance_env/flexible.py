@@ -1838,8 +1838,9 @@ def simulate_flexible(
     SimulationResult
     """
     if not isinstance(scenario.mechanism, SliderCrank):  # a linkage of binary links: the general model
-        from .flexible_linkage import simulate_flexible_linkage
+        from .simulation.registry import get_simulator
 
+        simulate_flexible_linkage = get_simulator("flexible").linkage_function_object()
         if initial_state is not None:
             raise ValueError(
                 f"initial_state = {initial_state!r}: the flexible model of a {type(scenario.mechanism).__name__} "

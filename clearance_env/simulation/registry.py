@@ -15,7 +15,8 @@ design problem's batched evaluation uses it (:meth:`Simulator.batch_arguments` s
 A simulator may also name its run with clearance at several joints (:attr:`Simulator.several_joints`): the rigid
 simulator's is the multi-joint kernel of :mod:`clearance_env.rigid_multi`, which builds on
 :mod:`clearance_env.rigid` (its integrator tableau, its error scales), so :func:`clearance_env.rigid.simulate_rigid`
-finds it here rather than importing it (no import circle).
+finds it here rather than importing it (no import circle). In the same way the flexible simulator names its model
+of linkages other than the slider-crank (:attr:`Simulator.linkage`).
 
 Adding a fidelity: write its module, add one :class:`Simulator` entry to :data:`SIMULATORS`. Entries name their
 functions as ``"module:attribute"`` strings, imported on first use, so this module imports no simulator.
@@ -64,6 +65,10 @@ class Simulator:
     """``"module:function"`` of its run with clearance at several joints (``Scenario.extra_joints``), the
     signature of :func:`clearance_env.rigid_multi.simulate_rigid_multi` (its simulate function hands such a
     scenario to it), or None: the simulator models one clearance joint and refuses more."""
+    linkage: str | None = None
+    """``"module:function"`` of its model of the mechanisms other than the slider-crank (the flexible simulator's
+    is :func:`clearance_env.flexible_linkage.simulate_flexible_linkage`, which builds on
+    :mod:`clearance_env.flexible`), or None: its simulate function handles every mechanism itself."""
 
     def simulate(self, scenario: Any, **kwargs: Any) -> SimulationResult:
         """Run the simulator (keyword arguments as its simulate function takes them)."""
@@ -74,6 +79,9 @@ class Simulator:
 
     def several_joints_function_object(self) -> Callable[..., Any] | None:
         return None if self.several_joints is None else _load(self.several_joints)
+
+    def linkage_function_object(self) -> Callable[..., Any] | None:
+        return None if self.linkage is None else _load(self.linkage)
 
     def batch_function_object(self) -> Callable[..., list[Any]] | None:
         return None if self.batch is None else _load(self.batch)
@@ -142,6 +150,7 @@ SIMULATORS: dict[str, Simulator] = {
             settings="clearance_env.flexible:FlexibleLinks",
             settings_argument="links",
             several_joints="clearance_env.flexible_multi:simulate_flexible_multi",
+            linkage="clearance_env.flexible_linkage:simulate_flexible_linkage",
         ),
     )
 }
