@@ -100,6 +100,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeResult
 
+from .._validate import require_positive
 from ..design import CounterweightProblem
 from .chart import EnvelopeChartConstraint, chart_margin
 from .envelope import (
@@ -191,21 +192,16 @@ class DipConstraint:
 
     def __post_init__(self) -> None:
         own = type(self).__name__
-        for name in ("omega", "clearance", "stiffness", "half_width"):
+        for name in ("omega", "clearance", "stiffness", "half_width", "tolerance"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):
+            if isinstance(v, bool) or not isinstance(v, int | float):
                 raise ValueError(f"{own}.{name} = {v!r} must be a positive finite number")
-            object.__setattr__(self, name, float(v))
-        t = self.tolerance
-        if (
-            isinstance(t, bool)
-            or not isinstance(t, int | float)
-            or not (math.isfinite(t) and 0.0 < t <= 2.0 * self.half_width)
-        ):
+            object.__setattr__(self, name, require_positive(f"{own}.{name}", v))
+        if self.tolerance > 2.0 * self.half_width:
             raise ValueError(
-                f"{own}.tolerance = {t!r} must be a number in (0, 2 half_width = {2 * self.half_width:g}]"
+                f"{own}.tolerance = {self.tolerance!r} must be a number in (0, 2 half_width = "
+                f"{2 * self.half_width:g}]"
             )
-        object.__setattr__(self, "tolerance", float(t))
 
     def window(self, envelope: OperatingEnvelope) -> tuple[float, float]:
         """The window [rad/s] inside the envelope's speed range."""
