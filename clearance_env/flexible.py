@@ -1511,7 +1511,9 @@ def _law_loads(y, cp, v_imp, out):
 
 
 @njit(cache=True)
-def _consistent_acceleration(U, V, mats, model, F, out):
+def _acceleration_system(U, V, mats):
+    """The system ``M A = F - C V - K U`` of the consistent accelerations at the state ``(U, V)``, before the joint
+    loads: a copy of ``M`` and the right-hand side as one column (``mats = (M, C, K, F)``)."""
     Mr, Cr, Kr, fr = mats
     n = U.size
     rhs = np.zeros((n, 1))
@@ -1522,6 +1524,13 @@ def _consistent_acceleration(U, V, mats, model, F, out):
             r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
             S[i, j] = Mr[i, j]
         rhs[i, 0] = r
+    return S, rhs
+
+
+@njit(cache=True)
+def _consistent_acceleration(U, V, mats, model, F, out):
+    S, rhs = _acceleration_system(U, V, mats)
+    n = U.size
     _joint_load(model, F, rhs, 0)
     if not _solve_dense(S, rhs):
         return False

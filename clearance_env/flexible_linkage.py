@@ -124,6 +124,7 @@ from .flexible import (
     FlexibleOptions,
     FlexRunSettings,
     GeneralizedAlpha,
+    _acceleration_system,
     _alpha_system,
     _alpha_update,
     _attach_point_mass,
@@ -960,16 +961,8 @@ def _step(h, U, V, Acc, a, mats, km, cp, active, v_imp, F, sch, new, Fout, ws):
 
 @njit(cache=True)
 def _consistent_acceleration(U, V, mats, km, F, out):
-    Mr, Cr, Kr, fr = mats
+    S, rhs = _acceleration_system(U, V, mats)
     n = U.size
-    rhs = np.zeros((n, 1))
-    S = np.empty((n, n))
-    for i in range(n):
-        r = fr[i]
-        for j in range(n):
-            r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
-            S[i, j] = Mr[i, j]
-        rhs[i, 0] = r
     _add_joint_load(km, F, rhs, 0)
     if not _solve_profile(S, rhs):
         return False

@@ -69,6 +69,7 @@ from .flexible import (
     FlexibleModel,
     FlexibleOptions,
     GeneralizedAlpha,
+    _acceleration_system,
     _alpha_system,
     _alpha_update,
     _assemble,
@@ -262,16 +263,8 @@ def _slip_k(V, slopes, crank_rate, j, cp, phid, omega):  # type: ignore[no-untyp
 
 @njit(cache=True)
 def _consistent_acceleration_k(U, V, mats, jdofs, slopes, F, out):  # type: ignore[no-untyped-def]
-    Mr, Cr, Kr, fr = mats
+    S, rhs = _acceleration_system(U, V, mats)
     n = U.size
-    rhs = np.zeros((n, 1))
-    S = np.empty((n, n))
-    for i in range(n):
-        r = fr[i]
-        for j in range(n):
-            r -= Cr[i, j] * V[j] + Kr[i, j] * U[j]
-            S[i, j] = Mr[i, j]
-        rhs[i, 0] = r
     _loads_into(jdofs, slopes, F, rhs)
     if not _solve_dense(S, rhs):
         return False
