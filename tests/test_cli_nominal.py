@@ -1,6 +1,6 @@
-"""``clearance-env nominal``: the JSON the issue specifies, the slider-crank's numbers of today's closed form, and
-the laws every mechanism's loads obey (the crank's Newton-Euler equations, zero mean power and zero mean
-shaking force over a revolution at constant speed)."""
+"""``clearance-env nominal``: the JSON keys documented in docs/cli.md, the slider-crank's numbers of today's
+closed form, and the laws every mechanism's loads obey (the crank's Newton-Euler equations, zero mean power and
+zero mean shaking force over a revolution at constant speed)."""
 
 from __future__ import annotations
 
