@@ -33,7 +33,8 @@ simulator calls (trials) and, as the multi-fidelity environment charges them, si
 ``python -m baselines.protocol run --tier contextual --stage optima`` (stages ``optima``, ``fixed``,
 ``amortizers``, ``agents``, then ``report``) writes ``results/protocol/<tier>/<stage>.json`` and the report
 ``results/protocol/<tier>/report.md``; ``python -m baselines.protocol run-all --tier contextual --steps 1000``
-runs every stage not yet written, then the report.
+runs every stage not yet written, then the report; ``run --stage agents --seeds 10 --resume`` adds the seeds not
+yet in ``agents.json`` (same steps) and keeps those on record (:func:`stage_agents`).
 """
 
 from __future__ import annotations
@@ -609,73 +610,110 @@ def _policy_scored(
     return out
 
 
-def stage_agents(
-    tier: str, algos: Sequence[str] = ("SAC", "TD3"), seeds: int = 10, steps: int = 1000, checkpoints: int = 2
-) -> dict[str, Any]:
-    """RL agents on the tier's environment: ``seeds`` runs each, checkpoint selection on the validation set."""
-    import torch
+def _train_run(tier: str, algo: str, seed: int, steps: int, checkpoints: int) -> dict[str, Any]:
+    """One RL run: ``algo`` trained ``steps`` steps from ``seed``, evaluated on the validation set every
+    ``steps / checkpoints`` steps (whole vector steps of 4 environments), the final and the selected policy scored
+    on test and outside; the final policy is saved to ``results/protocol/<tier>/policies/``.
 
+    A run depends only on its arguments (SB3 seeds torch, NumPy and the environments from ``seed`` when the
+    agent is built), not on the runs made before it in the same process. Its record carries its wall and
+    process CPU times (``wall_time_s``, ``cpu_time_s``).
+    """
     from .methods import make_agent
 
-    torch.set_num_threads(1)
     env_id, envelope = TIERS[tier]
     sets = condition_sets(tier)
     policies = RESULTS / tier / "policies"
     policies.mkdir(parents=True, exist_ok=True)
+    t1, c1 = time.perf_counter(), time.process_time()
+    venv, spent = _vec_env(tier, seed)
+    model = make_agent(algo, venv, steps, seed)
+    curve, best = [], (-np.inf, None, 0)
+    val_trials, val_cost = 0, 0.0
+    chunk = 4 * math.ceil(steps / checkpoints / 4)  # whole vector steps of 4 environments
+    while model.num_timesteps < steps:
+        model.learn(total_timesteps=min(chunk, steps - model.num_timesteps), reset_num_timesteps=False)
+        v = _policy_scored(model, tier, sets, ["validation"])["validation"]
+        val = float(np.mean(v["reward"]))
+        val_trials += int(sum(v.get("trials", [1] * len(v["reward"]))))
+        val_cost += float(sum(v.get("cost_s", [0.0])))
+        curve.append((int(model.num_timesteps), val))
+        if val > best[0]:  # the policy's parameters, scored on the test sets at the end
+            best = (val, copy.deepcopy(model.policy.state_dict()), int(model.num_timesteps))
+    final = _policy_scored(model, tier, sets, ["test", "outside"])
+    path = policies / f"{algo.lower()}_seed{seed}.zip"
+    model.save(path)
+    path.with_suffix(".json").write_text(
+        json.dumps({"algo": algo, "env_id": env_id, "envelope": envelope, "steps": steps, "seed": seed})
+        + "\n"
+    )
+    selected = final  # the last checkpoint selected: the same policy, not scored twice
+    if best[2] != int(model.num_timesteps):
+        model.policy.load_state_dict(best[1])
+        selected = _policy_scored(model, tier, sets, ["test", "outside"])
+    train_cost = spent()
+    venv.close()
+    run: dict[str, Any] = {
+        "seed": seed,
+        "validation_curve": curve,
+        "selected_step": best[2],
+        "final": final,
+        "selected": selected,
+        "train_calls": int(model.num_timesteps) + val_trials,
+        "wall_time_s": time.perf_counter() - t1,
+        "cpu_time_s": time.process_time() - c1,
+    }
+    if tier in EPISODIC:
+        run["train_cost_s"] = train_cost + val_cost
+    return run
+
+
+def stage_agents(
+    tier: str,
+    algos: Sequence[str] = ("SAC", "TD3"),
+    seeds: int = 10,
+    steps: int = 1000,
+    checkpoints: int = 2,
+    *,
+    resume: bool = False,
+) -> dict[str, Any]:
+    """RL agents on the tier's environment: seeds ``0 .. seeds - 1`` of each of ``algos``, checkpoint selection
+    on the validation set (:func:`_train_run`).
+
+    With ``resume`` the runs already in ``results/protocol/<tier>/agents.json`` are kept (every agent's, also
+    of agents not in ``algos``) and only the seeds not on record are trained: the record must have the same
+    ``steps`` and ``checkpoints`` (otherwise ``ValueError``), so that a seed added later is the run a single
+    invocation would have made (a run depends only on its seed and settings). The file's ``wall_time_s`` then
+    sums the invocations'.
+    """
+    import torch
+
+    torch.set_num_threads(1)
     data: dict[str, Any] = {"steps": steps, "checkpoints": checkpoints}
+    previous_s = 0.0
+    if resume and _out(tier, "agents").is_file():
+        old = _load(tier, "agents")
+        for key, value in (("steps", steps), ("checkpoints", checkpoints)):
+            if int(old[key]) != value:
+                raise ValueError(
+                    f"resume: {key} = {value} differs from the record's {old[key]} in {_out(tier, 'agents')} "
+                    "(seeds are added only at the settings on record)"
+                )
+        data = {k: v for k, v in old.items() if k != "wall_time_s"}
+        previous_s = float(old.get("wall_time_s", 0.0))
     t0 = time.perf_counter()
     for algo in algos:
-        data[algo] = []
+        data.setdefault(algo, [])
     for seed in range(seeds):  # seeds outermost: an interrupted run leaves every agent with as many seeds
         for algo in algos:
-            t1 = time.perf_counter()
-            venv, spent = _vec_env(tier, seed)
-            model = make_agent(algo, venv, steps, seed)
-            curve, best = [], (-np.inf, None, 0)
-            val_trials, val_cost = 0, 0.0
-            chunk = 4 * math.ceil(steps / checkpoints / 4)  # whole vector steps of 4 environments
-            while model.num_timesteps < steps:
-                model.learn(
-                    total_timesteps=min(chunk, steps - model.num_timesteps), reset_num_timesteps=False
-                )
-                v = _policy_scored(model, tier, sets, ["validation"])["validation"]
-                val = float(np.mean(v["reward"]))
-                val_trials += int(sum(v.get("trials", [1] * len(v["reward"]))))
-                val_cost += float(sum(v.get("cost_s", [0.0])))
-                curve.append((int(model.num_timesteps), val))
-                if val > best[0]:  # the policy's parameters, scored on the test sets at the end
-                    best = (val, copy.deepcopy(model.policy.state_dict()), int(model.num_timesteps))
-            final = _policy_scored(model, tier, sets, ["test", "outside"])
-            path = policies / f"{algo.lower()}_seed{seed}.zip"
-            model.save(path)
-            path.with_suffix(".json").write_text(
-                json.dumps(
-                    {"algo": algo, "env_id": env_id, "envelope": envelope, "steps": steps, "seed": seed}
-                )
-                + "\n"
+            if any(int(r["seed"]) == seed for r in data[algo]):
+                continue
+            data[algo].append(_train_run(tier, algo, seed, steps, checkpoints))
+            data[algo].sort(key=lambda r: int(r["seed"]))
+            _save(  # partial results survive
+                tier, "agents", {**data, "wall_time_s": previous_s + time.perf_counter() - t0}
             )
-            selected = final  # the last checkpoint selected: the same policy, not scored twice
-            if best[2] != int(model.num_timesteps):
-                model.policy.load_state_dict(best[1])
-                selected = _policy_scored(model, tier, sets, ["test", "outside"])
-            train_cost = spent()
-            venv.close()
-            run = {
-                "seed": seed,
-                "validation_curve": curve,
-                "selected_step": best[2],
-                "final": final,
-                "selected": selected,
-                "train_calls": int(model.num_timesteps) + val_trials,
-                "wall_time_s": time.perf_counter() - t1,
-            }
-            if tier in EPISODIC:
-                run["train_cost_s"] = train_cost + val_cost
-            data[algo].append(run)
-            _save(
-                tier, "agents", {**data, "wall_time_s": time.perf_counter() - t0}
-            )  # partial results survive
-    data["wall_time_s"] = time.perf_counter() - t0
+    data["wall_time_s"] = previous_s + time.perf_counter() - t0
     return data
 
 
@@ -695,6 +733,17 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--stage", choices=tuple(STAGES), required=True)
     run.add_argument("--seeds", type=int, help="runs per method (default: the stage's)")
     run.add_argument("--steps", type=int, help="agents: training steps per run (default 1000)")
+    run.add_argument(
+        "--algos",
+        nargs="+",
+        choices=("SAC", "TD3", "PPO"),
+        help="agents: the agents to train (default SAC TD3)",
+    )
+    run.add_argument(
+        "--resume",
+        action="store_true",
+        help="agents: keep the runs in agents.json (same --steps) and train only the seeds 0..N-1 not on record",
+    )
     every = sub.add_parser("run-all", help="every stage not yet written, in order, then the report")
     every.add_argument("--tier", choices=tuple(TIERS), default="contextual")
     every.add_argument(
@@ -713,6 +762,11 @@ def main(argv: list[str] | None = None) -> int:
             if args.stage != "agents":
                 parser.error("--steps applies to the agents stage only")
             kwargs["steps"] = args.steps
+        for name in ("algos", "resume"):
+            if getattr(args, name):
+                if args.stage != "agents":
+                    parser.error(f"--{name} applies to the agents stage only")
+                kwargs[name] = tuple(args.algos) if name == "algos" else True
         _save(args.tier, args.stage, STAGES[args.stage](args.tier, **kwargs))
         return 0
     from .protocol_report import write_report

@@ -148,3 +148,62 @@ def test_sequential_tier_scores_a_final_design_as_the_contextual_protocol_does()
         # the same float32 design at the same conditions: the same simulation, up to round-off
         assert rewards[-1] == pytest.approx(want, rel=1e-6, abs=1e-9)
     env.close()
+
+
+def test_resumed_agents_stage_trains_only_the_seeds_not_on_record(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``resume`` keeps every run on record (also of an agent not asked for), trains each missing seed once, in
+    seed order, and refuses a record made at other settings instead of mixing runs of two step counts."""
+    pytest.importorskip("torch")
+    import baselines.protocol as protocol
+
+    monkeypatch.setattr(protocol, "RESULTS", tmp_path)
+    trained: list[tuple[str, int]] = []
+
+    def fake_run(tier: str, algo: str, seed: int, steps: int, checkpoints: int) -> dict:
+        trained.append((algo, seed))
+        return {"seed": seed, "new": True, "wall_time_s": 1.0}
+
+    monkeypatch.setattr(protocol, "_train_run", fake_run)
+    record = {
+        "steps": 500,
+        "checkpoints": 2,
+        "SAC": [{"seed": s, "new": False} for s in (0, 1, 3)],
+        "TD3": [{"seed": s, "new": False} for s in (0, 1)],
+        "wall_time_s": 100.0,
+    }
+    protocol._save("sequential", "agents", record)
+    data = protocol.stage_agents("sequential", ("TD3",), seeds=4, steps=500, resume=True)
+    assert trained == [("TD3", 2), ("TD3", 3)]
+    assert data["SAC"] == record["SAC"]  # the agent not asked for is kept as it was
+    assert [(r["seed"], r["new"]) for r in data["TD3"]] == [(0, False), (1, False), (2, True), (3, True)]
+    assert data["wall_time_s"] >= 100.0  # the invocations' times summed
+    assert protocol._load("sequential", "agents")["TD3"] == data["TD3"]  # saved after every run
+    trained.clear()
+    protocol._save("sequential", "agents", data)
+    both = protocol.stage_agents("sequential", ("SAC", "TD3"), seeds=5, steps=500, resume=True)
+    assert trained == [("SAC", 2), ("SAC", 4), ("TD3", 4)]  # seeds outermost, each missing seed once
+    assert [r["seed"] for r in both["SAC"]] == [0, 1, 2, 3, 4]
+    with pytest.raises(ValueError, match="steps = 1000 differs from the record's 500"):
+        protocol.stage_agents("sequential", ("SAC",), seeds=6, steps=1000, resume=True)
+    fresh = protocol.stage_agents("sequential", ("SAC",), seeds=1, steps=1000)  # no resume: a new record
+    assert fresh["steps"] == 1000 and "TD3" not in fresh and [r["seed"] for r in fresh["SAC"]] == [0]
+
+
+@pytest.mark.slow  # two 16-step SAC trainings with validation and test scoring: about a minute
+def test_a_seed_trained_after_other_runs_reproduces_the_same_seed_trained_alone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run depends only on its seed and settings, not on what the process ran before (SB3 reseeds torch,
+    NumPy and the environments per agent), so seeds added by ``resume`` are the runs one invocation makes."""
+    pytest.importorskip("stable_baselines3")
+    import baselines.protocol as protocol
+
+    monkeypatch.setattr(protocol, "RESULTS", tmp_path)
+    protocol._train_run("contextual", "TD3", 0, 16, 2)  # another agent and seed first, in this process
+    after = protocol._train_run("contextual", "SAC", 1, 16, 2)
+    alone = protocol._train_run("contextual", "SAC", 1, 16, 2)
+    assert len(after["validation_curve"]) == 2
+    for key in ("validation_curve", "selected_step", "final", "selected", "train_calls"):
+        assert after[key] == alone[key], key
