@@ -191,7 +191,7 @@ def test_resumed_agents_stage_trains_only_the_seeds_not_on_record(
     assert fresh["steps"] == 1000 and "TD3" not in fresh and [r["seed"] for r in fresh["SAC"]] == [0]
 
 
-@pytest.mark.slow  # two 16-step SAC trainings with validation and test scoring: about a minute
+@pytest.mark.slow  # three 16-step trainings with validation and test scoring: 18 s on the shared 2-core machine
 def test_a_seed_trained_after_other_runs_reproduces_the_same_seed_trained_alone(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
