@@ -851,7 +851,7 @@ def _frame_rotation(g, gd, gdd):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg):
     """Eq. (29) for one link into ``Mg, Cg, Kg, fg``: fixed-frame translations at the ``pairs`` nodes, link frame
     elsewhere.
@@ -935,6 +935,31 @@ class LinkArrays(NamedTuple):
     """Constants of the link's nominal axial force (:func:`axial_force_coefficients`)."""
 
 
+class LinkBlock(NamedTuple):
+    """One link's diagonal block of the step matrix ``S`` (its free DOFs) and the block's profile."""
+
+    free: np.ndarray
+    """Link DOFs that are not fixed, ascending."""
+    rows: np.ndarray
+    """Their reduced DOFs (ascending)."""
+    last_column: np.ndarray
+    """Last column of each block row that can be nonzero (block indices)."""
+    last_row: np.ndarray
+    """Last row of each block column that can be nonzero."""
+
+
+class StepPattern(NamedTuple):
+    """Static structure of the reduced step matrix ``S = M + c_g C + c_b K`` (:func:`step_pattern`)."""
+
+    separate: bool
+    """The two links share no reduced DOF, each link's DOF map is increasing and the slider sits on the coupler:
+    ``S`` is block diagonal, built and solved link by link (:func:`_alpha_system_links`, :func:`_solve_envelope`)."""
+    crank: LinkBlock
+    coupler: LinkBlock
+    slider_link_dof: int
+    """The coupler DOF carrying the slider (its reduced DOF ``slider_dof``)."""
+
+
 class KernelModel(NamedTuple):
     """The assembled flexible mechanism as the compiled kernel takes it."""
 
@@ -957,6 +982,7 @@ class KernelModel(NamedTuple):
     dof_scale: np.ndarray
     torque_row: int
     guide_row: int
+    pattern: StepPattern
 
 
 class GeneralizedAlpha(NamedTuple):
@@ -1009,10 +1035,18 @@ class FlexRunSettings(NamedTuple):
 def _geometric_coefficients(t, model):
     """Nominal motion at ``t`` (:func:`_nominal`) and the coefficients of each link's geometric-stiffness
     matrices W (empty arrays without stiffening)."""
+    pw_crank = np.zeros(model.crank.geometric_values.shape[0])
+    pw_coupler = np.zeros(model.coupler.geometric_values.shape[0])
+    return _geometric_coefficients_into(t, model, pw_crank, pw_coupler)
+
+
+@njit(cache=True, inline="always")
+def _geometric_coefficients_into(t, model, pw_crank, pw_coupler):
+    """:func:`_geometric_coefficients` into the given coefficient arrays (zeroed first)."""
     th, phi, phid, phidd, aax, aay, abx = _nominal(t, model.kinematics)
     crank, coupler = model.crank, model.coupler
-    pw_crank = np.zeros(crank.geometric_values.shape[0])
-    pw_coupler = np.zeros(coupler.geometric_values.shape[0])
+    pw_crank[:] = 0.0
+    pw_coupler[:] = 0.0
     if pw_coupler.size > 0:
         pc, pp, fcw = _axial_force_coefficients(
             th,
@@ -1073,6 +1107,142 @@ def _assemble(t, model, wk, Mr, Cr, Kr, fr):
     Mr[model.slider_dof, model.slider_dof] += model.slider_mass
     fr[model.slider_dof] -= model.slider_mass * abx
     return phid
+
+
+@njit(cache=True, inline="always")
+def _link_alpha_system(
+    la,
+    pairs,
+    mp,
+    pw,
+    g,
+    gd,
+    gdd,
+    aox,
+    aoy,
+    beta,
+    lw,
+    free,
+    extra,
+    extra_mass,
+    extra_load,
+    cb,
+    cg,
+    qs,
+    vs,
+    sol,
+):  # type: ignore[no-untyped-def]  # noqa: E501
+    """One link's block of the generalized-alpha system (:func:`_alpha_system`) straight from its eq. (29) matrices
+    (:func:`_link_global_inplace`): ``S_b = M + c_g C + c_b K`` on the link's free DOFs ``free`` (into ``lw``'s block)
+    and the residual ``f - C v* - K q*`` into ``sol[:, 0]`` at their reduced DOFs ``mp[free]``. ``lw``: the link's
+    scratch (:func:`link_step_workspace`). ``extra``: a link DOF carrying a point mass ``extra_mass`` in the fixed
+    frame with the load ``-extra_load`` (the slider on the coupler), or -1. With no reduced DOF shared between the
+    links and increasing maps, every number equals the assembled route's (:func:`_assemble`, :func:`_alpha_system`):
+    the same operations in the same order (the residual of each row summed over ascending columns), the other terms
+    exact zeros."""
+    Mg, Cg, Kg, fg, ql, vl, Sb = lw[0], lw[1], lw[2], lw[3], lw[4], lw[5], lw[6]
+    _link_global_inplace(la, pw, pairs, g, gd, gdd, aox, aoy, beta, Mg, Cg, Kg, fg)
+    if extra >= 0:
+        Mg[extra, extra] += extra_mass
+        fg[extra] -= extra_load
+    n = fg.size
+    nb = free.size
+    for j in range(n):
+        rj = mp[j]
+        if rj >= 0:
+            ql[j], vl[j] = qs[rj], vs[rj]
+        else:
+            ql[j], vl[j] = 0.0, 0.0
+    for ii in range(nb):
+        i = free[ii]
+        for jj in range(nb):
+            j = free[jj]
+            Sb[ii, jj] = Mg[i, j] + cg * Cg[i, j] + cb * Kg[i, j]
+    ii = 0
+    while ii + 4 <= nb:  # four rows at a time: four independent sums, each in ascending columns
+        i0, i1, i2, i3 = free[ii], free[ii + 1], free[ii + 2], free[ii + 3]
+        r0, r1, r2, r3 = fg[i0], fg[i1], fg[i2], fg[i3]
+        for j in range(n):
+            vj, qj = vl[j], ql[j]
+            r0 -= Cg[i0, j] * vj + Kg[i0, j] * qj
+            r1 -= Cg[i1, j] * vj + Kg[i1, j] * qj
+            r2 -= Cg[i2, j] * vj + Kg[i2, j] * qj
+            r3 -= Cg[i3, j] * vj + Kg[i3, j] * qj
+        sol[mp[i0], 0], sol[mp[i1], 0], sol[mp[i2], 0], sol[mp[i3], 0] = r0, r1, r2, r3
+        ii += 4
+    while ii < nb:
+        i = free[ii]
+        r = fg[i]
+        for j in range(n):
+            r -= Cg[i, j] * vl[j] + Kg[i, j] * ql[j]
+        sol[mp[i], 0] = r
+        ii += 1
+
+
+def link_step_workspace(n: int, n_free: int, n_rhs: int, n_geometric: int) -> tuple[np.ndarray, ...]:
+    """Scratch of :func:`_link_alpha_system` and of the block solve for a link of ``n`` DOFs, ``n_free`` of them free,
+    ``n_rhs`` right-hand sides and ``n_geometric`` geometric-stiffness matrices: ``(M_g, C_g, K_g, f_g, q*, v*, S_b,
+    B_b, last, low, p_w)``."""
+    return (
+        np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(n),
+        np.zeros((n_free, n_free)), np.zeros((n_free, n_rhs)),
+        np.zeros(n_free, dtype=np.int64), np.zeros(n_free, dtype=np.int64), np.zeros(n_geometric),
+    )  # fmt: skip
+
+
+_link_step_workspace = njit(cache=True)(link_step_workspace)
+
+
+@njit(cache=True, inline="always")
+def _solve_blocks(pat, lws, sol):
+    """``sol <- S^-1 sol`` for the block-diagonal ``S`` of :func:`_alpha_system_links` (each link's block in its
+    scratch, solved on its profile by :func:`_solve_envelope`: the numbers of :func:`_solve_dense` on the whole
+    ``S``). False when singular."""
+    for link in range(2):
+        blk = pat.crank if link == 0 else pat.coupler
+        lw = lws[link]
+        Sb, Bb, last, low = lw[6], lw[7], lw[8], lw[9]
+        rows = blk.rows
+        for ii in range(rows.size):
+            for k in range(sol.shape[1]):
+                Bb[ii, k] = sol[rows[ii], k]
+        if not _solve_envelope(Sb, Bb, blk.last_column, blk.last_row, last, low):
+            return False
+        for ii in range(rows.size):
+            for k in range(sol.shape[1]):
+                sol[rows[ii], k] = Bb[ii, k]
+    return True
+
+
+@njit(cache=True, inline="always")
+def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  # type: ignore[no-untyped-def]
+    """:func:`_assemble` at ``t`` and :func:`_alpha_system` in one pass, link by link (:func:`_link_alpha_system`,
+    ``lws`` the crank's and the coupler's scratch), without the reduced ``M, C, K``: the same ``S``, residual,
+    predictors and ``(cb, cg)``, and ``phi'``; ``S`` as the links' diagonal blocks in ``lws`` (:func:`_solve_blocks`).
+    Requires ``model.pattern.separate``."""
+    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
+        t, model, lws[0][10], lws[1][10]
+    )
+    n = U.size
+    cb = h * h * sch.beta * sch.c1
+    cg = h * sch.gamma * sch.c1
+    for i in range(n):
+        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
+        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
+        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+        for k in range(sol.shape[1] - 1):
+            sol[i, 1 + k] = 0.0
+    pat = model.pattern
+    _link_alpha_system(
+        model.crank, model.crank_pairs, model.crank_map, pw_crank, th, model.kinematics[1], 0.0, 0.0, 0.0,
+        model.beta, lws[0], pat.crank.free, -1, 0.0, 0.0, cb, cg, qs, vs, sol,
+    )  # fmt: skip
+    _link_alpha_system(
+        model.coupler, model.coupler_pairs, model.coupler_map, pw_coupler, phi, phid, phidd, aax, aay,
+        model.beta, lws[1], pat.coupler.free, pat.slider_link_dof, model.slider_mass, model.slider_mass * abx,
+        cb, cg, qs, vs, sol,
+    )  # fmt: skip
+    return cb, cg, phid
 
 
 @njit(cache=True)
@@ -1358,6 +1528,60 @@ def _solve_dense(S, B):
     return True
 
 
+@njit(cache=True)
+def _solve_envelope(S, B, last0, low0, last, low):
+    """:func:`_solve_dense` restricted to the profile of ``S`` (the same numbers: the skipped products are exact
+    zeros): partial pivoting, each pivot row run to its last nonzero column and each column to its last nonzero row,
+    fill-in tracked. ``last0, low0``: the static profile (:class:`StepPattern`, a superset of the nonzeros);
+    ``last, low``: integer scratch of size n. About ``n b^2`` operations for a bandwidth ``b`` instead of
+    ``n^3 / 3``; entries outside the profile are neither read nor written. False when singular."""
+    n = S.shape[0]
+    k = B.shape[1]
+    for r in range(n):
+        last[r] = last0[r]
+        low[r] = low0[r]
+    for c in range(n):
+        p = c
+        big = abs(S[c, c])
+        lr = low[c]
+        for r in range(c + 1, lr + 1):
+            v = abs(S[r, c])
+            if v > big:
+                big, p = v, r
+        if big == 0.0 or not math.isfinite(big):
+            return False
+        if p != c:
+            end = max(last[c], last[p])
+            for j in range(c, end + 1):
+                S[c, j], S[p, j] = S[p, j], S[c, j]
+            for j in range(k):
+                B[c, j], B[p, j] = B[p, j], B[c, j]
+            last[c], last[p] = last[p], last[c]
+        inv = 1.0 / S[c, c]
+        lc = last[c]
+        for j in range(c + 1, lc + 1):  # fill-in: rows up to lr in the pivot row's columns
+            if lr > low[j]:
+                low[j] = lr
+        for r in range(c + 1, lr + 1):
+            f = S[r, c] * inv
+            if f != 0.0:
+                for j in range(c + 1, lc + 1):
+                    S[r, j] -= f * S[c, j]
+                if lc > last[r]:
+                    last[r] = lc
+                for j in range(k):
+                    B[r, j] -= f * B[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / S[c, c]
+        lc = last[c]
+        for j in range(k):
+            v = B[c, j]
+            for m in range(c + 1, lc + 1):
+                v -= S[c, m] * B[m, j]
+            B[c, j] = v * inv
+    return True
+
+
 def step_workspace(n: int, nf: int) -> tuple[np.ndarray, ...]:
     """Scratch arrays of :func:`_step` for ``n`` DOFs and ``nf`` joint loads: (S, rhs|solution, d, q*, v*)."""
     return (np.zeros((n, n)), np.zeros((n, 1 + nf)), np.zeros(n), np.zeros(n), np.zeros(n))
@@ -1392,7 +1616,7 @@ def _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs):  # type: ignor
     return cb, cg
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new):  # type: ignore[no-untyped-def]
     """The new state ``new = (U, V, Acc, a)`` at ``t + h`` from the solved system (``sol[:, 0]`` the accelerations
     under the residual, ``sol[:, 1 + k]`` under unit load ``k``) and the joint loads ``f``."""
@@ -1407,18 +1631,26 @@ def _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new):  # type: ignore[no-untyp
         an[i] = sch.c1 * acc_i + d[i]
 
 
-@njit(cache=True)
-def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fout, ws):
-    """One generalized-alpha step from (U, V, Acc, a) with matrices ``mats`` at t + h; returns success.
+@njit(cache=True, inline="always")
+def _step(h, t_new, U, V, Acc, a, mats, wk, model, cp, active, v_imp, F, sch, new, Fout, ws):
+    """One generalized-alpha step from (U, V, Acc, a) to ``t_new = t + h``; returns (success, phi' at ``t_new``).
 
-    The joint loads (force, and the friction moment when there is friction) are condensed: the linear solve
-    gives the accelerations for the residual and for unit joint loads, and a small Newton iteration on the
-    contact law closes the system. ``ws``: :func:`step_workspace`.
+    The system at ``t_new``: built link by link (:func:`_alpha_system_links`) and solved on its profile
+    (:func:`_solve_envelope`) when ``model.pattern.separate``, else assembled into ``mats`` (:func:`_assemble`,
+    :func:`_alpha_system`) and solved densely: the same numbers either way. The joint loads (force, and the
+    friction moment when there is friction) are condensed: the linear solve gives the accelerations for the
+    residual and for unit joint loads, and a small Newton iteration on the contact law closes the system. ``ws``:
+    :func:`step_workspace`, the links' :func:`link_step_workspace` and the Newton iteration's scratch.
     """
-    S, sol, d, qs, vs = ws
+    S, sol, d, qs, vs, lws, nw = ws
     nf = F.size
     jd, sd = model.joint_dofs, model.slope_dofs
-    cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
+    pat = model.pattern
+    if pat.separate:
+        cb, cg, phid = _alpha_system_links(t_new, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs)
+    else:
+        phid = _assemble(t_new, model, wk, *mats)
+        cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
     # unit joint loads (+ on the coupler A node, - on the crank tip; :func:`_joint_load`)
     sol[jd[0], 1] += 1.0
     sol[jd[2], 1] -= 1.0
@@ -1427,35 +1659,32 @@ def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fo
     if nf > 2:
         sol[sd[0], 3] += 1.0
         sol[sd[1], 3] -= 1.0
-    if not _solve_dense(S, sol):
-        return False
-    z = sol[:, 0]
-    f = np.zeros(nf)
+    if pat.separate:
+        if not _solve_blocks(pat, lws, sol):
+            return False, phid
+    elif not _solve_dense(S, sol):
+        return False, phid
+    f, base, G, y, res, law, J, df = nw
+    for k in range(nf):
+        f[k] = 0.0
     if active:
         # joint offset, its rate and the relative rotation rate as affine functions of the joint loads
-        base = np.empty(5)
-        base[0] = qs[jd[0]] - qs[jd[2]] + cb * (z[jd[0]] - z[jd[2]])
-        base[1] = qs[jd[1]] - qs[jd[3]] + cb * (z[jd[1]] - z[jd[3]])
-        base[2] = vs[jd[0]] - vs[jd[2]] + cg * (z[jd[0]] - z[jd[2]])
-        base[3] = vs[jd[1]] - vs[jd[3]] + cg * (z[jd[1]] - z[jd[3]])
+        base[0] = qs[jd[0]] - qs[jd[2]] + cb * (sol[jd[0], 0] - sol[jd[2], 0])
+        base[1] = qs[jd[1]] - qs[jd[3]] + cb * (sol[jd[1], 0] - sol[jd[3], 0])
+        base[2] = vs[jd[0]] - vs[jd[2]] + cg * (sol[jd[0], 0] - sol[jd[2], 0])
+        base[3] = vs[jd[1]] - vs[jd[3]] + cg * (sol[jd[1], 0] - sol[jd[3], 0])
         base[4] = cp.pin_radius * (
-            phid - model.kinematics[1] + vs[sd[0]] - vs[sd[1]] + cg * (z[sd[0]] - z[sd[1]])
+            phid - model.kinematics[1] + vs[sd[0]] - vs[sd[1]] + cg * (sol[sd[0], 0] - sol[sd[1], 0])
         )
-        G = np.empty((5, nf))
         for k in range(nf):
-            c = sol[:, 1 + k]
-            G[0, k] = cb * (c[jd[0]] - c[jd[2]])
-            G[1, k] = cb * (c[jd[1]] - c[jd[3]])
-            G[2, k] = cg * (c[jd[0]] - c[jd[2]])
-            G[3, k] = cg * (c[jd[1]] - c[jd[3]])
-            G[4, k] = cg * cp.pin_radius * (c[sd[0]] - c[sd[1]])
+            c = 1 + k
+            G[0, k] = cb * (sol[jd[0], c] - sol[jd[2], c])
+            G[1, k] = cb * (sol[jd[1], c] - sol[jd[3], c])
+            G[2, k] = cg * (sol[jd[0], c] - sol[jd[2], c])
+            G[3, k] = cg * (sol[jd[1], c] - sol[jd[3], c])
+            G[4, k] = cg * cp.pin_radius * (sol[sd[0], c] - sol[sd[1], c])
         for k in range(nf):
             f[k] = F[k]
-        y = np.empty(5)
-        res = np.empty(nf)
-        law = np.empty(nf)
-        J = np.empty((nf, nf))
-        df = np.empty(nf)
         ok = False
         for _it in range(50):
             _joint_state(base, G, f, y)
@@ -1484,14 +1713,14 @@ def _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid, new, Fo
             for k in range(nf):
                 f[k] -= df[k]
         if not ok:
-            return False
+            return False, phid
     _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new)
     for k in range(nf):
         Fout[k] = f[k]
-    return True
+    return True, phid
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _joint_state(base, G, f, y):
     for r in range(5):
         v = base[r]
@@ -1500,7 +1729,7 @@ def _joint_state(base, G, f, y):
         y[r] = v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _law_loads(y, cp, v_imp, out):
     """Joint loads the contact law gives at joint state y = (x, x', slip): (F_x, F_y[, r_p F_t])."""
     fx, fy, _fn, ft = contact_force(y[0], y[1], y[2], y[3], cp, v_imp, True, y[4])
@@ -1565,7 +1794,22 @@ def _flexible_start(model, cp, run, t_out, state, acc):
     nf = 3 if (has_joint and cp.friction > 0.0 and cp.pin_radius > 0.0) else 2
     F = np.zeros(nf)
     Fn = np.zeros(nf)
-    ws = _step_workspace(n, nf)
+    pat = model.pattern
+    lws = (
+        _link_step_workspace(nc, pat.crank.free.size, 1 + nf, model.crank.geometric_values.shape[0]),
+        _link_step_workspace(npl, pat.coupler.free.size, 1 + nf, model.coupler.geometric_values.shape[0]),
+    )
+    nw = (
+        np.zeros(nf),
+        np.zeros(5),
+        np.zeros((5, nf)),
+        np.zeros(5),
+        np.zeros(nf),
+        np.zeros(nf),
+        np.zeros((nf, nf)),
+        np.zeros(nf),
+    )
+    ws = (*_step_workspace(n, nf), lws, nw)
     n_out = t_out.size
     out_u = np.zeros((n_out, n))
     out_v = np.zeros((n_out, n))
@@ -1634,8 +1878,7 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
         if h < 1e-15 * max(1.0, t):
             status = STEP_UNDERFLOW
             break
-        phid_new = _assemble(t + h, model, wk, *mats)
-        ok = _step(h, U, V, Acc, a, mats, model, cp, active, v_imp, F, sch, phid_new, new, Fn, ws)
+        ok, phid_new = _step(h, t + h, U, V, Acc, a, mats, wk, model, cp, active, v_imp, F, sch, new, Fn, ws)
         nsol += 1
         if not ok:
             h *= 0.25
@@ -1786,10 +2029,51 @@ def _joint_error_scale(
     return contact_scales(scenario, contact, effective_mass, reference_force).offset
 
 
+def step_pattern(km: KernelModel) -> StepPattern:
+    """The static structure of the step matrix of a :class:`KernelModel`: each link's block on its free DOFs, with the
+    entries of the link's eq. (29) matrices that can be nonzero (those of ``M, K, G, M_t`` and the geometric
+    stiffness, closed under the rotation of the joint-node pairs, which mixes their rows and columns) and the
+    block's profile; ``separate`` when ``S`` is block diagonal in the links."""
+    n = km.dof_scale.size
+    blocks = []
+    for la, pairs, dof_map in (
+        (km.crank, km.crank_pairs, km.crank_map),
+        (km.coupler, km.coupler_pairs, km.coupler_map),
+    ):
+        lz = (
+            (la.mass != 0.0) | (la.stiffness != 0.0) | (la.gyroscopic != 0.0) | (la.translational_mass != 0.0)
+        )
+        lz[la.geometric_pattern[:, 0], la.geometric_pattern[:, 1]] = True
+        for _ in range(2):
+            for a, b in pairs:
+                lz[:, a] = lz[:, b] = lz[:, a] | lz[:, b]
+                lz[a, :] = lz[b, :] = lz[a, :] | lz[b, :]
+        free = np.flatnonzero(dof_map >= 0).astype(np.int64)
+        bz = lz[np.ix_(free, free)] | np.eye(free.size, dtype=bool)
+        idx = np.arange(free.size)
+        blocks.append(
+            LinkBlock(
+                free,
+                dof_map[free].astype(np.int64),
+                np.array([idx[bz[r]].max() for r in range(free.size)], dtype=np.int64),
+                np.array([idx[bz[:, c]].max() for c in range(free.size)], dtype=np.int64),
+            )
+        )
+    rows = [b.rows for b in blocks]
+    slider_link = np.flatnonzero(km.coupler_map == km.slider_dof)
+    separate = (
+        not np.intersect1d(rows[0], rows[1]).size
+        and all(bool(np.all(np.diff(r) > 0)) for r in rows)
+        and np.union1d(rows[0], rows[1]).size == n
+        and slider_link.size == 1
+    )
+    return StepPattern(bool(separate), blocks[0], blocks[1], int(slider_link[0]) if slider_link.size else -1)
+
+
 def kernel_model(scenario: Scenario, model: FlexibleModel) -> KernelModel:
     """The flexible model in the compiled kernel's form."""
     mech = scenario.mechanism
-    return KernelModel(
+    km = KernelModel(
         kinematics=np.array([mech.crank_length, scenario.omega, mech.coupler_length, mech.offset]),
         beta=float(model.beta),
         crank=LinkArrays(*model.crank),
@@ -1806,7 +2090,9 @@ def kernel_model(scenario: Scenario, model: FlexibleModel) -> KernelModel:
         dof_scale=model.dof_scale,
         torque_row=int(model.torque_row),
         guide_row=int(model.guide_row),
+        pattern=None,  # type: ignore[arg-type]  # set below from the assembled model
     )
+    return km._replace(pattern=step_pattern(km))
 
 
 def simulate_flexible(
