@@ -1131,7 +1131,7 @@ def _link_alpha_system(
     qs,
     vs,
     sol,
-):  # type: ignore[no-untyped-def]  # noqa: E501
+):  # type: ignore[no-untyped-def]
     """One link's block of the generalized-alpha system (:func:`_alpha_system`) straight from its eq. (29) matrices
     (:func:`_link_global_inplace`): ``S_b = M + c_g C + c_b K`` on the link's free DOFs ``free`` (into ``lw``'s block)
     and the residual ``f - C v* - K q*`` into ``sol[:, 0]`` at their reduced DOFs ``mp[free]``. ``lw``: the link's
@@ -1257,7 +1257,7 @@ def _reaction(wk_off, n, mp, row, U, V, A, wk):
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, u, v, w):
     """Row ``row`` of one link's eq. (29) residual, ``[M_g U'' + C_g U' + K_g U - f_g]_row``, without assembling.
 
@@ -1320,7 +1320,17 @@ def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, 
 @njit(cache=True)
 def _reactions_at(t, model, U, V, A, scratch):
     """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``."""
-    th, phi, phid, phidd, aax, aay, _abx, pw_crank, pw_coupler = _geometric_coefficients(t, model)
+    pw_crank = np.zeros(model.crank.geometric_values.shape[0])
+    pw_coupler = np.zeros(model.coupler.geometric_values.shape[0])
+    return _reactions_at_into(t, model, U, V, A, scratch, pw_crank, pw_coupler)
+
+
+@njit(cache=True, inline="always")
+def _reactions_at_into(t, model, U, V, A, scratch, pw_crank, pw_coupler):
+    """:func:`_reactions_at` with the geometric-stiffness coefficients in the given arrays."""
+    th, phi, phid, phidd, aax, aay, _abx, pw_crank, pw_coupler = _geometric_coefficients_into(
+        t, model, pw_crank, pw_coupler
+    )
     crank, coupler = model.crank, model.coupler
     w0 = model.kinematics[1]
     u, v, w = scratch[0], scratch[1], scratch[2]
@@ -1974,8 +1984,12 @@ def _flexible_reactions(model, t_out, state):
     nmax = max(nc, npl)
     n_done = counts[4]
     scratch = np.zeros((3, nmax))
+    pw_crank = np.zeros(model.crank.geometric_values.shape[0])
+    pw_coupler = np.zeros(model.coupler.geometric_values.shape[0])
     for k in range(n_done):
-        torque, guide, fx, fy = _reactions_at(t_out[k], model, out_u[k], out_v[k], out_a[k], scratch)
+        torque, guide, fx, fy = _reactions_at_into(
+            t_out[k], model, out_u[k], out_v[k], out_a[k], scratch, pw_crank, pw_coupler
+        )
         out_r[k, 0] = torque
         out_r[k, 1] = guide
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
