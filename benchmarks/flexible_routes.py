@@ -15,7 +15,14 @@ Points: the seed's original design and the margin-1.4 design at 100 rad/s, 50 um
 passes at a point when its minimum and maximum contact force are within 0.5 % of the reference's (or
 ``ABS_TOL`` N for small forces) and its loss and impact counts are the reference's.
 
-Second part: warm starts over a speed sweep (:func:`clearance_env.flexible.simulate_flexible_sweep`) against
+Second part: the cost of one step of the full model and of ``modal 3`` (original design), piece by piece: the
+system built as the reduced ``M, C, K`` then ``S`` (:func:`clearance_env.flexible._assemble`,
+:func:`~clearance_env.flexible._alpha_system`) and solved by dense elimination (the former route), against the
+link-by-link build and per-block dense solve the kernel uses (:func:`~clearance_env.flexible._alpha_system_links`,
+:func:`~clearance_env.flexible._solve_blocks`: the same numbers); the whole call divided by its linear solves.
+Thread CPU seconds, the smallest of repeated loops (a shared machine inflates the others).
+
+Third part: warm starts over a speed sweep (:func:`clearance_env.flexible.simulate_flexible_sweep`) against
 cold starts with 1 and 10 transient revolutions. CPU seconds (``time.process_time``, robust to a loaded
 machine) are reported for each call; the benchmark rows (``python -m benchmarks flexible``) give wall medians.
 """
@@ -29,7 +36,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
+from clearance_env import flexible as fx
 from clearance_env.flexible import FlexibleLinks, FlexibleOptions, simulate_flexible, simulate_flexible_sweep
 from clearance_env.params import preset
 
@@ -115,6 +124,81 @@ def routes() -> dict[str, dict[str, dict[str, object]]]:
     return table
 
 
+@njit(cache=True)
+def _step_pieces(km, sch, n_loops, piece):  # type: ignore[no-untyped-def]
+    """``n_loops`` builds (and solves) of the step system at successive times: piece 0 the nominal motion and the
+    geometric-stiffness coefficients, 1 the assembled route (``M, C, K``, ``S``), 2 it with the dense solve, 3 the
+    link-by-link build, 4 it with the block solve."""
+    nc, npl = km.crank.mass.shape[0], km.coupler.mass.shape[0]
+    nmax, n = max(nc, npl), km.dof_scale.size
+    wk = np.zeros((12, nmax, nmax))
+    mats = (np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n))
+    S, sol = np.zeros((n, n)), np.zeros((n, 3))
+    d, qs, vs = np.zeros(n), np.zeros(n), np.zeros(n)
+    U, V, A, a = np.full(n, 1e-6), np.full(n, 1e-4), np.ones(n), np.ones(n)
+    pat = km.pattern
+    lws = (
+        fx._link_step_workspace(nc, pat.crank.free.size, 3, km.crank.geometric_values.shape[0]),
+        fx._link_step_workspace(npl, pat.coupler.free.size, 3, km.coupler.geometric_values.shape[0]),
+    )
+    acc = 0.0
+    for k in range(n_loops):
+        t, h = 1.7e-5 * k, 1.7e-5
+        if piece == 0:
+            acc += fx._geometric_coefficients(t, km)[0]
+        elif piece <= 2:
+            fx._assemble(t, km, wk, *mats)
+            fx._alpha_system(h, U, V, A, a, mats, sch, S, sol, d, qs, vs)
+            if piece == 2:
+                sol[:, 1:] = 1.0
+                fx._solve_dense(S, sol)
+        else:
+            fx._alpha_system_links(t, h, U, V, A, a, km, lws, sch, sol, d, qs, vs)
+            if piece == 4:
+                sol[:, 1:] = 1.0
+                fx._solve_blocks(pat, lws, sol)
+        acc += sol[0, 0]
+    return acc
+
+
+STEP_PIECES = (
+    "nominal motion, geometric coefficients",
+    "assembled M, C, K, then S and residual",
+    "assembled, + dense solve (former route)",
+    "link-by-link S blocks and residual",
+    "link-by-link, + dense solve per link block (kernel)",
+)
+
+
+def step_costs(n_loops: int = 4000, repeats: int = 15) -> dict[str, dict[str, float]]:
+    """Microseconds per step of each piece (:func:`_step_pieces`) and of whole calls, full model and modal 3."""
+    out: dict[str, dict[str, float]] = {}
+    sch = fx.GeneralizedAlpha.from_spectral_radius(FlexibleOptions().spectral_radius)
+    for name, links in (("full", FlexibleLinks()), ("modal 3", FlexibleLinks(modes=3))):
+        km = fx.kernel_model(ORIGINAL, fx.build_flexible_model(ORIGINAL, links))
+        row: dict[str, float] = {}
+        for piece, label in enumerate(STEP_PIECES):
+            _step_pieces(km, sch, 10, piece)
+            best = np.inf
+            for _ in range(repeats):
+                t0 = time.thread_time()
+                _step_pieces(km, sch, n_loops, piece)
+                best = min(best, time.thread_time() - t0)
+            row[label] = best / n_loops * 1e6
+        best, res = np.inf, None
+        for _ in range(5):
+            t0 = time.thread_time()
+            res = simulate_flexible(ORIGINAL, links=links)
+            best = min(best, time.thread_time() - t0)
+        assert res is not None
+        row["whole call [s]"] = best
+        row["whole call per linear solve"] = best / res.nfev * 1e6
+        row["linear solves"] = float(res.nfev)
+        out[name] = row
+        print(f"  step costs {name}: {row}", file=sys.stderr, flush=True)
+    return out
+
+
 SWEEPS = {
     "original, 50 um": (ORIGINAL, [float(w) for w in np.arange(95.0, 100.5, 1.0)]),
     "robust, 300 um, 1e8 N/m": (
@@ -152,13 +236,14 @@ def warm_starts(design, omegas: list[float]) -> dict[str, object]:  # type: igno
     }
 
 
-def _markdown(table: dict, sweeps: dict) -> str:  # type: ignore[type-arg]
+def _markdown(table: dict, sweeps: dict, costs: dict | None = None, load: float = float("nan")) -> str:  # type: ignore[type-arg]
     lines = [
         "# Flexible simulator: fast routes against the full FE model",
         "",
         "Generated by `python -m benchmarks.flexible_routes`. Reference: the full FE model at the default",
         f"rtol. Pass: min and max contact force within {REL_TOL:.1%} (or {ABS_TOL} N) and the same loss and",
-        "impact counts. CPU seconds of one call (process time).",
+        "impact counts. CPU seconds of one call (process time; "
+        f"1-minute load average {load:.1f} on {os.cpu_count()} CPUs when the run started).",
         "",
     ]
     for pname, rows in table.items():
@@ -174,6 +259,29 @@ def _markdown(table: dict, sweeps: dict) -> str:  # type: ignore[type-arg]
                 f"{r['min_force_rel_err']:+.3%} | {r['max_force']:.3f} | {r['max_force_rel_err']:+.3%} | "
                 f"{r['losses_per_revolution']} | {r['impacts_per_rev']:.2f} | {'yes' if r['pass'] else 'NO'} |"
             )
+        lines.append("")
+    if costs:
+        names = list(costs)
+        lines += [
+            "## Cost of one step (original design, 100 rad/s)",
+            "",
+            "Microseconds of thread CPU time per step, the smallest of repeated loops (`step_costs`): the system",
+            "built by the former route (reduced `M, C, K`, then `S`) or link by link (the kernel's route, the same",
+            "numbers), with and without the linear solve (residual and two unit joint loads); the whole call",
+            "(build, integration with the contact Newton iteration, error control, event location and samples,",
+            "reactions, statistics) divided by its linear solves.",
+            "",
+            "| piece | " + " | ".join(names) + " |",
+            "|---|" + "---|" * len(names),
+        ]
+        for label in (*STEP_PIECES, "whole call per linear solve"):
+            lines.append(f"| {label} | " + " | ".join(f"{costs[n][label]:.2f}" for n in names) + " |")
+        lines.append(
+            "| whole call [s] | " + " | ".join(f"{costs[n]['whole call [s]']:.3f}" for n in names) + " |"
+        )
+        lines.append(
+            "| linear solves | " + " | ".join(f"{costs[n]['linear solves']:.0f}" for n in names) + " |"
+        )
         lines.append("")
     for sname, sweep in sweeps.items():
         c = sweep["cpu_s"]
@@ -199,15 +307,22 @@ def _markdown(table: dict, sweeps: dict) -> str:  # type: ignore[type-arg]
 
 
 def main() -> int:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     table = routes()
+    costs = step_costs()
     sweeps = {name: warm_starts(design, omegas) for name, (design, omegas) in SWEEPS.items()}
     out = Path(__file__).resolve().parents[1] / "results"
     out.mkdir(exist_ok=True)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    doc = {"load_average": load, "cpus": os.cpu_count(), "routes": table, "warm_starts": sweeps}
+    doc = {
+        "load_average": load,
+        "cpus": os.cpu_count(),
+        "routes": table,
+        "step_costs_us": costs,
+        "warm_starts": sweeps,
+    }
     (out / "flexible_routes.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (out / "flexible_routes.md").write_text(_markdown(table, sweeps))
-    print(_markdown(table, sweeps))
+    (out / "flexible_routes.md").write_text(_markdown(table, sweeps, costs, load))
+    print(_markdown(table, sweeps, costs, load))
     return 0
 
 

@@ -936,16 +936,12 @@ class LinkArrays(NamedTuple):
 
 
 class LinkBlock(NamedTuple):
-    """One link's diagonal block of the step matrix ``S`` (its free DOFs) and the block's profile."""
+    """One link's diagonal block of the step matrix ``S``: its free DOFs."""
 
     free: np.ndarray
     """Link DOFs that are not fixed, ascending."""
     rows: np.ndarray
     """Their reduced DOFs (ascending)."""
-    last_column: np.ndarray
-    """Last column of each block row that can be nonzero (block indices)."""
-    last_row: np.ndarray
-    """Last row of each block column that can be nonzero."""
 
 
 class StepPattern(NamedTuple):
@@ -953,7 +949,7 @@ class StepPattern(NamedTuple):
 
     separate: bool
     """The two links share no reduced DOF, each link's DOF map is increasing and the slider sits on the coupler:
-    ``S`` is block diagonal, built and solved link by link (:func:`_alpha_system_links`, :func:`_solve_envelope`)."""
+    ``S`` is block diagonal, built and solved link by link (:func:`_alpha_system_links`, :func:`_solve_blocks`)."""
     crank: LinkBlock
     coupler: LinkBlock
     slider_link_dof: int
@@ -1182,11 +1178,10 @@ def _link_alpha_system(
 def link_step_workspace(n: int, n_free: int, n_rhs: int, n_geometric: int) -> tuple[np.ndarray, ...]:
     """Scratch of :func:`_link_alpha_system` and of the block solve for a link of ``n`` DOFs, ``n_free`` of them free,
     ``n_rhs`` right-hand sides and ``n_geometric`` geometric-stiffness matrices: ``(M_g, C_g, K_g, f_g, q*, v*, S_b,
-    B_b, last, low, p_w)``."""
+    B_b, p_w)``."""
     return (
         np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(n),
-        np.zeros((n_free, n_free)), np.zeros((n_free, n_rhs)),
-        np.zeros(n_free, dtype=np.int64), np.zeros(n_free, dtype=np.int64), np.zeros(n_geometric),
+        np.zeros((n_free, n_free)), np.zeros((n_free, n_rhs)), np.zeros(n_geometric),
     )  # fmt: skip
 
 
@@ -1196,17 +1191,17 @@ _link_step_workspace = njit(cache=True)(link_step_workspace)
 @njit(cache=True, inline="always")
 def _solve_blocks(pat, lws, sol):
     """``sol <- S^-1 sol`` for the block-diagonal ``S`` of :func:`_alpha_system_links` (each link's block in its
-    scratch, solved on its profile by :func:`_solve_envelope`: the numbers of :func:`_solve_dense` on the whole
-    ``S``). False when singular."""
+    scratch, solved by :func:`_solve_dense` on the block: the numbers of :func:`_solve_dense` on the whole ``S``, whose
+    elimination skips the zero rows and adds exact zeros across the blocks). False when singular."""
     for link in range(2):
         blk = pat.crank if link == 0 else pat.coupler
         lw = lws[link]
-        Sb, Bb, last, low = lw[6], lw[7], lw[8], lw[9]
+        Sb, Bb = lw[6], lw[7]
         rows = blk.rows
         for ii in range(rows.size):
             for k in range(sol.shape[1]):
                 Bb[ii, k] = sol[rows[ii], k]
-        if not _solve_envelope(Sb, Bb, blk.last_column, blk.last_row, last, low):
+        if not _solve_dense(Sb, Bb):
             return False
         for ii in range(rows.size):
             for k in range(sol.shape[1]):
@@ -1221,7 +1216,7 @@ def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  #
     predictors and ``(cb, cg)``, and ``phi'``; ``S`` as the links' diagonal blocks in ``lws`` (:func:`_solve_blocks`).
     Requires ``model.pattern.separate``."""
     th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
-        t, model, lws[0][10], lws[1][10]
+        t, model, lws[0][8], lws[1][8]
     )
     n = U.size
     cb = h * h * sch.beta * sch.c1
@@ -1538,60 +1533,6 @@ def _solve_dense(S, B):
     return True
 
 
-@njit(cache=True)
-def _solve_envelope(S, B, last0, low0, last, low):
-    """:func:`_solve_dense` restricted to the profile of ``S`` (the same numbers: the skipped products are exact
-    zeros): partial pivoting, each pivot row run to its last nonzero column and each column to its last nonzero row,
-    fill-in tracked. ``last0, low0``: the static profile (:class:`StepPattern`, a superset of the nonzeros);
-    ``last, low``: integer scratch of size n. About ``n b^2`` operations for a bandwidth ``b`` instead of
-    ``n^3 / 3``; entries outside the profile are neither read nor written. False when singular."""
-    n = S.shape[0]
-    k = B.shape[1]
-    for r in range(n):
-        last[r] = last0[r]
-        low[r] = low0[r]
-    for c in range(n):
-        p = c
-        big = abs(S[c, c])
-        lr = low[c]
-        for r in range(c + 1, lr + 1):
-            v = abs(S[r, c])
-            if v > big:
-                big, p = v, r
-        if big == 0.0 or not math.isfinite(big):
-            return False
-        if p != c:
-            end = max(last[c], last[p])
-            for j in range(c, end + 1):
-                S[c, j], S[p, j] = S[p, j], S[c, j]
-            for j in range(k):
-                B[c, j], B[p, j] = B[p, j], B[c, j]
-            last[c], last[p] = last[p], last[c]
-        inv = 1.0 / S[c, c]
-        lc = last[c]
-        for j in range(c + 1, lc + 1):  # fill-in: rows up to lr in the pivot row's columns
-            if lr > low[j]:
-                low[j] = lr
-        for r in range(c + 1, lr + 1):
-            f = S[r, c] * inv
-            if f != 0.0:
-                for j in range(c + 1, lc + 1):
-                    S[r, j] -= f * S[c, j]
-                if lc > last[r]:
-                    last[r] = lc
-                for j in range(k):
-                    B[r, j] -= f * B[c, j]
-    for c in range(n - 1, -1, -1):
-        inv = 1.0 / S[c, c]
-        lc = last[c]
-        for j in range(k):
-            v = B[c, j]
-            for m in range(c + 1, lc + 1):
-                v -= S[c, m] * B[m, j]
-            B[c, j] = v * inv
-    return True
-
-
 def step_workspace(n: int, nf: int) -> tuple[np.ndarray, ...]:
     """Scratch arrays of :func:`_step` for ``n`` DOFs and ``nf`` joint loads: (S, rhs|solution, d, q*, v*)."""
     return (np.zeros((n, n)), np.zeros((n, 1 + nf)), np.zeros(n), np.zeros(n), np.zeros(n))
@@ -1645,8 +1586,8 @@ def _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new):  # type: ignore[no-untyp
 def _step(h, t_new, U, V, Acc, a, mats, wk, model, cp, active, v_imp, F, sch, new, Fout, ws):
     """One generalized-alpha step from (U, V, Acc, a) to ``t_new = t + h``; returns (success, phi' at ``t_new``).
 
-    The system at ``t_new``: built link by link (:func:`_alpha_system_links`) and solved on its profile
-    (:func:`_solve_envelope`) when ``model.pattern.separate``, else assembled into ``mats`` (:func:`_assemble`,
+    The system at ``t_new``: built link by link (:func:`_alpha_system_links`) and solved block by block
+    (:func:`_solve_blocks`) when ``model.pattern.separate``, else assembled into ``mats`` (:func:`_assemble`,
     :func:`_alpha_system`) and solved densely: the same numbers either way. The joint loads (force, and the
     friction moment when there is friction) are condensed: the linear solve gives the accelerations for the
     residual and for unit joint loads, and a small Newton iteration on the contact law closes the system. ``ws``:
@@ -2044,35 +1985,15 @@ def _joint_error_scale(
 
 
 def step_pattern(km: KernelModel) -> StepPattern:
-    """The static structure of the step matrix of a :class:`KernelModel`: each link's block on its free DOFs, with the
-    entries of the link's eq. (29) matrices that can be nonzero (those of ``M, K, G, M_t`` and the geometric
-    stiffness, closed under the rotation of the joint-node pairs, which mixes their rows and columns) and the
-    block's profile; ``separate`` when ``S`` is block diagonal in the links."""
+    """The block structure of the step matrix of a :class:`KernelModel`: each link's free DOFs and their reduced DOFs;
+    ``separate`` when no reduced DOF is shared between the links (``S`` block diagonal: a clearance joint; an ideal
+    pin ties the crank tip to the coupler), both maps increase (so a row's sum over its link's columns runs in the
+    assembled order) and the slider's DOF is the coupler's."""
     n = km.dof_scale.size
     blocks = []
-    for la, pairs, dof_map in (
-        (km.crank, km.crank_pairs, km.crank_map),
-        (km.coupler, km.coupler_pairs, km.coupler_map),
-    ):
-        lz = (
-            (la.mass != 0.0) | (la.stiffness != 0.0) | (la.gyroscopic != 0.0) | (la.translational_mass != 0.0)
-        )
-        lz[la.geometric_pattern[:, 0], la.geometric_pattern[:, 1]] = True
-        for _ in range(2):
-            for a, b in pairs:
-                lz[:, a] = lz[:, b] = lz[:, a] | lz[:, b]
-                lz[a, :] = lz[b, :] = lz[a, :] | lz[b, :]
+    for dof_map in (km.crank_map, km.coupler_map):
         free = np.flatnonzero(dof_map >= 0).astype(np.int64)
-        bz = lz[np.ix_(free, free)] | np.eye(free.size, dtype=bool)
-        idx = np.arange(free.size)
-        blocks.append(
-            LinkBlock(
-                free,
-                dof_map[free].astype(np.int64),
-                np.array([idx[bz[r]].max() for r in range(free.size)], dtype=np.int64),
-                np.array([idx[bz[:, c]].max() for c in range(free.size)], dtype=np.int64),
-            )
-        )
+        blocks.append(LinkBlock(free, dof_map[free].astype(np.int64)))
     rows = [b.rows for b in blocks]
     slider_link = np.flatnonzero(km.coupler_map == km.slider_dof)
     separate = (
