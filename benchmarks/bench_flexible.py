@@ -1,5 +1,6 @@
-"""Flexible model, 4 revolutions at 100 rad/s: the full FE model (floor 0.6 s, issue target 0.1 s), each fast route
-(accuracy against the full model: ``python -m benchmarks.flexible_routes``), and a warm-started speed sweep."""
+"""Flexible model, 4 revolutions at 100 rad/s: the full FE model (floor 0.6 s, target 0.1 s), each fast route
+(accuracy against the full model, and the cost of one step piece by piece: ``python -m benchmarks.flexible_routes``),
+and a warm-started speed sweep."""
 
 from __future__ import annotations
 
