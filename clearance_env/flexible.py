@@ -120,7 +120,11 @@ Generalized-alpha (Chung-Hulbert, in Arnold and Bruls' form: equilibrium at ``t_
 accelerations) with spectral radius ``rho_inf`` (default 0.8: the spurious highest FE modes are damped,
 second-order accuracy kept). Each step solves ``S Q''_{n+1} = r + D^T F_c`` with
 ``S = M + h gamma' C + h^2 beta' K``; the contact force (and the friction moment, when there is one) is condensed to a
-2-by-2 (3-by-3) Newton iteration on the joint state (``x = x0 + A F_c``, ``x' = xd0 + B F_c``). Steps are
+2-by-2 (3-by-3) Newton iteration on the joint state (``x = x0 + A F_c``, ``x' = xd0 + B F_c``). With the
+clearance joint the links share no DOF (the contact force is condensed), so ``S`` is block diagonal: each link's
+block and residual rows are built straight from its eq. (29) matrices and eliminated on their own
+(:func:`_alpha_system_links`, :func:`_solve_blocks`), the arithmetic of assembling ``M, C, K`` and eliminating the
+whole ``S`` operation by operation (the same numbers, at a quarter less cost a call). Steps are
 sized by a local error estimate ``h^2 |beta - 1/6| |Q''_{n+1} - Q''_n|``: on the joint offset against
 ``rtol * d_ref``, with
 ``d_ref = min(e, static penetration under the mean nominal bearing force)``
