@@ -45,9 +45,29 @@ joint's.
 The design *passes* when every evaluated point keeps contact over its steady window (successful run, no
 loss event) with ``min_force_ratio`` at least the requirement's.
 
-Point evaluation is one function of a list of points (:class:`PointEvaluator`; the default
-:class:`SimulatorEvaluator` runs :func:`steady_point` on the simulator registry in ``workers`` processes),
-so that a faster or warm-started simulator can be dropped in without touching the algorithm.
+Point evaluation is one function of a list of points (:class:`PointEvaluator`; :class:`SimulatorEvaluator` runs
+:func:`steady_point` on the simulator registry in ``workers`` processes), so that a faster or warm-started
+simulator can be dropped in without touching the algorithm.
+
+Warm starts (:class:`WarmStartEvaluator`, the default; ``warm_start=False`` for the cold starts above). The steady
+running is periodic in the crank angle and depends continuously on omega away from a bifurcation, so the final
+state of a steady run at ``omega_0`` (at a whole number of revolutions, crank angle 0 mod 2 pi; its
+displacements as they are, its rates times ``omega / omega_0``: :meth:`clearance_env.flexible.FlexibleState.at_speed`)
+is a start at ``omega`` that is already close to its periodic solution, where the centred, undeformed start is
+not. The points of one call are grouped by everything but omega (clearance and stiffness: the design is the
+evaluator's), ordered by omega and chained; a point starts from the nearest known state of its group within a
+relative speed step ``max_speed_step`` (default 5 %: the dense pass's step is 2 % at the preset), else cold.
+A warm point runs ``warm_revolutions`` (default ``window + 3``: two start-up revolutions after the switch of
+speed) revolutions; while its last ``window``
+per-revolution minima spread by more than ``tolerance`` it is continued from its final state until the
+revolutions since its start have doubled, up to ``max_revolutions``: the criterion, the judged window (the last
+``window`` revolutions of the run, the simulator's exact statistics) and the start-up record (the revolutions since
+the warm start, the first excluded) are the cold start's. What it assumes: the neighbour's periodic solution lies
+in the basin of the point's; where several steady solutions coexist (a clearance joint can have them near contact
+loss) a warm start may settle on another branch than the centred start, which the criterion cannot see. The
+agreement with cold starts is tested (tests/robust/test_warm_verify.py: within the criterion's tolerance at a
+resonance dip of the preset), and ``warm_start=False`` gives the cold verification. Only the flexible slider-crank
+with one clearance joint returns a final state; other models' points start cold.
 """
 
 from __future__ import annotations
@@ -76,9 +96,11 @@ __all__ = [
     "SteadyPoint",
     "SteadyState",
     "Verification",
+    "WarmStartEvaluator",
     "dense_speeds",
     "golden_section",
     "sampled_minimum",
+    "steady_chain",
     "steady_point",
     "verify_design",
 ]
@@ -162,6 +184,11 @@ class SteadyPoint:
     """The clearance joint of these numbers: the worst one (the scenario's single joint with one)."""
     joint_margins: dict[str, float] = field(default_factory=dict, compare=False)
     """Each clearance joint's steady contact margin at this point."""
+    revolutions_simulated: int = field(default=0, compare=False)
+    """Every revolution simulated for this point, the runs the criterion rejected included (0: not recorded)."""
+    warm_from: float | None = field(default=None, compare=False)
+    """Crank speed [rad/s] of the steady run whose final state started this point (a warm start); None: the
+    centred, undeformed start."""
 
     def passes(self, requirement: RobustRequirement) -> bool:
         return (
@@ -186,6 +213,8 @@ class SteadyPoint:
             "message": self.message,
             "joint": self.joint,
             "joint_margins": dict(self.joint_margins),
+            "revolutions_simulated": self.revolutions_simulated,
+            "warm_from": self.warm_from,
         }
 
 
@@ -214,11 +243,20 @@ def steady_point(
 ) -> SteadyPoint:
     """Simulate ``(scenario with the design, envelope, point, fidelity, simulator options, criterion)`` to
     steady state (module docstring). A top-level function: worker processes import it."""
+    return _steady_cold(task)[0]
+
+
+def _steady_cold(
+    task: tuple[Scenario, OperatingEnvelope, EnvelopePoint, str, dict[str, Any], SteadyState],
+) -> tuple[SteadyPoint, Any]:
+    """:func:`steady_point` from the centred start, and the final state of its last run (``extras["final_state"]``,
+    None when the simulator returns none or the run failed)."""
     base, envelope, point, fidelity, options, crit = task
     sc = envelope.scenario_at(base, point)
     sim = get_simulator(fidelity)
     n = crit.samples_per_revolution
     revs = crit.revolutions
+    simulated = 0
     while True:
         try:
             res = sim.simulate(
@@ -229,27 +267,111 @@ def steady_point(
                 **options,
             )
         except (ValueError, ArithmeticError) as exc:
-            return _failed(point, revs, str(exc))
-        st = res.statistics
-        ref = float(st.reference_force)
+            return replace(_failed(point, revs, str(exc)), revolutions_simulated=simulated + revs), None
+        simulated += revs
+        ref = float(res.statistics.reference_force)
         if not res.success:
-            return replace(_failed(point, revs, res.message, ref), joint=str(res.joint))
-        per, lost = _per_revolution(np.asarray(res.normal_force), np.asarray(res.in_contact), ref, revs, n)
-        converged = _spread_ok(per, crit)
-        if sc.extra_joints:  # every joint's per-revolution minima must have settled, each on its own force
-            for name, hist in res.extras["joint_histories"].items():
-                st_j = res.joint_statistics[name]
-                per_j, _ = _per_revolution(
-                    np.asarray(hist["force"])[:, 2],
-                    np.asarray(hist["in_contact"]),
-                    float(st_j.reference_force),
-                    revs,
-                    n,
-                )
-                converged = converged and _spread_ok(per_j, crit)
+            failed = _failed(point, revs, res.message, ref)
+            return replace(failed, joint=str(res.joint), revolutions_simulated=simulated), None
+        per, lost, joints = _revolution_minima(res, sc, revs, n)
+        converged = _settled(per, joints, crit)
         if converged or revs >= crit.max_revolutions:
             break
         revs = min(2 * revs, crit.max_revolutions)
+    return _judged(point, res, per, lost, revs, converged, crit, simulated), res.extras.get("final_state")
+
+
+def _steady_warm(
+    task: tuple[Scenario, OperatingEnvelope, EnvelopePoint, str, dict[str, Any], SteadyState],
+    state: Any,
+    state_omega: float,
+    first: int,
+) -> tuple[SteadyPoint, Any]:
+    """The point of ``task`` started from ``state``, the final state of a steady run at ``state_omega`` (its rates
+    scaled to the point's speed by the simulator), with ``first`` revolutions; while the criterion is not met the
+    run is continued from its final state until the revolutions since the start have doubled (up to
+    ``max_revolutions``), and the last ``window`` revolutions are judged (module docstring, warm starts)."""
+    base, envelope, point, fidelity, options, crit = task
+    sc = envelope.scenario_at(base, point)
+    sim = get_simulator(fidelity)
+    n = crit.samples_per_revolution
+    per: list[float] = []
+    lost: list[bool] = []
+    joints: list[list[float]] = []
+    revs, add, start = 0, first, state
+    while True:
+        try:
+            res = sim.simulate(
+                sc,
+                revolutions=float(add),
+                transient_revolutions=float(add - crit.window),
+                samples_per_revolution=n,
+                initial_state=start,
+                **options,
+            )
+        except (ValueError, ArithmeticError) as exc:
+            failed = _failed(point, revs + add, str(exc))
+            return replace(failed, revolutions_simulated=revs + add, warm_from=state_omega), None
+        ref = float(res.statistics.reference_force)
+        if not res.success:
+            failed = _failed(point, revs + add, res.message, ref)
+            return replace(
+                failed, joint=str(res.joint), revolutions_simulated=revs + add, warm_from=state_omega
+            ), None
+        p, lo, js = _revolution_minima(res, sc, add, n, first_is_start=revs == 0)
+        per, lost = per + p, lost + lo
+        joints = js if not joints else [a + b for a, b in zip(joints, js, strict=True)]
+        revs += add
+        converged = _settled(per, joints, crit)
+        add = min(revs, crit.max_revolutions - revs)
+        start = res.extras.get("final_state")
+        if converged or add < crit.window or start is None:
+            break
+    judged = _judged(point, res, per, lost, revs, converged, crit, revs)
+    return replace(judged, warm_from=float(state_omega)), start
+
+
+def _revolution_minima(
+    res: Any, sc: Scenario, revs: int, n: int, first_is_start: bool = True
+) -> tuple[list[float], list[bool], list[list[float]]]:
+    """Per-revolution minima of a run (:func:`_per_revolution`) and, with clearance at several joints, each
+    joint's on its own mean nominal force."""
+    ref = float(res.statistics.reference_force)
+    per, lost = _per_revolution(
+        np.asarray(res.normal_force), np.asarray(res.in_contact), ref, revs, n, first_is_start
+    )
+    joints = []
+    if sc.extra_joints:  # every joint's per-revolution minima must have settled, each on its own force
+        for name, hist in res.extras["joint_histories"].items():
+            per_j, _ = _per_revolution(
+                np.asarray(hist["force"])[:, 2],
+                np.asarray(hist["in_contact"]),
+                float(res.joint_statistics[name].reference_force),
+                revs,
+                n,
+                first_is_start,
+            )
+            joints.append(per_j)
+    return per, lost, joints
+
+
+def _settled(per: list[float], joints: list[list[float]], crit: SteadyState) -> bool:
+    """The criterion at the worst joint's and at every joint's per-revolution minima."""
+    return _spread_ok(per, crit) and all(_spread_ok(p, crit) for p in joints)
+
+
+def _judged(
+    point: EnvelopePoint,
+    res: Any,
+    per: list[float],
+    lost: list[bool],
+    revs: int,
+    converged: bool,
+    crit: SteadyState,
+    simulated: int,
+) -> SteadyPoint:
+    """The point judged on the steady window of ``res`` (the last ``crit.window`` of ``revs`` revolutions)."""
+    st = res.statistics
     startup = per[1 : revs - crit.window]
     return SteadyPoint(
         point=point,
@@ -257,7 +379,7 @@ def steady_point(
         min_force=float(st.min_contact_force),
         min_force_ratio=float(st.min_force_ratio),
         loss_events_per_rev=float(st.loss_events_per_rev),
-        reference_force=ref,
+        reference_force=float(st.reference_force),
         revolutions=int(revs),
         converged=bool(converged),
         per_revolution=tuple(per),
@@ -266,21 +388,23 @@ def steady_point(
         message=res.message,
         joint=str(res.joint),
         joint_margins={k: float(v.contact_margin) for k, v in res.joint_statistics.items()},
+        revolutions_simulated=int(simulated),
     )
 
 
 def _per_revolution(
-    force: np.ndarray, in_contact: np.ndarray, ref: float, revs: int, n: int
+    force: np.ndarray, in_contact: np.ndarray, ref: float, revs: int, n: int, first_is_start: bool = True
 ) -> tuple[list[float], list[bool]]:
     """Each revolution's sampled minimum normal force over ``ref`` and whether contact was lost in it (the
-    first revolution never counts as lost: its start is artificial); ``n`` samples a revolution."""
+    first revolution of a run from a start never counts as lost: its start is artificial; ``first_is_start``
+    False for a run continuing another); ``n`` samples a revolution."""
     contact = in_contact.astype(bool)
     per: list[float] = []
     lost: list[bool] = []
     for k in range(revs):
         seg = slice(k * n, (k + 1) * n + 1)
         per.append(sampled_minimum(force[seg]) / ref if force[seg].size else math.nan)
-        lost.append(bool(k > 0 and not contact[seg].all()))
+        lost.append(bool((k > 0 or not first_is_start) and not contact[seg].all()))
     return per, lost
 
 
@@ -337,8 +461,12 @@ class SimulatorEvaluator:
 
     def _map(self, points: list[EnvelopePoint]) -> list[SteadyPoint]:
         tasks = [(self.base, self.envelope, p, self.fidelity, self.options, self.criterion) for p in points]
-        if self.workers == 1 or len(points) == 1:
-            return [steady_point(t) for t in tasks]
+        return self._pool_map(steady_point, tasks)
+
+    def _pool_map(self, fn: Callable[[Any], Any], tasks: list[Any]) -> list[Any]:
+        """``[fn(t) for t in tasks]`` in the worker processes (in this one with 1 worker or 1 task)."""
+        if self.workers == 1 or len(tasks) <= 1:
+            return [fn(t) for t in tasks]
         if self._pool is None:
             import multiprocessing
 
@@ -357,7 +485,7 @@ class SimulatorEvaluator:
                         os.environ.pop(k, None)
                     else:
                         os.environ[k] = v
-        return list(self._pool.map(steady_point, tasks))
+        return list(self._pool.map(fn, tasks))
 
     def __call__(self, points: Sequence[EnvelopePoint]) -> list[SteadyPoint]:
         new = list(dict.fromkeys(p for p in points if p not in self.cache))
@@ -369,6 +497,131 @@ class SimulatorEvaluator:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+_ChainLink = tuple[EnvelopePoint, Any, float | None, bool]
+"""One point of a warm-start chain: (point, start state, its speed, continue from the previous point)."""
+
+
+def steady_chain(
+    task: tuple[Scenario, OperatingEnvelope, str, dict[str, Any], SteadyState, int, list[_ChainLink]],
+) -> list[tuple[SteadyPoint, Any]]:
+    """The points of one warm-start chain in order (:class:`WarmStartEvaluator`): ``(scenario with the design,
+    envelope, fidelity, simulator options, criterion, first revolutions of a warm point, links)``; each link
+    starts from its given state, or from the previous point's final state, or (no state) cold. Returns each
+    point's :class:`SteadyPoint` and final state. A top-level function: worker processes import it."""
+    base, envelope, fidelity, options, crit, first, links = task
+    out: list[tuple[SteadyPoint, Any]] = []
+    prev_state, prev_omega = None, None
+    for point, state, omega0, chained in links:
+        if chained:
+            state, omega0 = prev_state, prev_omega
+        one = (base, envelope, point, fidelity, options, crit)
+        if state is None or omega0 is None:
+            r, end = _steady_cold(one)
+        else:
+            r, end = _steady_warm(one, state, omega0, first)
+        out.append((r, end))
+        prev_state, prev_omega = end, point.omega
+    return out
+
+
+class WarmStartEvaluator(SimulatorEvaluator):
+    """:class:`SimulatorEvaluator` with warm starts along omega (module docstring, "Warm starts").
+
+    The points of one call are grouped by (clearance, stiffness) (the design and everything else being the
+    evaluator's) and ordered by omega; each point starts from the final state of the nearest point of its group
+    whose state is known (evaluated earlier, or its predecessor in the chain) when their speeds differ by at most
+    ``max_speed_step`` (relative), else cold. A warm point first runs ``warm_revolutions`` revolutions and is
+    then held to the criterion exactly as a cold one (continued until the revolutions since its start double, up
+    to ``max_revolutions``). Chains are distributed over the workers whole: the numbers do not depend on
+    ``workers``. A simulator or scenario whose results carry no ``extras["final_state"]`` (every model but the
+    flexible slider-crank with one clearance joint) gives no state: its points all start cold.
+
+    Parameters
+    ----------
+    base, envelope, fidelity, simulation_options, criterion, workers
+        As for :class:`SimulatorEvaluator`.
+    warm_revolutions : int, optional
+        Revolutions of a warm point's first run, in [window + 1, criterion.revolutions] (default window + 3, at
+        most ``revolutions``: the first revolutions after the switch of speed are its transient, whose error in
+        the per-revolution minimum shrinks by about half each revolution at the preset's dips; with window + 1 the
+        judged window held it and the judged minimum was 0.009 below the cold start's).
+    max_speed_step : float
+        Largest relative speed difference ``|ln(omega / omega_0)|`` of a warm start, in (0, 0.5] (default 0.05:
+        2.5 steps of the preset's dense pass).
+    """
+
+    def __init__(
+        self,
+        base: Scenario,
+        envelope: OperatingEnvelope,
+        fidelity: str = "flexible",
+        simulation_options: dict[str, Any] | None = None,
+        criterion: SteadyState | None = None,
+        workers: int = 1,
+        warm_revolutions: int | None = None,
+        max_speed_step: float = 0.05,
+    ) -> None:
+        super().__init__(base, envelope, fidelity, simulation_options, criterion, workers)
+        crit = self.criterion
+        w = min(crit.window + 3, crit.revolutions) if warm_revolutions is None else warm_revolutions
+        if (
+            isinstance(w, bool)
+            or not isinstance(w, int | np.integer)
+            or not crit.window + 1 <= w <= crit.revolutions
+        ):
+            raise ValueError(
+                f"warm_revolutions = {warm_revolutions!r} must be an integer in [window + 1, revolutions] = "
+                f"[{crit.window + 1}, {crit.revolutions}]"
+            )
+        s = max_speed_step
+        if isinstance(s, bool) or not isinstance(s, int | float) or not (math.isfinite(s) and 0.0 < s <= 0.5):
+            raise ValueError(f"max_speed_step = {max_speed_step!r} must be a number in (0, 0.5]")
+        self.warm_revolutions = int(w)
+        self.max_speed_step = float(s)
+        self.states: dict[tuple[float, float], list[tuple[float, Any]]] = {}
+        """Final states of the evaluated points by (clearance, stiffness): (omega, state)."""
+
+    def chains(self, points: Sequence[EnvelopePoint]) -> list[list[_ChainLink]]:
+        """The warm-start chains of ``points`` (class docstring), longest first."""
+        groups: dict[tuple[float, float], list[EnvelopePoint]] = {}
+        for p in points:
+            groups.setdefault((p.clearance, p.stiffness), []).append(p)
+        chains: list[list[_ChainLink]] = []
+        for key, pts in groups.items():
+            known = self.states.get(key, [])
+            chain: list[_ChainLink] = []
+            prev: EnvelopePoint | None = None
+            for p in sorted(pts, key=lambda q: q.omega):
+                gap, state, w0 = min(
+                    ((abs(math.log(p.omega / w)), s, w) for w, s in known),
+                    key=lambda t: t[0],
+                    default=(math.inf, None, None),
+                )
+                gap_prev = math.inf if prev is None else abs(math.log(p.omega / prev.omega))
+                if gap_prev <= self.max_speed_step and gap_prev < gap:
+                    chain.append((p, None, None, True))
+                else:
+                    chain = [(p, state, w0, False) if gap <= self.max_speed_step else (p, None, None, False)]
+                    chains.append(chain)
+                prev = p
+        return sorted(chains, key=len, reverse=True)
+
+    def _map(self, points: list[EnvelopePoint]) -> list[SteadyPoint]:
+        tasks = [
+            (self.base, self.envelope, self.fidelity, self.options, self.criterion, self.warm_revolutions, c)
+            for c in self.chains(points)
+        ]
+        found: dict[EnvelopePoint, SteadyPoint] = {}
+        for chain in self._pool_map(steady_chain, tasks):
+            for r, end in chain:
+                found[r.point] = r
+                if end is not None:
+                    self.states.setdefault((r.point.clearance, r.point.stiffness), []).append(
+                        (r.point.omega, end)
+                    )
+        return [found[p] for p in points]
 
 
 def dense_speeds(omega: tuple[float, float], relative_step: float) -> np.ndarray:
@@ -545,6 +798,7 @@ def verify_design(
     relative_step: float | None = None,
     stop_at_failure: bool = False,
     progress: Callable[[str], object] | None = None,
+    warm_start: bool = True,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -583,6 +837,10 @@ def verify_design(
         a design that passes the dense pass is then refined as usual (the coverage says which).
     progress : callable, optional
         Called with a one-line message after each stage.
+    warm_start : bool
+        The default evaluator warm-starts each point from the steady state of its neighbour along omega
+        (:class:`WarmStartEvaluator`; module docstring, "Warm starts"); False: every point from the centred start
+        (:class:`SimulatorEvaluator`).
 
     Returns
     -------
@@ -621,9 +879,11 @@ def verify_design(
             )
     for n in notes:
         warnings.warn(n, stacklevel=2)
+    if not isinstance(warm_start, bool):
+        raise ValueError(f"warm_start = {warm_start!r} must be True or False")
     own = evaluator is None
     crit = criterion or SteadyState()
-    ev: PointEvaluator = evaluator or SimulatorEvaluator(
+    ev: PointEvaluator = evaluator or (WarmStartEvaluator if warm_start else SimulatorEvaluator)(
         base, env, fidelity, simulation_options, crit, workers=workers
     )
     campbell = None
@@ -824,6 +1084,8 @@ def verify_design(
             "min": int(min(p.revolutions for p in pts)),
             "max": int(max(p.revolutions for p in pts)),
             "total": int(sum(p.revolutions for p in pts)),
+            "simulated": int(sum(p.revolutions_simulated for p in pts)),
+            "warm_started": int(sum(p.warm_from is not None for p in pts)),
             "not_converged": int(sum(not p.converged for p in pts if p.status == 0)),
             "criterion": crit.as_dict(),
         },
@@ -841,6 +1103,7 @@ def verify_design(
         "dips": [d.as_dict() for d in dips_sorted],
         "failing_points": int(sum(not p.passes(req) for p in pts)),
         "stopped_after_dense_pass": bool(screened),
+        "warm_start": bool(isinstance(ev, WarmStartEvaluator)),
         "warnings": notes,
     }
     return Verification(
