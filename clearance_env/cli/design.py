@@ -83,6 +83,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="no search: verify this design of the coupler's counterweight (mass [kg], a, b [m]) over the file's "
         "envelope (e.g. a design found for other clearance joints)",
     )
+    p.add_argument(
+        "--cold-verification",
+        action="store_true",
+        help="start every verification point from the centred, undeformed state, not from the steady state of "
+        "its neighbour along omega ([verification] warm_start = false)",
+    )
     p.set_defaults(func=run)
 
 
@@ -156,6 +162,10 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(
                 f"--clearance-joints {','.join(args.clearance_joints)}: {' '.join(str(exc).split())}"
             ) from None
+    if args.cold_verification:
+        from dataclasses import replace
+
+        study = replace(study, verification_warm_start=False)
     if args.out is not None:
         check_output_dir(args.out)
         from ..render import require_matplotlib
@@ -437,6 +447,14 @@ def _coverage_text(cov: dict[str, Any]) -> str:
         f"{rv['criterion']['max_revolutions']}; {cov['startup_losses_only']} point(s) lose contact in start-up "
         "only (not judged)",
     ]
+    if "warm_start" in cov:
+        lines.append(
+            f"  starts: {rv.get('warm_started', 0)} point(s) warm-started from the steady state of a neighbour along "
+            f"omega, the others centred; {rv.get('simulated', rv['total'])} revolutions simulated in all"
+            if cov["warm_start"]
+            else f"  starts: every point centred (cold); {rv.get('simulated', rv['total'])} revolutions simulated "
+            "in all"
+        )
     cb = cov.get("campbell")
     if cb:
         lines.append(

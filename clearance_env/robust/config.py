@@ -32,7 +32,8 @@ except the four-bar's lengths and masses. Unknown sections and keys are refused.
                      generations; rigid_revolutions
     [search]         method; budget (simulator calls); seed; chart (the chart stage's margin)
     [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
-                     tolerance (steady-state criterion); resolution; neighbourhood (bool); workers
+                     tolerance (steady-state criterion); resolution; neighbourhood (bool); workers;
+                     warm_start (bool: warm starts along omega); model
 
 ``[links]`` maps onto :class:`clearance_env.flexible.FlexibleLinks` (``structural_damping`` is its
 ``damping_ratio``); the flexible links' ``clearance`` switch is not exposed (the joint always has clearance).
@@ -212,6 +213,9 @@ SCHEMA: dict[str, dict[str, str]] = {
         "neighbourhood": "verify a one-point envelope over omega +-10 %, clearance x0.8-1.2, stiffness "
         "x0.5-2 (true, the default) or at the point only (false)",
         "workers": "worker processes of the verification, an integer in [1, 64]",
+        "warm_start": "start each verification point from the steady state of its neighbour along omega (true, "
+        "the default; the flexible slider-crank, every other model starts cold) or from the centred, undeformed "
+        "start (false)",
         "model": 'link model of the verification: "flexible" (default for the slider-crank with its clearance '
         'at A; for the four-bar with one clearance joint other than O2 on request) or "rigid" (the four-bar\'s '
         "default, the only one otherwise)",
@@ -278,6 +282,8 @@ class DesignStudy:
     verification_resolution: float = 1.0
     verification_neighbourhood: bool = True
     verification_workers: int = 2
+    verification_warm_start: bool = True
+    """Warm starts along omega in the verification (``[verification] warm_start``)."""
     verification_model: str = "flexible"
     """The simulator of the verification (``[verification] model``)."""
     source: str = "<string>"
@@ -336,6 +342,7 @@ class DesignStudy:
             "resolution": self.verification_resolution,
             "neighbourhood": self.verification_neighbourhood,
             "workers": self.verification_workers,
+            "warm_start": self.verification_warm_start,
             "fidelity": self.verification_model,
             "simulation_options": self.simulation_options(self.verification_model),
         }
@@ -758,6 +765,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
+    warm = ve.get("warm_start", True)
+    if not isinstance(warm, bool):
+        raise _fail(source, "[verification] warm_start", f"{warm!r} must be true or false")
     # the flexible links: the slider-crank with its clearance at A alone (clearance_env.flexible), the four-bar with
     # one clearance joint other than the driven pin O2 (clearance_env.flexible_linkage)
     flexible_ok = (kind == "slider-crank" and joint_names == ["A"]) or (
@@ -812,6 +822,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         verification_resolution=resolution,
         verification_neighbourhood=nbh,
         verification_workers=workers,
+        verification_warm_start=warm,
         verification_model=str(model),
         source=source,
         mechanism_type=kind,

@@ -50,24 +50,29 @@ Point evaluation is one function of a list of points (:class:`PointEvaluator`; :
 simulator can be dropped in without touching the algorithm.
 
 Warm starts (:class:`WarmStartEvaluator`, the default; ``warm_start=False`` for the cold starts above). The steady
-running is periodic in the crank angle and depends continuously on omega away from a bifurcation, so the final
-state of a steady run at ``omega_0`` (at a whole number of revolutions, crank angle 0 mod 2 pi; its
-displacements as they are, its rates times ``omega / omega_0``: :meth:`clearance_env.flexible.FlexibleState.at_speed`)
-is a start at ``omega`` that is already close to its periodic solution, where the centred, undeformed start is
-not. The points of one call are grouped by everything but omega (clearance and stiffness: the design is the
-evaluator's), ordered by omega and chained; a point starts from the nearest known state of its group within a
-relative speed step ``max_speed_step`` (default 5 %: the dense pass's step is 2 % at the preset), else cold.
-A warm point runs ``warm_revolutions`` (default ``window + 3``: two start-up revolutions after the switch of
-speed) revolutions; while its last ``window``
-per-revolution minima spread by more than ``tolerance`` it is continued from its final state until the
-revolutions since its start have doubled, up to ``max_revolutions``: the criterion, the judged window (the last
-``window`` revolutions of the run, the simulator's exact statistics) and the start-up record (the revolutions since
-the warm start, the first excluded) are the cold start's. What it assumes: the neighbour's periodic solution lies
-in the basin of the point's; where several steady solutions coexist (a clearance joint can have them near contact
-loss) a warm start may settle on another branch than the centred start, which the criterion cannot see. The
-agreement with cold starts is tested (tests/robust/test_warm_verify.py: within the criterion's tolerance at a
-resonance dip of the preset), and ``warm_start=False`` gives the cold verification. Only the flexible slider-crank
-with one clearance joint returns a final state; other models' points start cold.
+running is periodic in the crank angle and depends continuously on omega away from a bifurcation, so the final state
+of a steady run at ``omega_0`` (at a whole number of revolutions, crank angle 0 mod 2 pi; its displacements as they
+are, its rates times ``omega / omega_0``: :meth:`clearance_env.flexible.FlexibleState.at_speed`) is a start at
+``omega`` that is already close to its periodic solution, where the centred, undeformed start is not. The points of
+one call are grouped by everything but omega (clearance and stiffness: the design is the evaluator's), ordered by
+omega and chained; a point starts from the nearest known state of its group within a relative speed step
+``max_speed_step`` (default 5 %: the dense pass's step is 2 % at the preset), else cold. A warm point runs
+``warm_revolutions`` revolutions (default ``revolutions``, the cold start's first run); while its last ``window``
+per-revolution minima spread by more than ``tolerance`` it is continued from its final state until the revolutions
+since its start have doubled, up to ``max_revolutions``: the criterion, the judged window (the last ``window``
+revolutions of the run, the simulator's exact statistics) and the start-up record (the revolutions since the warm
+start, the first excluded) are the cold start's. The saving is in the points that need more than their first run:
+fewer of them (the start is nearer the periodic solution), and continued rather than run again from the start.
+Shorter first runs save little more and judge worse: the switch of speed leaves a transient whose error in the
+per-revolution minimum shrinks by about half each revolution near a dip, and a window that still holds it passes the
+spread test low (on the line of 300 um, 5e7 N/m of examples/paper.toml's committed design, 33 speeds: 6 revolutions,
+282 revolutions in all and a judged minimum ratio up to 0.013 from the cold start's; 8, 304 and 0.006; cold, 424).
+What it assumes: the neighbour's periodic solution lies in the basin of the point's; where several steady solutions
+coexist (a clearance joint can have them near contact loss) a warm start may settle on another branch than the
+centred start, which the criterion cannot see. The agreement with cold starts is tested
+(tests/robust/test_warm_verify.py: within the criterion's tolerance at a resonance dip of the preset), and
+``warm_start=False`` gives the cold verification. Only the flexible slider-crank with one clearance joint returns a
+final state; other models' points start cold.
 """
 
 from __future__ import annotations
@@ -543,10 +548,8 @@ class WarmStartEvaluator(SimulatorEvaluator):
     base, envelope, fidelity, simulation_options, criterion, workers
         As for :class:`SimulatorEvaluator`.
     warm_revolutions : int, optional
-        Revolutions of a warm point's first run, in [window + 1, criterion.revolutions] (default window + 3, at
-        most ``revolutions``: the first revolutions after the switch of speed are its transient, whose error in
-        the per-revolution minimum shrinks by about half each revolution at the preset's dips; with window + 1 the
-        judged window held it and the judged minimum was 0.009 below the cold start's).
+        Revolutions of a warm point's first run, in [window + 1, criterion.revolutions] (default
+        ``criterion.revolutions``, the cold start's; module docstring for shorter runs).
     max_speed_step : float
         Largest relative speed difference ``|ln(omega / omega_0)|`` of a warm start, in (0, 0.5] (default 0.05:
         2.5 steps of the preset's dense pass).
@@ -565,7 +568,7 @@ class WarmStartEvaluator(SimulatorEvaluator):
     ) -> None:
         super().__init__(base, envelope, fidelity, simulation_options, criterion, workers)
         crit = self.criterion
-        w = min(crit.window + 3, crit.revolutions) if warm_revolutions is None else warm_revolutions
+        w = crit.revolutions if warm_revolutions is None else warm_revolutions
         if (
             isinstance(w, bool)
             or not isinstance(w, int | np.integer)

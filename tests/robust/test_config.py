@@ -143,6 +143,10 @@ def test_verification_keys_reach_the_verification() -> None:
     )
     crit = kw["criterion"]
     assert (crit.revolutions, crit.max_revolutions, crit.tolerance) == (10, 30, 0.02)
+    assert kw["warm_start"] is True  # the default: warm starts along omega
+    assert parse_study("[verification]\nwarm_start = false\n").verify_options()["warm_start"] is False
+    with pytest.raises(ValueError, match=r"\[verification\] warm_start.*'yes' must be true or false"):
+        parse_study('[verification]\nwarm_start = "yes"\n')
 
 
 def test_a_small_mass_box_gets_a_start_point_inside_it() -> None:
