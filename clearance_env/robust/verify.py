@@ -864,6 +864,8 @@ def verify_design(
         or not 0.1 <= resolution <= 4.0
     ):
         raise ValueError(f"resolution = {resolution!r} must be a number in [0.1, 4]")
+    if not isinstance(warm_start, bool):
+        raise ValueError(f"warm_start = {warm_start!r} must be True or False")
     x = problem._design(design)
     base = problem.scenario_for(x)
     notes: list[str] = []
@@ -882,8 +884,6 @@ def verify_design(
             )
     for n in notes:
         warnings.warn(n, stacklevel=2)
-    if not isinstance(warm_start, bool):
-        raise ValueError(f"warm_start = {warm_start!r} must be True or False")
     own = evaluator is None
     crit = criterion or SteadyState()
     ev: PointEvaluator = evaluator or (WarmStartEvaluator if warm_start else SimulatorEvaluator)(

@@ -133,3 +133,28 @@ def test_bad_warm_start_arguments_are_refused() -> None:
 
     with pytest.raises(ValueError, match="warm_start = 'yes' must be True or False"):
         verify_design(CounterweightProblem(sc), env, (0.1, 0.0, 0.0), warm_start="yes")  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_a_dense_line_warm_started_agrees_with_cold_starts_for_fewer_revolutions() -> None:
+    """The dense pass's line 300 um, 5e7 N/m of the paper design (33 speeds, 80-150 rad/s, one chain): every point
+    within the steady-state tolerance of its cold start, the same loss counts, and fewer revolutions simulated
+    (measured: 304 against 424; largest difference 0.0059)."""
+    from clearance_env.robust.verify import dense_speeds
+
+    study = load_study(ROOT / "examples" / "paper.toml")
+    problem = study.problem()
+    base = problem.scenario_for(problem._design(PAPER_DESIGN))
+    args = (base, study.envelope, "flexible", study.simulation_options("flexible"))
+    crit = SteadyState()
+    pts = [
+        EnvelopePoint(float(w), 3e-4, 5e7) for w in dense_speeds(study.envelope.omega, 0.020017531028348353)
+    ]
+    cold = SimulatorEvaluator(*args, crit)(pts)
+    warm = WarmStartEvaluator(*args, crit)(pts)
+    assert sum(w.warm_from is not None for w in warm) == len(pts) - 1
+    for c, w in zip(cold, warm, strict=True):
+        assert c.status == w.status == 0 and w.converged
+        assert abs(w.min_force_ratio - c.min_force_ratio) <= crit.tolerance
+        assert w.loss_events_per_rev == c.loss_events_per_rev
+    assert sum(w.revolutions_simulated for w in warm) < 0.8 * sum(c.revolutions_simulated for c in cold)
