@@ -263,6 +263,7 @@ def run(args: argparse.Namespace) -> int:
                     "passed",
                     "joint",
                     "joint_margins",
+                    "warm_from",
                 )
             }
             for row in verification.table()
