@@ -69,10 +69,13 @@ spread test low (on the line of 300 um, 5e7 N/m of examples/paper.toml's committ
 282 revolutions in all and a judged minimum ratio up to 0.013 from the cold start's; 8, 304 and 0.006; cold, 424).
 What it assumes: the neighbour's periodic solution lies in the basin of the point's; where several steady solutions
 coexist (a clearance joint can have them near contact loss) a warm start may settle on another branch than the
-centred start, which the criterion cannot see. The agreement with cold starts is tested
-(tests/robust/test_warm_verify.py: within the criterion's tolerance at a resonance dip of the preset), and
-``warm_start=False`` gives the cold verification. Only the flexible slider-crank with one clearance joint returns a
-final state; other models' points start cold.
+centred start, which the criterion cannot see. Both starts pass the same spread test, which admits a slow drift: on
+the committed paper design's verification (docs: robust-design, "Warm starts along omega") the judged ratios of the
+two agree within 0.006 at all common points but one inside the worst dip, 0.018 apart (the warm one 0.020 below a
+32-revolution run), for the same verdict and worst point at 85 % of the CPU time. The agreement within the
+criterion's tolerance at that dip is tested (tests/robust/test_warm_verify.py), and ``warm_start=False`` gives the
+cold verification. Only the flexible slider-crank with one clearance joint returns a final state; other models'
+points start cold.
 """
 
 from __future__ import annotations
