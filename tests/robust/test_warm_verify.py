@@ -158,3 +158,29 @@ def test_a_dense_line_warm_started_agrees_with_cold_starts_for_fewer_revolutions
         assert abs(w.min_force_ratio - c.min_force_ratio) <= crit.tolerance
         assert w.loss_events_per_rev == c.loss_events_per_rev
     assert sum(w.revolutions_simulated for w in warm) < 0.8 * sum(c.revolutions_simulated for c in cold)
+
+
+def test_design_command_switches_warm_starts_off(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``--cold-verification`` and ``[verification] warm_start = false`` reach the verification; the coverage
+    text says how the points started (a synthetic verification: no simulation)."""
+    import clearance_env.robust.verify as verify
+    from clearance_env.cli import main
+
+    from .test_dense_verify import Dip, _verify
+
+    synthetic = _verify(Dip())
+    seen: list[bool] = []
+
+    def fake_verify(problem, envelope, x, requirement, **kw):  # type: ignore[no-untyped-def]
+        seen.append(kw["warm_start"])
+        return synthetic
+
+    monkeypatch.setattr(verify, "verify_design", fake_verify)
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[operating]\nomega = [80.0, 150.0]\n")
+    base = ["design", "--config", str(cfg), "--verify-design", "0.1,0,0", "--quiet"]
+    assert main(base) == 0 and main([*base, "--cold-verification"]) == 0
+    cfg.write_text("[operating]\nomega = [80.0, 150.0]\n[verification]\nwarm_start = false\n")
+    assert main(base) == 0
+    assert seen == [True, False, False]
+    assert "starts: every point centred (cold)" in capsys.readouterr().out
