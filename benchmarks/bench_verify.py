@@ -1,6 +1,6 @@
 """Report only: the dense flexible verification of the committed paper design (``clearance-env design --config
 examples/paper.toml --verify-design m,a,b`` with the design of ``results/design_paper/design.json``), every point
-started cold (centred, undeformed) against warm starts along omega (the default), in one worker process.
+started cold (centred, undeformed; the default) against warm starts along omega, in one worker process.
 
 One timed run each, no warm-up (the compiled kernels are cached on disk); the verdict, worst point and the
 revolutions simulated are printed to stderr next to the time. The warm row's ratio is over the cold row.

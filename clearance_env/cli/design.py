@@ -84,10 +84,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "envelope (e.g. a design found for other clearance joints)",
     )
     p.add_argument(
-        "--cold-verification",
+        "--warm-verification",
         action="store_true",
-        help="start every verification point from the centred, undeformed state, not from the steady state of "
-        "its neighbour along omega ([verification] warm_start = false)",
+        help="start each verification point from the steady state of its neighbour along omega, not from the "
+        "centred, undeformed state ([verification] warm_start = true; flexible slider-crank only)",
     )
     p.set_defaults(func=run)
 
@@ -162,10 +162,10 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(
                 f"--clearance-joints {','.join(args.clearance_joints)}: {' '.join(str(exc).split())}"
             ) from None
-    if args.cold_verification:
+    if args.warm_verification:
         from dataclasses import replace
 
-        study = replace(study, verification_warm_start=False)
+        study = replace(study, verification_warm_start=True)
     if args.out is not None:
         check_output_dir(args.out)
         from ..render import require_matplotlib

@@ -213,9 +213,9 @@ SCHEMA: dict[str, dict[str, str]] = {
         "neighbourhood": "verify a one-point envelope over omega +-10 %, clearance x0.8-1.2, stiffness "
         "x0.5-2 (true, the default) or at the point only (false)",
         "workers": "worker processes of the verification, an integer in [1, 64]",
-        "warm_start": "start each verification point from the steady state of its neighbour along omega (true, "
-        "the default; the flexible slider-crank, every other model starts cold) or from the centred, undeformed "
-        "start (false)",
+        "warm_start": "start each verification point from the steady state of its neighbour along omega (true; "
+        "the flexible slider-crank, every other model starts cold) or from the centred, undeformed start (false, "
+        "the default)",
         "model": 'link model of the verification: "flexible" (default for the slider-crank with its clearance '
         'at A; for the four-bar with one clearance joint other than O2 on request) or "rigid" (the four-bar\'s '
         "default, the only one otherwise)",
@@ -282,7 +282,7 @@ class DesignStudy:
     verification_resolution: float = 1.0
     verification_neighbourhood: bool = True
     verification_workers: int = 2
-    verification_warm_start: bool = True
+    verification_warm_start: bool = False
     """Warm starts along omega in the verification (``[verification] warm_start``)."""
     verification_model: str = "flexible"
     """The simulator of the verification (``[verification] model``)."""
@@ -765,7 +765,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     if not isinstance(nbh, bool):
         raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
-    warm = ve.get("warm_start", True)
+    warm = ve.get("warm_start", False)
     if not isinstance(warm, bool):
         raise _fail(source, "[verification] warm_start", f"{warm!r} must be true or false")
     # the flexible links: the slider-crank with its clearance at A alone (clearance_env.flexible), the four-bar with

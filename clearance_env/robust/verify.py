@@ -49,10 +49,10 @@ Point evaluation is one function of a list of points (:class:`PointEvaluator`; :
 :func:`steady_point` on the simulator registry in ``workers`` processes), so that a faster or warm-started
 simulator can be dropped in without touching the algorithm.
 
-Warm starts (:class:`WarmStartEvaluator`, the default; ``warm_start=False`` for the cold starts above). The steady
-running is periodic in the crank angle and depends continuously on omega away from a bifurcation, so the final state
-of a steady run at ``omega_0`` (at a whole number of revolutions, crank angle 0 mod 2 pi; its displacements as they
-are, its rates times ``omega / omega_0``: :meth:`clearance_env.flexible.FlexibleState.at_speed`) is a start at
+Warm starts (:class:`WarmStartEvaluator`, on request, ``warm_start=True``; the default is the cold starts above). The
+steady running is periodic in the crank angle and depends continuously on omega away from a bifurcation, so the final
+state of a steady run at ``omega_0`` (at a whole number of revolutions, crank angle 0 mod 2 pi; its displacements as
+they are, its rates times ``omega / omega_0``: :meth:`clearance_env.flexible.FlexibleState.at_speed`) is a start at
 ``omega`` that is already close to its periodic solution, where the centred, undeformed start is not. The points of
 one call are grouped by everything but omega (clearance and stiffness: the design is the evaluator's), ordered by
 omega and chained; a point starts from the nearest known state of its group within a relative speed step
@@ -62,20 +62,20 @@ per-revolution minima spread by more than ``tolerance`` it is continued from its
 since its start have doubled, up to ``max_revolutions``: the criterion, the judged window (the last ``window``
 revolutions of the run, the simulator's exact statistics) and the start-up record (the revolutions since the warm
 start, the first excluded) are the cold start's. The saving is in the points that need more than their first run:
-fewer of them (the start is nearer the periodic solution), and continued rather than run again from the start.
-Shorter first runs save little more and judge worse: the switch of speed leaves a transient whose error in the
-per-revolution minimum shrinks by about half each revolution near a dip, and a window that still holds it passes the
-spread test low (on the line of 300 um, 5e7 N/m of examples/paper.toml's committed design, 33 speeds: 6 revolutions,
-282 revolutions in all and a judged minimum ratio up to 0.013 from the cold start's; 8, 304 and 0.006; cold, 424).
-What it assumes: the neighbour's periodic solution lies in the basin of the point's; where several steady solutions
-coexist (a clearance joint can have them near contact loss) a warm start may settle on another branch than the
-centred start, which the criterion cannot see. Both starts pass the same spread test, which admits a slow drift: on
-the committed paper design's verification (docs: robust-design, "Warm starts along omega") the judged ratios of the
-two agree within 0.006 at all common points but one inside the worst dip, 0.018 apart (the warm one 0.020 below a
-32-revolution run), for the same verdict and worst point at 85 % of the CPU time. The agreement within the
-criterion's tolerance at that dip is tested (tests/robust/test_warm_verify.py), and ``warm_start=False`` gives the
-cold verification. Only the flexible slider-crank with one clearance joint returns a final state; other models'
-points start cold.
+fewer of them (the start is nearer the periodic solution), and continued rather than run again from the start. Shorter
+first runs save little more and judge worse: the switch of speed leaves a transient whose error in the per-revolution
+minimum shrinks by about half each revolution near a dip, and a window that still holds it passes the spread test low
+(on the line of 300 um, 5e7 N/m of examples/paper.toml's committed design, 33 speeds: 6 revolutions, 282 revolutions
+in all and a judged minimum ratio up to 0.013 from the cold start's; 8, 304 and 0.006; cold, 424). What it assumes:
+the neighbour's periodic solution lies in the basin of the point's; where several steady solutions coexist (a
+clearance joint can have them near contact loss) a warm start may settle on another branch than the centred start,
+which the criterion cannot see. Both starts pass the same spread test, which admits a slow drift: on the committed
+paper design's verification (docs: robust-design, "Warm starts along omega") the judged ratios of the two agree within
+0.006 at all common points but one inside the worst dip, 0.018 apart (the warm one 0.020 below a 32-revolution run),
+for the same verdict and worst point at 85 % of the CPU time. The agreement within the criterion's tolerance at that
+dip is tested (tests/robust/test_warm_verify.py). Because of that one point the cold verification stays the default: a
+verdict must not rest on a start that can judge 0.02 low at a dip. Only the flexible slider-crank with one clearance
+joint returns a final state; other models' points start cold.
 """
 
 from __future__ import annotations
@@ -804,7 +804,7 @@ def verify_design(
     relative_step: float | None = None,
     stop_at_failure: bool = False,
     progress: Callable[[str], object] | None = None,
-    warm_start: bool = True,
+    warm_start: bool = False,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -844,9 +844,9 @@ def verify_design(
     progress : callable, optional
         Called with a one-line message after each stage.
     warm_start : bool
-        The default evaluator warm-starts each point from the steady state of its neighbour along omega
-        (:class:`WarmStartEvaluator`; module docstring, "Warm starts"); False: every point from the centred start
-        (:class:`SimulatorEvaluator`).
+        True: the evaluator warm-starts each point from the steady state of its neighbour along omega
+        (:class:`WarmStartEvaluator`; module docstring, "Warm starts"); False (default): every point from the
+        centred start (:class:`SimulatorEvaluator`).
 
     Returns
     -------

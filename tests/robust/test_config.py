@@ -143,8 +143,8 @@ def test_verification_keys_reach_the_verification() -> None:
     )
     crit = kw["criterion"]
     assert (crit.revolutions, crit.max_revolutions, crit.tolerance) == (10, 30, 0.02)
-    assert kw["warm_start"] is True  # the default: warm starts along omega
-    assert parse_study("[verification]\nwarm_start = false\n").verify_options()["warm_start"] is False
+    assert kw["warm_start"] is False  # the default: every point from the centred start
+    assert parse_study("[verification]\nwarm_start = true\n").verify_options()["warm_start"] is True
     with pytest.raises(ValueError, match=r"\[verification\] warm_start.*'yes' must be true or false"):
         parse_study('[verification]\nwarm_start = "yes"\n')
 

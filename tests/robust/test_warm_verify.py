@@ -160,9 +160,9 @@ def test_a_dense_line_warm_started_agrees_with_cold_starts_for_fewer_revolutions
     assert sum(w.revolutions_simulated for w in warm) < 0.8 * sum(c.revolutions_simulated for c in cold)
 
 
-def test_design_command_switches_warm_starts_off(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
-    """``--cold-verification`` and ``[verification] warm_start = false`` reach the verification; the coverage
-    text says how the points started (a synthetic verification: no simulation)."""
+def test_design_command_switches_warm_starts_on(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``--warm-verification`` and ``[verification] warm_start = true`` reach the verification (cold by default);
+    the coverage text says how the points started (a synthetic verification: no simulation)."""
     import clearance_env.robust.verify as verify
     from clearance_env.cli import main
 
@@ -179,8 +179,8 @@ def test_design_command_switches_warm_starts_off(tmp_path, monkeypatch, capsys) 
     cfg = tmp_path / "c.toml"
     cfg.write_text("[operating]\nomega = [80.0, 150.0]\n")
     base = ["design", "--config", str(cfg), "--verify-design", "0.1,0,0", "--quiet"]
-    assert main(base) == 0 and main([*base, "--cold-verification"]) == 0
-    cfg.write_text("[operating]\nomega = [80.0, 150.0]\n[verification]\nwarm_start = false\n")
+    assert main(base) == 0 and main([*base, "--warm-verification"]) == 0
+    cfg.write_text("[operating]\nomega = [80.0, 150.0]\n[verification]\nwarm_start = true\n")
     assert main(base) == 0
-    assert seen == [True, False, False]
+    assert seen == [False, True, True]
     assert "starts: every point centred (cold)" in capsys.readouterr().out
