@@ -29,9 +29,12 @@ The Exudyn model (:func:`build_model`)
   ``I = A d^2 / 12`` (:class:`validation.exudyn_flexible.Section`).
 * Structural damping, stiffness proportional ``C = beta K``: Exudyn's cable has the bending moment
   ``EI kappa + d_b kappa_dot`` and axial force ``EA eps + d_a eps_dot``; with ``d_b = beta EI``, ``d_a = beta EA``
-  it acts on the strains only, so rigid motion is undamped. ``beta = 2 zeta / w1`` with ``zeta = 0.02`` at
-  ``w1``, the first pinned-pinned Euler-Bernoulli bending mode of the bare coupler,
-  ``w1 = (pi / l3)^2 sqrt(EI / (rho A))`` (:func:`structural_damping`), one ``beta`` for every flexible link.
+  it acts on the strains only, so rigid motion is undamped. Each flexible link has its own
+  ``beta = 2 zeta / w1`` with ``zeta = 0.02`` at ``w1``, that link's first pinned-pinned Euler-Bernoulli bending
+  mode of the bare beam, ``w1 = (pi / l)^2 sqrt(EI / (rho A))`` (:func:`structural_damping`), as the package
+  damps each link at its own first mode (``clearance_env.flexible_linkage``); each ANCF element takes its link's
+  ``d_b`` and ``d_a``. With ``A = m / (rho l)`` and ``I = A d^2 / 12``, ``w1 = (pi / l)^2 d sqrt(E / (12 rho))``
+  does not depend on the mass: the rocker's ``beta`` is ``(l4 / l3)^2`` of the coupler's.
 * Joints: ideal revolute joints (``ObjectJointRevolute2D``, position-only: an ANCF end's slope is free, i.e. the
   links are pinned) at B (coupler end, rocker end) and O4 (ground, rocker root). Joint A: ideal, or the
   clearance: the Kelvin-Voigt connector of :mod:`validation.common`
@@ -77,8 +80,9 @@ The compared quantities and the package's side
   stiff runs use a looser Newton absolute tolerance (:data:`STIFF_NEWTON_ABSOLUTE_TOLERANCE`).
 * Steel: the package's flexible four-bar, ``simulate_flexible(scenario, links=FlexibleLinks(flexible=(...),
   clearance=..., rotary_inertia=False))`` (:func:`run_package_flexible`; no rotary inertia, as Exudyn's cable),
-  its default mesh. Its damping ``beta`` is per link at the link's own first mode (the rocker's is
-  ``(l4 / l3)^2`` of the coupler's), Exudyn's one ``beta`` (the coupler's) on both links; the report says so.
+  its default mesh. Both codes damp each link at ``zeta = 0.02`` of its own first pinned-pinned mode (the
+  package's ``w1`` from its finite-element beam, Exudyn's the Euler-Bernoulli closed form; the report lists
+  both).
   Where the package lacks the model, the report says "the package's flexible four-bar is not available" with
   the package's own message.
 * Convergence: every case at the step halved and at the element count doubled (coupler and rocker).
@@ -170,7 +174,7 @@ class FlexFourBarSettings:
     youngs_modulus: float = STEEL_E
     """E of the flexible links [Pa]."""
     damping_ratio: float = DAMPING_RATIO
-    """zeta of the stiffness-proportional damping at the coupler's first pinned-pinned mode."""
+    """zeta of the stiffness-proportional damping of each flexible link at its own first pinned-pinned mode."""
     spectral_radius: float = 0.9
     newton_relative_tolerance: float = 1e-8
     newton_absolute_tolerance: float = 1e-8
@@ -203,10 +207,30 @@ class FlexFourBarSettings:
         return f"{joint}, {self.coupler_elements}-el. coupler, {rocker}, h = {self.step:.3g} s"
 
 
-def structural_damping(data: FourBarData, youngs_modulus: float, zeta: float) -> tuple[float, float]:
-    """``beta = 2 zeta / w1`` [s] and ``w1`` [rad/s], the coupler's pinned-pinned Euler-Bernoulli mode."""
-    w1 = Section.of_link(data.coupler_length, data.coupler_mass, youngs_modulus).pinned_frequency()
+def structural_damping(
+    data: FourBarData, youngs_modulus: float, zeta: float, body: str = "coupler"
+) -> tuple[float, float]:
+    """``beta = 2 zeta / w1`` [s] and ``w1`` [rad/s] of link ``body`` (coupler or rocker), ``w1`` its own
+    pinned-pinned Euler-Bernoulli mode.
+
+    Raises
+    ------
+    ValueError
+        When ``body`` is not one of :data:`FLEXIBLE_BODIES`.
+    """
+    if body not in FLEXIBLE_BODIES:
+        raise ValueError(f"structural_damping: body = {body!r}; allowed {', '.join(FLEXIBLE_BODIES)}")
+    length, mass = getattr(data, f"{body}_length"), getattr(data, f"{body}_mass")
+    w1 = Section.of_link(length, mass, youngs_modulus).pinned_frequency()
     return 2.0 * zeta / w1, w1
+
+
+def link_damping(data: FourBarData, settings: FlexFourBarSettings) -> dict[str, float]:
+    """``beta`` [s] of each flexible link of ``settings``, at its own first mode (:func:`structural_damping`)."""
+    return {
+        body: structural_damping(data, settings.youngs_modulus, settings.damping_ratio, body)[0]
+        for body in settings.flexible
+    }
 
 
 def require_uniform_links(data: FourBarData, flexible: Sequence[str]) -> None:
@@ -251,13 +275,14 @@ def build_model(
     omega: float,
     contact: ResolvedContact | None,
     settings: FlexFourBarSettings,
-    beta: float,
 ) -> tuple[Any, Any, Sensors]:
     """Exudyn SystemContainer, MainSystem and sensors of the flexible four-bar (module docstring).
 
-    Joint A is ideal when ``settings.clearance`` is False (``contact`` is then not used).
+    Joint A is ideal when ``settings.clearance`` is False (``contact`` is then not used). Each flexible link is
+    damped at its own first mode (:func:`link_damping`).
     """
     require_uniform_links(data, settings.flexible)
+    beta = link_damping(data, settings)
     if settings.clearance and contact is None:
         raise ValueError(
             "build_model: settings.clearance = True needs the contact law (contact = None given)"
@@ -311,7 +336,9 @@ def build_model(
     a0 = (float(kin.a[0, 0]), float(kin.a[0, 1]))
     va0 = (float(kin.v_a[0, 0]), float(kin.v_a[0, 1]))
     n3 = settings.coupler_elements
-    c_nodes, c_elements, c_le = _cable(mbs, sec3, n3, a0, va0, float(kin.phi3[0]), float(kin.w3[0]), beta)
+    c_nodes, c_elements, c_le = _cable(
+        mbs, sec3, n3, a0, va0, float(kin.phi3[0]), float(kin.w3[0]), beta["coupler"]
+    )
     m_journal = node_marker(c_nodes[0])
     m_coupler_b = node_marker(c_nodes[-1])
     coupler_sensors = point_sensors(c_nodes, c_elements, c_le, n3)
@@ -346,7 +373,14 @@ def build_model(
         sec4 = Section.of_link(l4, data.rocker_mass, e)
         n4 = settings.rocker_elements
         r_nodes, r_elements, r_le = _cable(
-            mbs, sec4, n4, (data.ground_length, 0.0), (0.0, 0.0), float(kin.phi4[0]), float(kin.w4[0]), beta
+            mbs,
+            sec4,
+            n4,
+            (data.ground_length, 0.0),
+            (0.0, 0.0),
+            float(kin.phi4[0]),
+            float(kin.w4[0]),
+            beta["rocker"],
         )
         m_rocker_o4 = node_marker(r_nodes[0])
         m_rocker_b = node_marker(r_nodes[-1])
@@ -398,8 +432,8 @@ class FlexFourBarRun:
     steps: int
     nominal_steps: int
     newton_iterations: int
-    beta: float
-    """Stiffness-proportional damping coefficient used [s]."""
+    beta: dict[str, float]
+    """Stiffness-proportional damping coefficient of each flexible link [s] (:func:`link_damping`)."""
 
 
 def run_exudyn(
@@ -409,16 +443,11 @@ def run_exudyn(
     settings: FlexFourBarSettings,
     revolutions: float,
     t_start: float,
-    beta: float | None = None,
 ) -> FlexFourBarRun:
-    """Build and solve the model over ``revolutions``; traces, and statistics over t >= t_start.
-
-    ``beta`` [s]: the damping coefficient; None: :func:`structural_damping` at the run's E and zeta.
-    """
-    if beta is None:
-        beta, _ = structural_damping(data, settings.youngs_modulus, settings.damping_ratio)
+    """Build and solve the model over ``revolutions``; traces, and statistics over t >= t_start. Each flexible
+    link is damped at ``settings.damping_ratio`` of its own first mode at ``settings.youngs_modulus``."""
     wall = time.perf_counter()
-    _sc, mbs, sensors = build_model(data, omega, contact, settings, beta)
+    _sc, mbs, sensors = build_model(data, omega, contact, settings)
     ss, n_steps = simulation_settings(
         revolutions * 2.0 * math.pi / omega,
         settings.step,
@@ -451,7 +480,7 @@ def run_exudyn(
         steps=counts.steps,
         nominal_steps=n_steps,
         newton_iterations=counts.newton_iterations,
-        beta=beta,
+        beta=link_damping(data, settings),
     )
 
 
@@ -545,9 +574,11 @@ def run_package_flexible(
     revolutions: float,
     transient: float,
     samples: int,
+    options: Any = None,
     **links: Any,
 ) -> PackageFlexRun:
-    """``clearance_env.simulate_flexible(scenario, links=FlexibleLinks(flexible=..., clearance=...))``.
+    """``clearance_env.simulate_flexible(scenario, links=FlexibleLinks(flexible=..., clearance=...))``;
+    ``options`` a ``clearance_env.flexible.FlexibleOptions`` (None: the package's default time integration).
 
     Raises
     ------
@@ -572,6 +603,7 @@ def run_package_flexible(
             "revolutions": revolutions,
             "transient_revolutions": transient,
             "samples_per_revolution": samples,
+            "options": options,
         }
         simulate(scenario, **{**kwargs, "revolutions": 1.0, "transient_revolutions": 0.0})  # compile / warm
         wall = time.perf_counter()
@@ -787,6 +819,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = args.transient * period
     rev, tr = args.revolutions, args.transient
     beta, w1 = structural_damping(data, STEEL_E, DAMPING_RATIO)
+    beta4, w1_4 = structural_damping(data, STEEL_E, DAMPING_RATIO, "rocker")
     ideal = FlexFourBarSettings(args.ideal_step, args.elements, clearance=False)
     clear = FlexFourBarSettings(args.step, args.elements, clearance=True)
     with_rocker = {"rocker_elements": args.rocker_elements}
@@ -797,10 +830,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "(c') clearance, coupler + rocker flexible": replace(clear, **with_rocker),
     }
 
-    def ex(
-        settings: FlexFourBarSettings, revolutions: float = rev, w: float = omega, b: float | None = beta
-    ) -> FlexFourBarRun:
-        run = run_exudyn(data, w, case.contact, settings, revolutions, args.transient * 2 * math.pi / w, b)
+    def ex(settings: FlexFourBarSettings, revolutions: float = rev, w: float = omega) -> FlexFourBarRun:
+        run = run_exudyn(data, w, case.contact, settings, revolutions, args.transient * 2 * math.pi / w)
         print(f"  Exudyn {settings.label()}, E = {settings.youngs_modulus:.3g}: {run.wall_time_s:.1f} s")
         return run
 
@@ -856,11 +887,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # ------------------------------------------------------------ stiff limit against the package's rigid model
     stiff_e = STEEL_E * args.stiff_factor
-    beta_stiff, _ = structural_damping(data, stiff_e, DAMPING_RATIO)
     stiff = {
         name: ex(
-            replace(s, youngs_modulus=stiff_e, newton_absolute_tolerance=STIFF_NEWTON_ABSOLUTE_TOLERANCE),
-            b=beta_stiff,
+            replace(s, youngs_modulus=stiff_e, newton_absolute_tolerance=STIFF_NEWTON_ABSOLUTE_TOLERANCE)
         )
         for name, s in cases.items()
     }
@@ -872,12 +901,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             c_stiff,
             youngs_modulus=stiffer_e,
             newton_absolute_tolerance=10.0 * STIFF_NEWTON_ABSOLUTE_TOLERANCE,
-        ),
-        b=structural_damping(data, stiffer_e, DAMPING_RATIO)[0],
+        )
     )
-    stiff[f"(c) at h = {0.5 * c_stiff.step:g} s"] = ex(
-        replace(c_stiff, step=0.5 * c_stiff.step), b=beta_stiff
-    )
+    stiff[f"(c) at h = {0.5 * c_stiff.step:g} s"] = ex(replace(c_stiff, step=0.5 * c_stiff.step))
     stiff_rows = []
     rigid_result = None
     if not args.exudyn_only:
@@ -977,55 +1003,63 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{pk.wall_time_s:.2f} / {run.wall_time_s:.1f}",
                 ]
             )
-    # the package's sensitivity to the damping: zeta raised to the rocker's in Exudyn (coupler's beta)
-    damping_rows: list[list[str]] = []
+    # where a remaining difference comes from: the package converged (elements doubled, rtol / 10), each
+    # variant against the same Exudyn run
+    converge_rows: list[list[str]] = []
+    first_modes: dict[str, float] = {}
     if package_rows:
-        zeta_rocker = DAMPING_RATIO * (data.coupler_length / data.rocker_length) ** 2
+        from clearance_env.flexible import FlexibleOptions
+
+        default_options = FlexibleOptions()
         for name, s in cases.items():
             if not s.clearance:
                 continue
-            runs_z = [
-                run_package_flexible(
-                    case,
-                    s.flexible,
-                    True,
-                    rev,
-                    tr,
-                    args.samples_per_revolution,
-                    rotary_inertia=False,
-                    damping_ratio=z,
-                )
-                for z in (DAMPING_RATIO, zeta_rocker)
-            ]
-            lo, hi = runs_z
-            cells = [
-                _rms_against(lo.result.t, lo.result.normal_force, hi.result.t, hi.result.normal_force, t0),
-                _rms_against(lo.result.t, lo.coupler_deflection, hi.result.t, hi.coupler_deflection, t0),
-                _rms_against(lo.result.t, lo.rocker_deflection, hi.result.t, hi.rocker_deflection, t0),
-            ]
-            damping_rows.append(
-                [
-                    name,
-                    f"{lo.result.statistics.loss_events_per_rev:.2f} / "
-                    f"{hi.result.statistics.loss_events_per_rev:.2f}",
-                    *cells,
-                ]
+            run = steel[name]
+            variants = (
+                ("default (4 el. / link, rtol 3e-5)", {}),
+                ("8 el. / link", {"link_elements": {b: 8 for b in s.flexible}}),
+                (
+                    f"rtol {0.1 * default_options.rtol:g}",
+                    {"options": replace(default_options, rtol=0.1 * default_options.rtol)},
+                ),
             )
+            for label, kw in variants:
+                pk = run_package_flexible(
+                    case, s.flexible, True, rev, tr, args.samples_per_revolution, rotary_inertia=False, **kw
+                )
+                res = pk.result
+                if not kw:  # the package's own w1 of each flexible link (its damping's reference)
+                    first_modes.update(res.extras.get("first_bending_frequencies", {}))
+                converge_rows.append(
+                    [
+                        name,
+                        label,
+                        f"{res.statistics.loss_events_per_rev:.2f}",
+                        f"{float(np.max(steady(res.t, res.normal_force, t0))):.2f}",
+                        _rms_against(res.t, res.normal_force, run.t, run.normal_force, t0),
+                        _rms_against(res.t, pk.coupler_deflection, run.t, run.coupler_deflection, t0),
+                        _rms_against(res.t, pk.rocker_deflection, run.t, run.rocker_deflection, t0),
+                        f"{pk.wall_time_s:.2f}",
+                    ]
+                )
         package_lines_after = [
             "",
-            f"The package alone at zeta = {DAMPING_RATIO:g} against zeta = {zeta_rocker:.4f} (every link; "
-            "the latter is Exudyn's rocker damping at the rocker's own mode), clearance cases: how much of the "
-            "difference above the damping can make.",
+            "The package converged, clearance cases: its default against its mesh doubled (8 quintic Hermite "
+            "elements a flexible link) and its step-size tolerance ten times tighter, each against the same "
+            "Exudyn run (the table above); a difference that stays is not the package's discretization.",
             "",
             markdown_table(
                 [
                     "case",
-                    f"losses / rev at {DAMPING_RATIO:g} / {zeta_rocker:.4f}",
-                    "RMS dF_A (rel.)",
+                    "clearance-env variant",
+                    "losses / rev",
+                    "max |F_A| [N]",
+                    "RMS dF_A against Exudyn (rel.)",
                     "RMS d(coupler defl.) [m] (rel.)",
                     "RMS d(rocker defl.) [m] (rel.)",
+                    "wall [s]",
                 ],
-                damping_rows,
+                converge_rows,
             ),
         ]
     else:
@@ -1084,8 +1118,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"* Links: steel E = 207 GPa, rho = 7850 kg/m^3, A = m / (rho l), depth 5 mm, I = A d^2 / 12: coupler "
         f"EA = {sec3.axial_stiffness:.4g} N, EI = {sec3.bending_stiffness:.4g} N m^2, rho A = "
         f"{sec3.mass_per_length:.4f} kg/m; rocker EA = {sec4.axial_stiffness:.4g} N, EI = "
-        f"{sec4.bending_stiffness:.4g} N m^2. Damping C = beta K, beta = 2 * 0.02 / w1 = {beta:.4e} s, w1 = "
-        f"{w1:.2f} rad/s (coupler, pinned-pinned, Euler-Bernoulli); one beta for both links.",
+        f"{sec4.bending_stiffness:.4g} N m^2. Damping C = beta K per link at the link's own first "
+        f"pinned-pinned Euler-Bernoulli mode, beta = 2 * 0.02 / w1: coupler w1 = {w1:.2f} rad/s, beta = "
+        f"{beta:.4e} s; rocker w1 = {w1_4:.2f} rad/s, beta = {beta4:.4e} s (each ANCF element its link's)."
+        + (
+            ""
+            if not first_modes
+            else " The package's w1 (its finite-element beam, no rotary inertia): "
+            + ", ".join(f"{k} {v:.2f} rad/s" for k, v in sorted(first_modes.items()))
+            + "."
+        ),
         f"* Clearance at A: e = {case.clearance:g} m, Kelvin-Voigt k = {case.stiffness:.0e} N/m, c = "
         f"{case.damping:.2f} N s/m (explicit, the same in both codes).",
         f"* Exudyn: {args.elements} ANCF elements on the coupler, {args.rocker_elements} on a flexible rocker; "
@@ -1120,13 +1162,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "forces' geometric stiffness (Exudyn: geometrically exact). Deflection: the package's "
         "`extras['midspan_deflections'][link]`, transverse displacement at l/2 relative to the chord through "
         "the deformed ends in the nominal link frame (x from A to B, from O4 to B); Exudyn's is the same "
-        "relative to the deformed chord's normal (equal to first order). Damping: the package's beta is per "
-        "link at the link's own first pinned-pinned mode, so the coupler's is Exudyn's beta and the rocker's "
-        f"is (l4 / l3)^2 = {(data.rocker_length / data.coupler_length) ** 2:.3f} of it (Exudyn uses the "
-        "coupler's beta on both links: the rocker is damped at zeta = "
-        f"{DAMPING_RATIO * (data.coupler_length / data.rocker_length) ** 2:.4f} at its own mode); the "
-        "steady forced response well below the modes hardly depends on it. Same steady window (the revolutions "
-        "after the first discarded), differences on the package's output grid.",
+        "relative to the deformed chord's normal (equal to first order). Damping: both codes damp each link "
+        "at zeta = 0.02 of its own first pinned-pinned mode (the rocker's beta is (l4 / l3)^2 = "
+        f"{(data.rocker_length / data.coupler_length) ** 2:.3f} of the coupler's). Same steady window (the "
+        "revolutions after the first discarded), differences on the package's output grid.",
         "",
         *package_lines,
         "",

@@ -94,9 +94,12 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
             "verify_options": verify_options,
             "simulation_options": study.simulation_options(study.verification_model),
             "refine_fidelity": study.verification_model,
+            **study.search_options(),
             **chart,
         }
-    return chart if method.startswith("envelope-chart") else {}
+    if method.startswith("envelope-chart"):
+        return chart
+    return study.search_options() if _simulator_driven(method) else {}
 
 
 DEFAULT_BUDGET = 600

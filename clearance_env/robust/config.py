@@ -30,7 +30,8 @@ except the four-bar's lengths and masses. Unknown sections and keys are refused.
     [requirement]    min_force_ratio (0, 1]; objective ("mass-and-inertia" | "seed"); reference_length [m]
     [objective]      kind = "pareto" (a front of balancing against contact); objectives; population;
                      generations; rigid_revolutions
-    [search]         method; budget (simulator calls); seed; chart (the chart stage's margin)
+    [search]         method; budget (simulator calls); seed; chart (the chart stage's margin); revolutions,
+                     transient_revolutions (each search point's run and its start-up)
     [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
                      tolerance (steady-state criterion); resolution; neighbourhood (bool); workers
 
@@ -201,6 +202,9 @@ SCHEMA: dict[str, dict[str, str]] = {
         "seed": "random seed, an integer in [0, 2**32)",
         "chart": f"chart margin of the chart stage (multi-fidelity, envelope-chart methods), one of "
         f"{', '.join(CHART_MARGINS)} (default: the method's)",
+        "revolutions": "revolutions of each simulated point of the search, a number in [2, 200] (default 4)",
+        "transient_revolutions": "of them discarded as start-up, a number in [0, revolutions - 1] (default 1; "
+        "the contact margin is judged on the rest)",
     },
     "verification": {
         "grid": "values of the dense pass [clearances, stiffnesses], extremes included, integers in [1, 16]",
@@ -270,6 +274,10 @@ class DesignStudy:
     seed: int = 0
     chart: str | None = None
     """Chart margin of the chart stage (None: the method's default)."""
+    search_revolutions: float | None = None
+    """Revolutions of each simulated point of the search (``[search] revolutions``; None: the method's, 4)."""
+    search_transient_revolutions: float | None = None
+    """Of them discarded as start-up (``[search] transient_revolutions``; None: the method's, 1)."""
     verification_grid: tuple[int, int] = (2, 2)
     """Clearances x stiffnesses of the dense pass."""
     verification_revolutions: int = 8
@@ -320,6 +328,16 @@ class DesignStudy:
         variable, in :attr:`design_variables` order): the fixed ones at their values, the free ones at ``x``
         (:meth:`.mechanism_file.CounterweightSpace.scenario_for`)."""
         return self.design_space.scenario_for(self.scenario, x)
+
+    def search_options(self) -> dict[str, Any]:
+        """The envelope evaluation's ``revolutions`` / ``transient_revolutions`` of the simulator-driven search
+        (:func:`clearance_env.robust.methods.robust_design` options), the keys the file gives."""
+        out: dict[str, Any] = {}
+        if self.search_revolutions is not None:
+            out["revolutions"] = self.search_revolutions
+        if self.search_transient_revolutions is not None:
+            out["transient_revolutions"] = self.search_transient_revolutions
+        return out
 
     def verify_options(self) -> dict[str, Any]:
         """Keyword arguments of :func:`clearance_env.robust.verify.verify_design` for this study."""
@@ -739,6 +757,20 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     chart = se.get("chart")
     if chart is not None and chart not in CHART_MARGINS:
         raise _fail(source, "[search] chart", f"{chart!r} must be one of {', '.join(CHART_MARGINS)}")
+    search_revs = search_transient = None
+    if "revolutions" in se:
+        search_revs = _number(source, "[search] revolutions", se["revolutions"])
+        if not 2.0 <= search_revs <= 200.0:
+            raise _fail(source, "[search] revolutions", f"{search_revs!r} must lie in [2, 200]")
+    if "transient_revolutions" in se:
+        search_transient = _number(source, "[search] transient_revolutions", se["transient_revolutions"])
+        total = 4.0 if search_revs is None else search_revs
+        if not 0.0 <= search_transient <= total - 1.0:
+            raise _fail(
+                source,
+                "[search] transient_revolutions",
+                f"{search_transient!r} must lie in [0, revolutions - 1] = [0, {total - 1.0:g}]",
+            )
     ve = sec["verification"]
     grid_value = ve.get("grid", [2, 2])
     if not isinstance(grid_value, list) or len(grid_value) != 2:
@@ -805,6 +837,8 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         budget=budget,
         seed=seed,
         chart=None if chart is None else str(chart),
+        search_revolutions=search_revs,
+        search_transient_revolutions=search_transient,
         verification_grid=grid,  # type: ignore[arg-type]
         verification_revolutions=revs,
         verification_max_revolutions=max_revs,
