@@ -22,7 +22,7 @@ EXTRA = (
 
 
 def _config(tmp_path: Path, objective: str) -> Path:
-    text = (ROOT / "examples" / "four_bar.toml").read_text()
+    text = (ROOT / "examples" / "four_bar_rigid.toml").read_text()
     head, tail = text.split("[requirement]")
     cfg = tmp_path / "pareto.toml"
     cfg.write_text(head + EXTRA + "\n[requirement]" + tail + "\n" + objective)

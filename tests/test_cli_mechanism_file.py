@@ -380,9 +380,19 @@ def test_the_flexible_model_refuses_a_clearance_joint_other_than_a_or_b(
 def test_a_four_bar_design_verifies_on_the_flexible_linkage_model() -> None:
     """The four-bar with one clearance joint other than the driven pin O2 verifies on the flexible linkage model on
     request (rigid by default); with the clearance at O2 (the crank clamped to its shaft in that model) on the rigid
-    model only."""
-    assert load_study(ROOT / "examples" / "four_bar.toml").verification_model == "rigid"
-    assert load_study(ROOT / "examples" / "four_bar_flexible.toml").verification_model == "flexible"
+    model only. examples/four_bar.toml asks for the flexible verification at 4 Campbell steps and judges its
+    search points on the verification's first steady window (8 revolutions, the last 3); four_bar_rigid.toml is
+    the same study on rigid links with the method's search window."""
+    flexible = load_study(ROOT / "examples" / "four_bar.toml")
+    assert flexible.verification_model == "flexible" and flexible.verification_resolution == 4.0
+    assert flexible.search_options() == {"revolutions": 8.0, "transient_revolutions": 5.0}
+    crit = flexible.verify_options()["criterion"]
+    assert flexible.search_revolutions == crit.revolutions
+    assert flexible.search_transient_revolutions == crit.revolutions - crit.window
+    rigid = load_study(ROOT / "examples" / "four_bar_rigid.toml")
+    assert rigid.verification_model == "rigid" and rigid.search_options() == {}
+    for field in ("scenario", "envelope", "bounds", "requirement", "objective", "counterweights"):
+        assert getattr(rigid, field) == getattr(flexible, field), field
     head = (ROOT / "examples" / "four_bar.toml").read_text().split("[operating]")[0]
     flex = "[verification]\nmodel = 'flexible'\n"
     assert parse_study(head + "[clearance]\njoint = 'O4'\n" + flex, "m.toml").verification_model == "flexible"
@@ -391,6 +401,23 @@ def test_a_four_bar_design_verifies_on_the_flexible_linkage_model() -> None:
         ValueError, match=r"\[verification\] model: 'flexible' must be one of rigid.*other than O2"
     ):
         parse_study(head + "[clearance]\njoint = 'O2'\n[verification]\nmodel = 'flexible'\n", "m.toml")
+
+
+def test_the_search_window_keys_reach_the_method_and_refuse_what_leaves_no_judged_revolution() -> None:
+    """``[search] revolutions`` / ``transient_revolutions`` become the envelope evaluation's options of the
+    simulator-driven methods; a start-up that leaves less than one judged revolution is refused, naming the key,
+    the value and the allowed range."""
+    from clearance_env.cli.design import _method_options
+
+    study = parse_study("[search]\nrevolutions = 6\ntransient_revolutions = 3\n", "m.toml")
+    opts = _method_options(study, "multi-fidelity")
+    assert (opts["revolutions"], opts["transient_revolutions"]) == (6.0, 3.0)
+    assert _method_options(study, "random") == {"revolutions": 6.0, "transient_revolutions": 3.0}
+    assert "revolutions" not in _method_options(parse_study("", "m.toml"), "multi-fidelity")
+    with pytest.raises(ValueError, match=r"\[search\] transient_revolutions: 5.0 must lie in .*\[0, 5\]"):
+        parse_study("[search]\nrevolutions = 6\ntransient_revolutions = 5.0\n", "m.toml")
+    with pytest.raises(ValueError, match=r"\[search\] transient_revolutions: 3.5 must lie in .*\[0, 3\]"):
+        parse_study("[search]\ntransient_revolutions = 3.5\n", "m.toml")  # the method's 4 revolutions
 
 
 # -- the ranges the help states are the ranges the code accepts ------------------------------------------------
@@ -446,8 +473,14 @@ def test_every_stated_range_is_the_accepted_range(
 def test_the_docs_state_the_ranges_of_the_help() -> None:
     """The row of each ranged key in docs/design-cli.md states the help's interval."""
     rows = [ln for ln in (ROOT / "docs" / "design-cli.md").read_text().splitlines() if ln.startswith("|")]
-    for _, key, lo, hi, lo_open, hi_open in _ranged_keys():
-        row = next(r for r in rows if f"`{key}`" in r)
+    sections, current = [], None  # each row's section: a row starting "| `[name]` |" opens it
+    for r in rows:
+        first = r.strip("|").split("|")[0].strip()
+        current = first.strip("`[]") if first.startswith("`[") else current
+        sections.append(current)
+    for section, key, lo, hi, lo_open, hi_open in _ranged_keys():
+        own = [r for r, s in zip(rows, sections, strict=True) if s == section and f"`{key}`" in r]
+        row = own[0] if own else next(r for r in rows if f"`{key}`" in r)
         stated = [
             (float(f.group(2)), float(f.group(3)), f.group(1) == "(", f.group(4) == ")")
             for f in _INTERVAL.finditer(row)

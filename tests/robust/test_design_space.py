@@ -25,9 +25,9 @@ ROCKER = "[[counterweight]]\nbody = 'rocker'\nmass = [0.0, 0.2]\na = [-0.05, 0.0
 
 
 def _four_bar_text(extra: str = "") -> str:
-    """examples/four_bar.toml (omega 95-105 rad/s), ``extra`` and a second designed counterweight on the rocker:
-    six design variables."""
-    text = (ROOT / "examples" / "four_bar.toml").read_text()
+    """examples/four_bar_rigid.toml (omega 95-105 rad/s) without its [verification] table, ``extra`` and a second
+    designed counterweight on the rocker: six design variables."""
+    text = (ROOT / "examples" / "four_bar_rigid.toml").read_text().split("[verification]")[0]
     text = text.replace("omega = [80.0, 150.0]", "omega = [95.0, 105.0]")
     return f"{text}\n{extra}{ROCKER}"
 

@@ -16,8 +16,13 @@
   first impact, contact), Exudyn's |F_A| against ``simulate_rigid``: RMS difference measured 0.72 % at
   h = 5e-7 s with 4 or 8 coupler elements (0.98 % at 1e-6 s: the difference is the step's, not the mesh's;
   the rigid Exudyn model of the four-bar check gives 0.23 % at 1e-6 s); steel gives 55 %. Bound 1.5 %.
+* Damping: each ANCF element carries its link's ``beta EI`` and ``beta EA``, ``beta = 2 zeta / w1`` at the link's
+  own first pinned-pinned mode, as the package damps each link: the rocker's ``beta`` is ``(l4 / l3)^2`` of the
+  coupler's (``w1 = (pi / l)^2 d sqrt(E / (12 rho))`` for these sections), and each ``w1`` equals the package's
+  finite-element one within 1e-5.
 * The package's flexible four-bar (``FlexibleLinks(flexible=...)``), where the package has it: pin force and
-  deflections within 2 % of Exudyn's (slow; ideal joints, coupler and rocker flexible).
+  deflections within 2 % of Exudyn's (slow; ideal joints, coupler and rocker flexible; and with the clearance,
+  coupler and rocker flexible, the report's case (c'), measured 0.31 % / 0.64 % / 1.08 %).
 
 Skipped, with the reason, only when Exudyn (the optional extra ``validate``) is not installed.
 """
@@ -131,7 +136,7 @@ def test_package_flexible_four_bar_agrees_with_exudyn() -> None:
     """Ideal joints, coupler and rocker flexible, steel, 3 revolutions at 100 rad/s (2 discarded: the start
     transient decays as exp(-zeta w1 t)): the package's pin force and deflections within 2 % (RMS of the
     difference over the RMS) of Exudyn's. The package's sections without rotary inertia, as Exudyn's cable; its
-    damping is per link at the link's own first mode, Exudyn's one beta of the coupler's (module docstring)."""
+    damping is per link at the link's own first mode in both (module docstring)."""
     pk = ff.run_package_flexible(CASE, ("coupler", "rocker"), False, 3.0, 2.0, 3600, rotary_inertia=False)
     settings = ff.FlexFourBarSettings(5e-6, 8, 8, clearance=False)
     run = ff.run_exudyn(EXAMPLE, OMEGA, None, settings, 3.0, 2.0 * CASE.period)
@@ -145,3 +150,53 @@ def test_package_flexible_four_bar_agrees_with_exudyn() -> None:
     _, _, rel_4 = trace_difference(res.t, pk.rocker_deflection, run.t, run.rocker_deflection, t0)
     assert rel_3 < 0.02 and rel_4 < 0.02, (rel_3, rel_4)
     assert math.isfinite(pk.wall_time_s)
+
+
+def test_each_ancf_element_is_damped_at_its_own_links_first_mode() -> None:
+    """The built model's coupler and rocker elements carry ``beta EI`` and ``beta EA`` of their own link:
+    the rocker's beta is (l4 / l3)^2 of the coupler's, each ``w1`` the package's finite-element mode (1e-5)."""
+    from clearance_env.flexible import FlexibleLinks
+    from clearance_env.flexible_linkage import build_linkage_model
+
+    settings = ff.FlexFourBarSettings(1e-5, 4, 4, clearance=False)
+    beta = ff.link_damping(EXAMPLE, settings)
+    ratio = (EXAMPLE.rocker_length / EXAMPLE.coupler_length) ** 2
+    assert beta["rocker"] / beta["coupler"] == pytest.approx(ratio, rel=1e-12)
+    links = FlexibleLinks(flexible=("coupler", "rocker"), clearance=False, rotary_inertia=False)
+    model = build_linkage_model(ff.package_scenario(CASE), links)
+    w1 = {b.name: b.first_bending_frequency for b in model.beams if b.flexible}
+    for body in ("coupler", "rocker"):
+        assert beta[body] == pytest.approx(2.0 * links.damping_ratio / w1[body], rel=1e-5), body
+    _sc, mbs, _sensors = ff.build_model(EXAMPLE, OMEGA, None, settings)
+    cables = [mbs.GetObject(i) for i in range(mbs.systemData.NumberOfObjects())]
+    cables = [o for o in cables if "bendingDamping" in o]
+    assert len(cables) == 8
+    sections = {
+        "coupler": ff.Section.of_link(EXAMPLE.coupler_length, EXAMPLE.coupler_mass, settings.youngs_modulus),
+        "rocker": ff.Section.of_link(EXAMPLE.rocker_length, EXAMPLE.rocker_mass, settings.youngs_modulus),
+    }
+    for body, elements in (("coupler", cables[:4]), ("rocker", cables[4:])):
+        sec = sections[body]
+        for o in elements:
+            assert o["bendingDamping"] == pytest.approx(beta[body] * sec.bending_stiffness, rel=1e-12), body
+            assert o["axialDamping"] == pytest.approx(beta[body] * sec.axial_stiffness, rel=1e-12), body
+
+
+@pytest.mark.slow
+def test_package_flexible_four_bar_with_clearance_agrees_with_exudyn() -> None:
+    """The report's case (c'): clearance at A (50 um), coupler and rocker flexible, steel, 4 revolutions at
+    100 rad/s (the first discarded), Exudyn at h = 1e-6 s with 8 + 8 elements: both keep contact, and the
+    package's pin force is within 1 %, the deflections within 2 % (RMS of the difference over the RMS) of
+    Exudyn's (measured 0.31 %, 0.64 %, 1.08 %; with the rocker damped at the coupler's beta instead: 2.34 %,
+    2.93 %, 9.27 %)."""
+    t0 = CASE.period
+    pk = ff.run_package_flexible(CASE, ("coupler", "rocker"), True, 4.0, 1.0, 7200, rotary_inertia=False)
+    run = ff.run_exudyn(EXAMPLE, OMEGA, CASE.contact, ff.FlexFourBarSettings(1e-6, 8, 8), 4.0, t0)
+    res = pk.result
+    assert res.statistics.loss_events_per_rev == run.statistics.loss_events_per_rev == 0.0
+    _, _, rel_f = trace_difference(res.t, res.normal_force, run.t, run.normal_force, t0)
+    assert pk.coupler_deflection is not None and pk.rocker_deflection is not None
+    assert run.rocker_deflection is not None
+    _, _, rel_3 = trace_difference(res.t, pk.coupler_deflection, run.t, run.coupler_deflection, t0)
+    _, _, rel_4 = trace_difference(res.t, pk.rocker_deflection, run.t, run.rocker_deflection, t0)
+    assert rel_f < 0.01 and rel_3 < 0.02 and rel_4 < 0.02, (rel_f, rel_3, rel_4)
