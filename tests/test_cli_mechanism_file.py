@@ -259,7 +259,7 @@ def test_the_four_bar_file_is_the_shared_four_bar() -> None:
         (5e7, 2e8),
     )
     assert [v.name for v in study.design_variables] == ["coupler.mass", "coupler.a", "coupler.b"]
-    assert study.bounds.mass == (0.0, 0.3) and study.verification_model == "rigid"
+    assert study.bounds.mass == (0.0, 0.3) and study.verification_model == "flexible"
 
 
 def test_a_four_bar_with_two_free_counterweights_has_six_design_variables() -> None:
@@ -414,8 +414,8 @@ def test_the_search_window_keys_reach_the_method_and_refuse_what_leaves_no_judge
     assert (opts["revolutions"], opts["transient_revolutions"]) == (6.0, 3.0)
     assert _method_options(study, "random") == {"revolutions": 6.0, "transient_revolutions": 3.0}
     assert "revolutions" not in _method_options(parse_study("", "m.toml"), "multi-fidelity")
-    with pytest.raises(ValueError, match=r"\[search\] transient_revolutions: 5.0 must lie in .*\[0, 5\]"):
-        parse_study("[search]\nrevolutions = 6\ntransient_revolutions = 5.0\n", "m.toml")
+    with pytest.raises(ValueError, match=r"\[search\] transient_revolutions: 5.5 must lie in .*\[0, 5\]"):
+        parse_study("[search]\nrevolutions = 6\ntransient_revolutions = 5.5\n", "m.toml")
     with pytest.raises(ValueError, match=r"\[search\] transient_revolutions: 3.5 must lie in .*\[0, 3\]"):
         parse_study("[search]\ntransient_revolutions = 3.5\n", "m.toml")  # the method's 4 revolutions
 
