@@ -38,7 +38,10 @@ Methods (``robust_design(method=...)``):
   ``options["bisections"]`` (3) bisections. Feasibility is a binary test: at the onset of a dynamic
   (flypast) loss the margin jumps from about 0 to the quasi-static value, so a model-based local method
   (COBYLA,
-  measured) stalls on the cliff, while bisection does not care. (3) A compass (pattern) search in the unit box
+  measured) stalls on the cliff, while bisection does not care. A margin the chart cannot design (its SLSQP
+  meets a flypast outside the chart's table, e.g. the compliant chart's Pi < 2: a ValueError) gives no
+  candidate and counts as infeasible; the stages record it (``{"stage": "chart", "chart_margin": M,
+  "no_design": message}``). (3) A compass (pattern) search in the unit box
   from the calibrated design accepts only feasible moves that lower J (initial step ``options["step"]`` 0.1,
   halved down to ``options["min_step"]``). (4) The flexible verification
   (:func:`clearance_env.robust.verify.verify_design`, ``options["verify_options"]``); when it fails, *repair*:
@@ -771,25 +774,43 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         callback=callback,
     )
     chart_calls: Counter[str] = Counter()
-    family: dict[float, OptimizeResult] = {}
+    family: dict[float, OptimizeResult | None] = {}
+    stages: list[dict[str, Any]] = []
 
-    def on_chart(margin: float) -> np.ndarray:
-        """The lightest design whose chart margin over the envelope is >= margin (SLSQP, warm-started)."""
+    def on_chart(margin: float) -> np.ndarray | None:
+        """The lightest design whose chart margin over the envelope is >= margin (SLSQP, warm-started); None
+        when the chart cannot give it (an iterate outside the chart's table: a ValueError, kept in the stages)."""
         if margin not in family:
-            below = [m for m in family if m < margin]
-            x0 = family[max(below)].x if below else None
-            res = robust_design(
-                problem,
-                envelope,
-                method="envelope-chart-slsqp",
-                requirement=requirement,
-                options={"chart": opts["chart"], "margin": margin, **({"x0": x0} if x0 is not None else {})},
-            )
+            below = [m for m, r in family.items() if m < margin and r is not None]
+            x0 = family[max(below)].x if below else None  # type: ignore[union-attr]
+            try:
+                res = robust_design(
+                    problem,
+                    envelope,
+                    method="envelope-chart-slsqp",
+                    requirement=requirement,
+                    options={
+                        "chart": opts["chart"],
+                        "margin": margin,
+                        **({"x0": x0} if x0 is not None else {}),
+                    },
+                )
+            except ValueError as exc:
+                family[margin] = None
+                stages.append(
+                    {"stage": "chart", "chart_margin": margin, "no_design": " ".join(str(exc).split())}
+                )
+                return None
             chart_calls.update(res.simulator_calls)
             family[margin] = res
-        return family[margin].x
+        res = family[margin]
+        return None if res is None else res.x
 
-    stages: list[dict[str, Any]] = []
+    def feasible_at(margin: float) -> bool:
+        """Whether the chart gives a design at ``margin`` and that design meets the enforced requirement."""
+        x_m = on_chart(margin)
+        return x_m is not None and search.feasible(x_m)
+
     verification = None
     x = None
     message = "no chart margin of the ladder gave a feasible design"
@@ -801,7 +822,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             # bisection
             lo, hi = None, None
             for m in ladder:
-                if search.feasible(on_chart(m)):
+                if feasible_at(m):
                     hi = m
                     break
                 lo = m
@@ -815,7 +836,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                 break
             for _ in range(int(opts["bisections"])):
                 mid = 0.5 * ((lo if lo is not None else 0.0) + hi)
-                if search.feasible(on_chart(mid)):
+                if feasible_at(mid):
                     hi = mid
                 else:
                     lo = mid
@@ -823,13 +844,13 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                 {
                     "stage": f"calibrate {attempt}",
                     "chart_margin": hi,
-                    "J": problem.objective(on_chart(hi)),
+                    "J": problem.objective(on_chart(hi)),  # type: ignore[arg-type]
                     "required": search.required,
                     "simulator_calls": int(sum(search.calls.values())),
                 }
             )
             # 2. pattern search from the calibrated design, feasible moves only
-            x, n = _compass(search, on_chart(hi), float(opts["step"]), float(opts["min_step"]))
+            x, n = _compass(search, on_chart(hi), float(opts["step"]), float(opts["min_step"]))  # type: ignore[arg-type]
             nit += n
             stages.append(
                 {

@@ -123,3 +123,32 @@ def test_multi_fidelity_meets_its_requirement_and_never_raises_j_in_refinement()
     ev = evaluate_envelope(problem.scenario, env, res.x, "rigid")
     assert ev.satisfies(RobustRequirement(res.required))
     assert res.success == res.verification.passed
+
+
+def test_multi_fidelity_skips_a_chart_margin_the_chart_cannot_design(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A chart that cannot give a design at one margin of the ladder (an iterate outside its table: a
+    ValueError) gives no candidate there: the stage says so and the calibration goes on up the ladder,
+    instead of the whole design failing."""
+    from clearance_env.robust import methods
+
+    real = methods.robust_design
+
+    def chart_fails_at_half(problem, envelope, method="multi-fidelity", **kw):  # type: ignore[no-untyped-def]
+        if method == "envelope-chart-slsqp" and kw["options"]["margin"] == 0.5:
+            raise ValueError("flypast (h1, h2, h3, Pi, zeta) = [...] is outside the compliant chart")
+        return real(problem, envelope, method, **kw)
+
+    monkeypatch.setattr(methods, "robust_design", chart_fails_at_half)
+    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
+    res = real(
+        problem,
+        ENV,
+        "multi-fidelity",
+        budget=40,
+        options={"refine_fidelity": "rigid", "verify": False, "ladder": (0.5, 1.0, 2.0), "bisections": 0},
+    )
+    skipped = [s for s in res.stages if s["stage"] == "chart"]
+    assert [s["chart_margin"] for s in skipped] == [0.5]
+    assert "outside the compliant chart" in skipped[0]["no_design"]
+    calibrate = next(s for s in res.stages if s["stage"].startswith("calibrate"))
+    assert calibrate["chart_margin"] in (1.0, 2.0)
