@@ -669,7 +669,8 @@ def _search_result(
 def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
     """Compass (pattern) search in the unit box from the feasible ``x0``: accept the first coordinate move
     that
-    lowers J and stays feasible, halve the step when none does; returns (design, iterations)."""
+    lowers J and stays feasible, halve the step when none does; returns (design, iterations). When the budget
+    ends the search in the middle of an iteration, the last accepted (feasible) design is returned."""
     bounds = search.problem.bounds
     u = np.clip(bounds.to_unit(x0), -1.0, 1.0)
     j = search.problem.objective(bounds.from_unit(u))
@@ -687,7 +688,13 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
             jt = search.problem.objective(bounds.from_unit(trial))
             if jt >= j or np.array_equal(trial, u):
                 continue
-            if search.feasible(bounds.from_unit(trial)):
+            try:
+                ok = search.feasible(bounds.from_unit(trial))
+            except _Stop as stop:
+                if str(stop) != "budget":
+                    raise
+                return bounds.from_unit(u), nit
+            if ok:
                 u, j, moved = trial, jt, True
                 break
         if not moved:

@@ -152,3 +152,23 @@ def test_multi_fidelity_skips_a_chart_margin_the_chart_cannot_design(monkeypatch
     assert "outside the compliant chart" in skipped[0]["no_design"]
     calibrate = next(s for s in res.stages if s["stage"].startswith("calibrate"))
     assert calibrate["chart_margin"] in (1.0, 2.0)
+
+
+def test_compass_returns_its_last_feasible_design_when_the_budget_ends_it() -> None:
+    """The refinement's compass search stopped by the budget in the middle of an iteration returns the last
+    design it accepted (feasible, J never above the start's) instead of losing the refinement."""
+    from clearance_env.robust.methods import EnvelopeSearch, _compass
+
+    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
+    x0 = robust_design(
+        problem, ENV, "envelope-chart-slsqp", options={"chart": "rigid-physical", "margin": 1.0}
+    ).x
+    ended = 0
+    for budget in range(8, 80, 9):
+        search = EnvelopeSearch(problem, ENV, RobustRequirement(), "rigid", budget=budget)
+        assert search.feasible(x0)
+        x, _ = _compass(search, x0, 0.1, 0.0125)
+        ended += search.exhausted
+        assert evaluate_envelope(problem.scenario, ENV, x, "rigid").satisfies(RobustRequirement())
+        assert problem.objective(x) <= problem.objective(x0) * (1 + 1e-12)  # unit-box round trip
+    assert ended > 0  # the budget did end some of the searches
