@@ -50,8 +50,9 @@ def test_the_committed_design_is_the_flexible_study_of_the_example() -> None:
 @pytest.mark.slow
 def test_the_committed_design_at_its_worst_point_on_the_flexible_four_bar() -> None:
     """The worst point again, to steady state on the flexible four-bar: the stored ratio within 1e-3 of the
-    bearing force (tolerances for other CPUs' round-off), and the requirement met exactly when the file says the
-    design passed."""
+    bearing force (tolerances for other CPUs' round-off), the stored loss events a revolution and revolutions
+    simulated, and the requirement met exactly when the file says the design passed (the committed design fails:
+    1.33 losses a revolution at 137.7 rad/s, 300 um, 2e8 N/m)."""
     data = _stored()
     study = load_study(ROOT / "examples" / "four_bar.toml")
     x = np.array([data["design"][k] for k in ("m", "a", "b")])
@@ -69,5 +70,12 @@ def test_the_committed_design_at_its_worst_point_on_the_flexible_four_bar() -> N
         )
     )
     assert got.min_force_ratio == pytest.approx(data["worst_min_force_ratio"], abs=1e-3)
+    row = next(
+        r
+        for r in data["verification"]
+        if (r["omega"], r["clearance"], r["stiffness"]) == (wp["omega"], wp["clearance"], wp["stiffness"])
+    )
+    assert got.loss_events_per_rev == pytest.approx(row["loss_events_per_rev"], abs=1e-9)
+    assert got.revolutions == row["revolutions"] and got.converged == row["converged"]
     meets = got.loss_events_per_rev == 0.0 and got.min_force_ratio >= data["min_force_ratio_required"]
     assert meets == data["passed"], (got.min_force_ratio, got.loss_events_per_rev)
