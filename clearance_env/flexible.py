@@ -1920,14 +1920,14 @@ def _flexible_resume(model, cp, run, t_out, log_t, log_kind, state, pause_at):
 
 
 @njit(cache=True)
-def _flexible_reactions(model, t_out, state):
-    """Reactions (driving torque, guide force) at the output samples of a finished run ``state``."""
-    _scalars, counts, _fields, _new, _wk, _mats, out, _ws = state
-    out_u, out_v, out_a, out_f, out_mode, out_r = out
+def _reactions_at_samples(model, t_out, out_u, out_v, out_a, n_done, out_r, out_f, out_mode):
+    """Reactions at the first ``n_done`` output samples from their states ``(out_u, out_v, out_a)``: driving
+    torque and guide force into ``out_r``; an ideal pin's joint force (the coupler A node's reaction) into
+    ``out_f`` (``F_x, F_y, F_n``) with ``out_mode`` set (always in contact). With a clearance joint ``out_f`` and
+    ``out_mode`` are not touched (they may be empty)."""
     has_joint = model.has_joint
     nc, npl = model.crank.mass.shape[0], model.coupler.mass.shape[0]
     nmax = max(nc, npl)
-    n_done = counts[4]
     scratch = np.zeros((3, nmax))
     pw_crank = np.zeros(model.crank.geometric_values.shape[0])
     pw_coupler = np.zeros(model.coupler.geometric_values.shape[0])
@@ -1940,6 +1940,43 @@ def _flexible_reactions(model, t_out, state):
         if not has_joint:  # ideal pin: the force on the coupler is its A node's residual
             out_f[k, 0], out_f[k, 1], out_f[k, 2] = fx, fy, math.sqrt(fx * fx + fy * fy)
             out_mode[k] = True
+
+
+@njit(cache=True)
+def _flexible_reactions(model, t_out, state):
+    """Reactions (driving torque, guide force) at the output samples of a finished run ``state``
+    (:func:`_reactions_at_samples`)."""
+    _scalars, counts, _fields, _new, _wk, _mats, out, _ws = state
+    out_u, out_v, out_a, out_f, out_mode, out_r = out
+    _reactions_at_samples(model, t_out, out_u, out_v, out_a, counts[4], out_r, out_f, out_mode)
+
+
+class SampledReactions:
+    """The driving torque and the guide force at a run's output samples, ``(n, 2)``, evaluated once on first
+    access (:attr:`array`) from the samples' states (:func:`_reactions_at_samples`, the code an eager evaluation
+    runs, so the same numbers). A run with a clearance joint needs them for no statistic; most callers read only
+    the statistics. Holds the samples' rates and accelerations until then."""
+
+    def __init__(self, model: KernelModel, t: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+        self._inputs: tuple | None = (model, t, u, v, a)
+        self._array: np.ndarray | None = None
+
+    @property
+    def array(self) -> np.ndarray:
+        if self._array is None:
+            assert self._inputs is not None
+            model, t, u, v, a = self._inputs
+            out = np.zeros((t.size, 2))
+            _reactions_at_samples(
+                model, np.ascontiguousarray(t), np.ascontiguousarray(u), np.ascontiguousarray(v),
+                np.ascontiguousarray(a), t.size, out, np.zeros((0, 4)), np.zeros(0, dtype=np.bool_),
+            )  # fmt: skip
+            self._array, self._inputs = out, None
+        return self._array
+
+    def column(self, k: int) -> np.ndarray:
+        """Column ``k`` (0: driving torque [N m], 1: guide force [N]) as a new array."""
+        return self.array[:, k].copy()
 
 
 @njit(cache=True)
@@ -2154,7 +2191,7 @@ def simulate_flexible(
     wall = time.perf_counter()
     kmodel = kernel_model(scenario, model)
     state = _flexible_start(kmodel, contact.params, run, t_out, start, new_accumulator())
-    scalars, counts, fields, _new, _wk, _mats, (out_u, _v, _a, out_f, out_mode, out_r), _ws = state
+    scalars, counts, fields, _new, _wk, _mats, (out_u, out_v, out_a, out_f, out_mode, out_r), _ws = state
 
     def advance(pause_at: int) -> tuple[float, int, int]:
         _flexible_resume(kmodel, contact.params, run, t_out, log_t, log_kind, state, pause_at)
@@ -2163,7 +2200,8 @@ def simulate_flexible(
     advance_in_chunks(
         advance, t0, run.t1, grid.period, first_chunk_steps=2_000, progress=progress, desc="flexible"
     )
-    _flexible_reactions(kmodel, t_out, state)
+    if not links.clearance:  # ideal pin: the joint force (the statistics' input) is a reaction
+        _flexible_reactions(kmodel, t_out, state)
     status, t_reached, nsol, nacc, nrej, n_done = (int(counts[3]), float(scalars[0]), *counts[[0, 1, 2, 4]])
     acc = fields[7]
     end = KernelState(
@@ -2187,6 +2225,9 @@ def simulate_flexible(
     jd = model.joint_dofs
     x = np.stack([u[:, jd[0]] - u[:, jd[2]], u[:, jd[1]] - u[:, jd[3]]], -1)
     deflection = _midspan_deflection(scenario, model, t, u)
+    reactions = (
+        SampledReactions(kmodel, t, u, out_v[:n_done], out_a[:n_done]) if links.clearance else None
+    )
     return SimulationResult(
         model="flexible",
         status=0 if status == END else -1,
@@ -2201,8 +2242,8 @@ def simulate_flexible(
         penetration=np.hypot(x[:, 0], x[:, 1]) - scenario.clearance,
         in_contact=out_mode[:n_done].copy(),
         journal_offset=x,
-        driving_torque=out_r[:n_done, 0].copy(),
-        slider_force=out_r[:n_done, 1].copy(),
+        driving_torque=out_r[:n_done, 0].copy() if reactions is None else Deferred(reactions.column, (0,)),
+        slider_force=out_r[:n_done, 1].copy() if reactions is None else Deferred(reactions.column, (1,)),
         statistics=stats,
         steady_start=run.t_start,
         event_times=log_t[:n_log].copy(),
