@@ -138,6 +138,8 @@ interpolant of ``x`` (switching function of :mod:`clearance_env.contact`, with a
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -754,6 +756,35 @@ def build_flexible_model(scenario: Scenario, links: FlexibleLinks | None = None)
         crank_basis=crank_basis,
         coupler_basis=coupler_basis,
     )
+
+
+class _Design:
+    """The parts of a scenario the flexible model depends on (:func:`build_flexible_model`: the mechanism, its
+    counterweights, the links), compared and hashed by them, with a scenario to build it from."""
+
+    __slots__ = ("key", "scenario")
+
+    def __init__(self, scenario: Scenario, links: FlexibleLinks) -> None:
+        self.key = (scenario.mechanism, scenario.counterweights, scenario.counterweight, links)
+        self.scenario = scenario
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Design) and self.key == other.key
+
+
+@functools.lru_cache(maxsize=16)
+def _built_model(design: _Design) -> FlexibleModel:
+    return build_flexible_model(design.scenario, design.key[3])
+
+
+def _design_model(scenario: Scenario, links: FlexibleLinks) -> FlexibleModel:
+    """:func:`build_flexible_model`, built once per design (the last few are kept: runs of one design at other
+    speeds, clearances, contact laws or lengths share it); each call gets its own copy."""
+    require_flexible_scenario(scenario)
+    return copy.deepcopy(_built_model(_Design(scenario, links)))
 
 
 def _link_basis(arrays: list[np.ndarray], boundary: list[int], modes: int) -> CraigBampton:
@@ -1957,7 +1988,9 @@ class SampledReactions:
     runs, so the same numbers). A run with a clearance joint needs them for no statistic; most callers read only
     the statistics. Holds the samples' rates and accelerations until then."""
 
-    def __init__(self, model: KernelModel, t: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+    def __init__(
+        self, model: KernelModel, t: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> None:
         self._inputs: tuple | None = (model, t, u, v, a)
         self._array: np.ndarray | None = None
 
@@ -2148,7 +2181,7 @@ def simulate_flexible(
     links = links or FlexibleLinks()
     if not isinstance(links, FlexibleLinks):
         raise ValueError(f"links = {links!r} must be a FlexibleLinks")
-    model = build_flexible_model(scenario, links)
+    model = _design_model(scenario, links)
     m_eff = cycle_mean_inertia(scenario) if effective_mass is None else float(effective_mass)
     contact = resolve_contact(scenario.joint.contact, scenario.clearance, m_eff, scenario.joint.pin_radius)
     reference_force = mean_bearing_force(scenario)
@@ -2225,9 +2258,7 @@ def simulate_flexible(
     jd = model.joint_dofs
     x = np.stack([u[:, jd[0]] - u[:, jd[2]], u[:, jd[1]] - u[:, jd[3]]], -1)
     deflection = _midspan_deflection(scenario, model, t, u)
-    reactions = (
-        SampledReactions(kmodel, t, u, out_v[:n_done], out_a[:n_done]) if links.clearance else None
-    )
+    reactions = SampledReactions(kmodel, t, u, out_v[:n_done], out_a[:n_done]) if links.clearance else None
     return SimulationResult(
         model="flexible",
         status=0 if status == END else -1,
@@ -2310,25 +2341,47 @@ class FlexibleState:
 
 
 def _midspan_deflection(scenario: Scenario, model: FlexibleModel, t: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Coupler transverse deflection at l3/2 relative to the chord through the deformed ends [m]."""
+    """Coupler transverse deflection at l3/2 relative to the chord through the deformed ends [m].
+
+    Link-frame displacements from the reduced DOFs (the fixed-frame pairs rotated back by the nominal coupler angle;
+    a reduced link's expanded by its basis), then the midspan element's field minus the mean of the two ends'
+    transverse displacements. Only the link DOFs this reads are formed (the midspan element's eight, the ends'
+    transverse ones): the arithmetic of each is that of forming them all."""
     mech = scenario.mechanism
     th = scenario.omega * t
     sphi = (mech.offset - mech.crank_length * np.sin(th)) / mech.coupler_length
     cphi = np.sqrt(1.0 - sphi**2)
     mesh = model.coupler_mesh
-    local = np.zeros((t.size, model.coupler_map.size))
-    for i, r in enumerate(model.coupler_map):
-        if r >= 0:
-            local[:, i] = u[:, r]
-    for a, b in model.coupler_pairs:  # fixed-frame translations back to the coupler frame
-        gx, gy = local[:, a].copy(), local[:, b].copy()
-        local[:, a] = cphi * gx + sphi * gy
-        local[:, b] = -sphi * gx + cphi * gy
-    if model.coupler_basis is not None:
-        local = model.coupler_basis.expand(local)
-    mid = mesh.interpolate(local, [0.5 * mech.coupler_length])[:, 0, 1]
+    basis = model.coupler_basis
+    host, shape = mesh.station_shape_functions([0.5 * mech.coupler_length])
+    dofs = mesh.element_dofs[host[0]]
     end = mesh.n_dofs - 4
-    return mid - 0.5 * (local[:, 1] + local[:, end + 1])
+    if basis is None:  # the link DOFs are the model's: form the ones read
+        wanted = sorted({1, end + 1, *(int(d) for d in dofs)})
+    else:  # every coordinate enters the expansion
+        wanted = list(range(model.coupler_map.size))
+
+    def stored(i: int) -> np.ndarray:
+        r = model.coupler_map[i]
+        return u[:, r] if r >= 0 else np.zeros(t.size)
+
+    columns = {i: stored(i) for i in wanted}
+    for a, b in model.coupler_pairs:  # fixed-frame translations back to the coupler frame
+        if a in columns or b in columns:
+            gx, gy = stored(a), stored(b)
+            columns[a] = cphi * gx + sphi * gy
+            columns[b] = -sphi * gx + cphi * gy
+    if basis is None:
+        field_of = columns
+    else:
+        local = np.zeros((t.size, model.coupler_map.size))
+        for i, c in columns.items():
+            local[:, i] = c
+        full = basis.expand(local)
+        field_of = {i: full[:, i] for i in (1, end + 1, *(int(d) for d in dofs))}
+    ue = np.stack([field_of[int(d)] for d in dofs], axis=-1)[:, None, :]  # (n, 1, 8): the host element's
+    mid = np.einsum("xrd,...xd->...xr", shape, ue)[:, 0, 1]
+    return mid - 0.5 * (field_of[1] + field_of[end + 1])
 
 
 def _no_event_log(joints: tuple[str, ...], name: str) -> np.ndarray:

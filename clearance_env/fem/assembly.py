@@ -6,7 +6,7 @@ here knows about beams: element matrices may differ from element to element (oth
 by other ``T(gamma)`` of eq. 28), point masses are "elements" on their host's DOFs, and the DOF maps of
 several links are concatenated.
 
-:class:`Assembler` precomputes the scatter pattern once (a sparse 0/1 matrix from element entries to
+:class:`Assembler` precomputes the scatter pattern once per DOF layout (a sparse 0/1 matrix from element entries to
 global entries, restricted to the free DOFs if given), so that re-assembling the time-dependent matrices
 of a mechanism at every time step is one sparse product.
 
@@ -24,6 +24,7 @@ as the inverse problem ``M phi = mu (K + s M) phi`` so that the low modes keep f
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -78,34 +79,17 @@ class Assembler:
         n_dofs = int(n_dofs)
         if dofs.min() < 0 or dofs.max() >= n_dofs:
             raise ValueError(f"element_dofs must lie in [0, n_dofs - 1] = [0, {n_dofs - 1}]")
-        if free_dofs is None:
-            index = np.arange(n_dofs)
-            n_out = n_dofs
-        else:
+        free = None
+        if free_dofs is not None:
             free = np.asarray(free_dofs, dtype=np.int64).reshape(-1)
             if free.size and (free.min() < 0 or free.max() >= n_dofs or np.unique(free).size != free.size):
                 raise ValueError("free_dofs must be unique DOFs in [0, n_dofs - 1]")
-            index = np.full(n_dofs, -1)
-            index[free] = np.arange(free.size)
-            n_out = free.size
         self.element_dofs: IntArray = dofs.astype(np.int64)
         self.n_dofs = n_dofs
-        self.n_out = n_out
         n_el, k = dofs.shape
         self.n_elements, self.k = n_el, k
-        local = index[dofs]  # (n_el, k), -1 for dropped DOFs
-        rows = np.broadcast_to(local[:, :, None], (n_el, k, k)).reshape(-1)
-        cols = np.broadcast_to(local[:, None, :], (n_el, k, k)).reshape(-1)
-        keep = (rows >= 0) & (cols >= 0)
-        src = np.flatnonzero(keep)
-        self._matrix_scatter = scipy.sparse.csr_matrix(
-            (np.ones(src.size), (rows[keep] * n_out + cols[keep], src)), shape=(n_out * n_out, n_el * k * k)
-        )
-        vrows = local.reshape(-1)
-        vkeep = vrows >= 0
-        vsrc = np.flatnonzero(vkeep)
-        self._vector_scatter = scipy.sparse.csr_matrix(
-            (np.ones(vsrc.size), (vrows[vkeep], vsrc)), shape=(n_out, n_el * k)
+        self.n_out, self._matrix_scatter, self._vector_scatter = _scatter_pattern(
+            self.element_dofs.tobytes(), n_el, k, n_dofs, None if free is None else free.tobytes()
         )
 
     def matrix(self, element_matrices: ArrayLike) -> FloatArray:
@@ -134,6 +118,39 @@ class Assembler:
         batch = v.shape[:-2]
         out = self._vector_scatter @ v.reshape(-1, self.n_elements * self.k).T
         return np.ascontiguousarray(out.T).reshape(*batch, self.n_out)
+
+
+@functools.lru_cache(maxsize=64)
+def _scatter_pattern(
+    dofs_bytes: bytes, n_el: int, k: int, n_dofs: int, free_bytes: bytes | None
+) -> tuple[int, scipy.sparse.csr_matrix, scipy.sparse.csr_matrix]:
+    """The scatter matrices of an :class:`Assembler` (element entries -> global entries) of one DOF layout: they
+    depend on the topology only (element DOFs, size, free DOFs), so meshes of the same topology share them (the
+    matrices are never modified)."""
+    dofs = np.frombuffer(dofs_bytes, dtype=np.int64).reshape(n_el, k)
+    if free_bytes is None:
+        index = np.arange(n_dofs)
+        n_out = n_dofs
+    else:
+        free = np.frombuffer(free_bytes, dtype=np.int64)
+        index = np.full(n_dofs, -1)
+        index[free] = np.arange(free.size)
+        n_out = free.size
+    local = index[dofs]  # (n_el, k), -1 for dropped DOFs
+    rows = np.broadcast_to(local[:, :, None], (n_el, k, k)).reshape(-1)
+    cols = np.broadcast_to(local[:, None, :], (n_el, k, k)).reshape(-1)
+    keep = (rows >= 0) & (cols >= 0)
+    src = np.flatnonzero(keep)
+    matrix_scatter = scipy.sparse.csr_matrix(
+        (np.ones(src.size), (rows[keep] * n_out + cols[keep], src)), shape=(n_out * n_out, n_el * k * k)
+    )
+    vrows = local.reshape(-1)
+    vkeep = vrows >= 0
+    vsrc = np.flatnonzero(vkeep)
+    vector_scatter = scipy.sparse.csr_matrix(
+        (np.ones(vsrc.size), (vrows[vkeep], vsrc)), shape=(n_out, n_el * k)
+    )
+    return n_out, matrix_scatter, vector_scatter
 
 
 def _rotation_basis(n: int, translation_pairs: ArrayLike) -> FloatArray:

@@ -248,14 +248,22 @@ class LineMesh:
         ``u`` is a global vector ``(..., n)`` whose translations are in the link frame; returns
         ``(..., len(x), 2)``.
         """
+        e, n = self.station_shape_functions(x, derivative)
+        ue = np.asarray(u, dtype=float)[
+            ..., self.element_dofs[e]
+        ]  # (..., nx, 8): the host elements' coordinates
+        return np.einsum("xrd,...xd->...xr", n, ue)
+
+    def station_shape_functions(self, x: ArrayLike, derivative: int = 0) -> tuple[IntArray, FloatArray]:
+        """Host elements ``(nx,)`` of the link stations ``x`` in [0, l] and their shape functions there (or their
+        x derivatives) ``(nx, 2, 8)``: the field at ``x[j]`` is ``N[j] @ u[element_dofs[e[j]]]``
+        (:meth:`interpolate`)."""
         x = np.atleast_1d(np.asarray(x, dtype=float))
         if np.any(x < 0.0) or np.any(x > self.length * (1 + 1e-12)):
             raise ValueError(f"stations must lie in [0, {self.length!r}] m")
         e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
         lengths = self.element_lengths[e]
-        n = shape_functions((x - self.nodes[e]) / lengths, lengths, derivative)  # (nx, 2, 8)
-        ue = self.element_values(u)[..., e, :]  # (..., nx, 8)
-        return np.einsum("xrd,...xd->...xr", n, ue)
+        return e, shape_functions((x - self.nodes[e]) / lengths, lengths, derivative)
 
 
 @dataclass(frozen=True)
