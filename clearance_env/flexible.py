@@ -1245,6 +1245,20 @@ def _solve_blocks(pat, lws, sol):
 
 
 @njit(cache=True, inline="always")
+def _alpha_predictors(h, U, V, Acc, a, sch, d, qs, vs):  # type: ignore[no-untyped-def]
+    """The generalized-alpha predictors of a step of size ``h`` from ``(U, V, Acc, a)``: ``d`` (the old
+    accelerations' share of ``a_{n+1}``), ``qs`` and ``vs`` (displacements and velocities without the new
+    accelerations). Returns ``(cb, cg)``, the factors of the new acceleration in ``U_{n+1}`` and ``V_{n+1}``."""
+    cb = h * h * sch.beta * sch.c1
+    cg = h * sch.gamma * sch.c1
+    for i in range(U.size):
+        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
+        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
+        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+    return cb, cg
+
+
+@njit(cache=True, inline="always")
 def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  # type: ignore[no-untyped-def]
     """:func:`_assemble` at ``t`` and :func:`_alpha_system` in one pass, link by link (:func:`_link_alpha_system`,
     ``lws`` the crank's and the coupler's scratch), without the reduced ``M, C, K``: the same ``S``, residual,
@@ -1253,13 +1267,8 @@ def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  #
     th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
         t, model, lws[0][8], lws[1][8]
     )
-    n = U.size
-    cb = h * h * sch.beta * sch.c1
-    cg = h * sch.gamma * sch.c1
-    for i in range(n):
-        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
-        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
-        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+    cb, cg = _alpha_predictors(h, U, V, Acc, a, sch, d, qs, vs)
+    for i in range(U.size):
         for k in range(sol.shape[1] - 1):
             sol[i, 1 + k] = 0.0
     pat = model.pattern
@@ -1585,12 +1594,7 @@ def _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs):  # type: ignor
     ``V_{n+1}``."""
     Mr, Cr, Kr, fr = mats
     n = U.size
-    cb = h * h * sch.beta * sch.c1
-    cg = h * sch.gamma * sch.c1
-    for i in range(n):
-        d[i] = (sch.alpha_f * Acc[i] - sch.alpha_m * a[i]) / (1.0 - sch.alpha_m)
-        qs[i] = U[i] + h * V[i] + h * h * (0.5 - sch.beta) * a[i] + h * h * sch.beta * d[i]
-        vs[i] = V[i] + h * (1.0 - sch.gamma) * a[i] + h * sch.gamma * d[i]
+    cb, cg = _alpha_predictors(h, U, V, Acc, a, sch, d, qs, vs)
     for i in range(n):
         r = fr[i]
         for j in range(n):
