@@ -1356,17 +1356,10 @@ def _link_reaction(la, pw, pairs, g, gd, gdd, aox, aoy, beta, mp, row, U, V, A, 
     return t01 * res_a + t11 * res_b
 
 
-@njit(cache=True)
-def _reactions_at(t, model, U, V, A, scratch):
-    """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``."""
-    pw_crank = np.zeros(model.crank.geometric_values.shape[0])
-    pw_coupler = np.zeros(model.coupler.geometric_values.shape[0])
-    return _reactions_at_into(t, model, U, V, A, scratch, pw_crank, pw_coupler)
-
-
 @njit(cache=True, inline="always")
 def _reactions_at_into(t, model, U, V, A, scratch, pw_crank, pw_coupler):
-    """:func:`_reactions_at` with the geometric-stiffness coefficients in the given arrays."""
+    """Driving torque, guide force and (ideal pin) the coupler A node's reaction (x, y) at ``t``, the
+    geometric-stiffness coefficients in the given arrays."""
     th, phi, phid, phidd, aax, aay, _abx, pw_crank, pw_coupler = _geometric_coefficients_into(
         t, model, pw_crank, pw_coupler
     )
@@ -1990,7 +1983,8 @@ class SampledReactions:
     """The driving torque and the guide force at a run's output samples, ``(n, 2)``, evaluated once on first
     access (:attr:`array`) from the samples' states (:func:`_reactions_at_samples`, the code an eager evaluation
     runs, so the same numbers). A run with a clearance joint needs them for no statistic; most callers read only
-    the statistics. Holds the samples' rates and accelerations until then."""
+    the statistics. Holds the samples' rates and accelerations until then. Also the several-joint model's
+    (:mod:`clearance_env.flexible_multi`), whose A may be an ideal pin (``model.has_joint`` false)."""
 
     def __init__(
         self, model: KernelModel, t: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray
@@ -2004,9 +1998,10 @@ class SampledReactions:
             assert self._inputs is not None
             model, t, u, v, a = self._inputs
             out = np.zeros((t.size, 2))
+            n_pin = 0 if model.has_joint else t.size  # an ideal pin at A: its force is written too (not kept)
             _reactions_at_samples(
                 model, np.ascontiguousarray(t), np.ascontiguousarray(u), np.ascontiguousarray(v),
-                np.ascontiguousarray(a), t.size, out, np.zeros((0, 4)), np.zeros(0, dtype=np.bool_),
+                np.ascontiguousarray(a), t.size, out, np.zeros((n_pin, 4)), np.zeros(n_pin, dtype=np.bool_),
             )  # fmt: skip
             self._array, self._inputs = out, None
         return self._array
@@ -2436,7 +2431,8 @@ def _simulate_several(
         res,
         transient_revolutions,
         mechanism="slider-crank",
-        slider_force=res.slider_force,
+        driving_torque=Deferred(getattr, (res, "driving_torque")),  # the run's reactions, read on demand
+        slider_force=Deferred(getattr, (res, "slider_force")),
         event_times=Deferred(_no_event_log, (names, "event_times")),
         event_kinds=Deferred(_no_event_log, (names, "event_kinds")),
         extras={

@@ -69,13 +69,13 @@ from .flexible import (
     FlexibleModel,
     FlexibleOptions,
     GeneralizedAlpha,
+    SampledReactions,
     _acceleration_system,
     _alpha_system,
     _alpha_update,
     _assemble,
     _hermite,
     _psi_of,
-    _reactions_at,
     _solve_dense,
     build_flexible_model,
     kernel_model,
@@ -84,6 +84,7 @@ from .mechanism._linalg import lu_factor, lu_solve
 from .params import ClearanceJoint, Scenario
 from .rigid_multi import MultiJointResult
 from .simulation.grid import run_grid
+from .simulation.result import Deferred, defer_fields
 from .simulation.rootfind import (
     EVENT_XTOL,
     event_bracket,
@@ -630,15 +631,6 @@ def _integrate_k(
     return status, t, nsol, nacc, nrej, j_out, out_u, out_v, out_a, out_f, out_mode
 
 
-@njit(cache=True)
-def _reactions_k(model, t_out, n_done, out_u, out_v, out_a, out_r):  # type: ignore[no-untyped-def]
-    nmax = max(model.crank.mass.shape[0], model.coupler.mass.shape[0])
-    scratch = np.zeros((3, nmax))
-    for i in range(n_done):
-        torque, guide, _fx, _fy = _reactions_at(t_out[i], model, out_u[i], out_v[i], out_a[i], scratch)
-        out_r[i, 0], out_r[i, 1] = torque, guide
-
-
 # ------------------------------------------------------------------------------------------------------------
 # the Python entry point
 
@@ -657,12 +649,16 @@ class FlexibleMultiResult(MultiJointResult):
     in_contact: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     """Each joint's contact mode at ``t``."""
     driving_torque: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    """Reaction at the crank's clamped slope [N m]."""
+    """Reaction at the crank's clamped slope [N m] (computed from the samples' states on first read)."""
     slider_force: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    """The guide's normal force on the slider [N]."""
+    """The guide's normal force on the slider [N] (computed from the samples' states on first read)."""
     extras: dict[str, object] = field(default_factory=dict, repr=False)
     """``wall_time_s``, ``model`` (:class:`FlexibleMultiModel`), ``dofs`` and ``velocities`` (n, n_dofs),
     ``contacts`` (each joint's resolved contact)."""
+
+
+# the reactions at the samples are evaluated on first read (no statistic needs them)
+defer_fields(FlexibleMultiResult, "driving_torque", "slider_force")
 
 
 def simulate_flexible_multi(
@@ -758,8 +754,6 @@ def simulate_flexible_multi(
         log_kind,
         accs,
     )
-    out_r = np.zeros((n_done, 2))
-    _reactions_k(kmodel, grid.t_out, n_done, out_u, out_v, out_a, out_r)
     wall = time.perf_counter() - wall
     t_end = min(float(t_reached), grid.t_end)
     stats = {
@@ -767,6 +761,8 @@ def simulate_flexible_multi(
         for i, name in enumerate(names)
     }
     u = out_u[:n_done]
+    t = grid.t_out[:n_done].copy()
+    reactions = SampledReactions(kmodel, t, u, out_v[:n_done], out_a[:n_done])
     offsets = {}
     for i, name in enumerate(names):
         jd = mm.joint_dofs[i]
@@ -779,12 +775,12 @@ def simulate_flexible_multi(
         nfev=int(nsol),
         n_accepted=int(nacc),
         n_rejected=int(nrej),
-        t=grid.t_out[:n_done].copy(),
+        t=t,
         joint_forces={name: out_f[:n_done, i].copy() for i, name in enumerate(names)},
         journal_offsets=offsets,
         in_contact={name: out_mode[:n_done, i].copy() for i, name in enumerate(names)},
-        driving_torque=out_r[:, 0].copy(),
-        slider_force=out_r[:, 1].copy(),
+        driving_torque=Deferred(reactions.column, (0,)),  # type: ignore[arg-type]
+        slider_force=Deferred(reactions.column, (1,)),  # type: ignore[arg-type]
         extras={
             "wall_time_s": wall,
             "model": mm,

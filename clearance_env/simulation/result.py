@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from .statistics import ContactStatistics
 
-__all__ = ["Deferred", "SimulationResult", "worst_joint_result"]
+__all__ = ["Deferred", "SimulationResult", "defer_fields", "worst_joint_result"]
 
 FloatArray = NDArray[np.float64]
 
@@ -47,6 +47,18 @@ class _DeferredField:
 
     def __set__(self, obj: Any, value: Any) -> None:
         obj.__dict__[self._name] = value
+
+
+def defer_fields(cls: type, *names: str) -> type:
+    """Let the fields ``names`` of the dataclass ``cls`` be given as a :class:`Deferred` (evaluated once, on first
+    read); their defaults, ``repr`` and comparison stay the dataclass's. Returns ``cls``."""
+    for name in names:
+        if name not in cls.__dataclass_fields__:  # type: ignore[attr-defined]
+            raise ValueError(f"name = {name!r} must be a field of {cls.__name__}")
+        descriptor = _DeferredField()
+        descriptor.__set_name__(cls, name)
+        setattr(cls, name, descriptor)
+    return cls
 
 
 @dataclass(frozen=True)
@@ -157,14 +169,15 @@ def worst_joint_result(
     event_times: Any,
     event_kinds: Any,
     extras: dict[str, Any],
+    driving_torque: Any = None,
 ) -> SimulationResult:
     """The :class:`SimulationResult` of a run with clearance at several joints: the worst joint's statistics and
     histories at top level, every joint's statistics in ``joint_statistics``.
 
     ``run`` is a multi-joint run (:class:`clearance_env.rigid_multi.MultiJointResult` or the flexible one): its
     ``worst_joint``, ``statistics``, ``joints``, ``t``, ``joint_forces`` (per joint ``(n, 4)``: ``F_x, F_y, F_n,
-    F_t``), ``journal_offsets``, ``in_contact`` and ``driving_torque``. ``extras`` gains ``clearance_joints`` and the
-    worst joint's ``tangential_force``.
+    F_t``), ``journal_offsets``, ``in_contact`` and ``driving_torque`` (unless ``driving_torque``, an array or a
+    :class:`Deferred`, is given). ``extras`` gains ``clearance_joints`` and the worst joint's ``tangential_force``.
     """
     worst = run.worst_joint
     force, x = run.joint_forces[worst], run.journal_offsets[worst]
@@ -184,7 +197,7 @@ def worst_joint_result(
         penetration=np.hypot(x[:, 0], x[:, 1]) - clearance,
         in_contact=run.in_contact[worst],
         journal_offset=x,
-        driving_torque=run.driving_torque,
+        driving_torque=run.driving_torque if driving_torque is None else driving_torque,
         slider_force=slider_force,
         statistics=run.statistics,
         steady_start=float(transient_revolutions) * period,
