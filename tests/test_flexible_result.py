@@ -78,3 +78,42 @@ def test_midspan_deflection_equals_its_full_form(paper: Scenario, links: fx.Flex
     np.testing.assert_allclose(
         res.extras["midspan_deflection"], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max()
     )
+
+
+@pytest.mark.parametrize("names", [("A", "B"), ("B",)])
+def test_several_joint_reactions_read_on_demand_equal_the_eager_pass(
+    paper: Scenario, names: tuple[str, ...]
+) -> None:
+    """The several-joint model (:mod:`clearance_env.flexible_multi`) computes the driving torque and the guide force
+    when first read. They must equal, bit for bit, the eager per-sample evaluation it ran before (the reactions of
+    :func:`clearance_env.flexible._reactions_at_into`, fresh geometric coefficients at each sample) on the run's own
+    sample states; also through :func:`clearance_env.flexible.simulate_flexible` with ``extra_joints``. ``("B",)``
+    keeps A an ideal pin (the kernel model without a joint, whose pin force the on-demand pass also writes)."""
+    import dataclasses
+
+    from clearance_env.flexible_multi import simulate_flexible_multi
+
+    joints = tuple(dataclasses.replace(paper.joint, name=n) for n in names)
+    res = simulate_flexible_multi(paper, joints, **SHORT)
+    assert res.status == 0
+    kmodel = fx.kernel_model(paper, res.extras["model"].model)
+    u, v, a = res.extras["dofs"], res.extras["velocities"], res.extras["accelerations"]
+    nmax = max(kmodel.crank.mass.shape[0], kmodel.coupler.mass.shape[0])
+    eager = np.zeros((res.t.size, 2))
+    for k in range(res.t.size):
+        pw_crank = np.zeros(kmodel.crank.geometric_values.shape[0])
+        pw_coupler = np.zeros(kmodel.coupler.geometric_values.shape[0])
+        torque, guide, _fx, _fy = fx._reactions_at_into(
+            res.t[k], kmodel, u[k], v[k], a[k], np.zeros((3, nmax)), pw_crank, pw_coupler
+        )
+        eager[k] = torque, guide
+    np.testing.assert_array_equal(res.driving_torque, eager[:, 0])
+    np.testing.assert_array_equal(res.slider_force, eager[:, 1])
+    assert res.driving_torque is res.driving_torque  # evaluated once, then kept
+    assert np.ptp(res.driving_torque) > 1.0 and np.ptp(res.slider_force) > 1.0  # real histories, not zeros
+    if len(joints) > 1:
+        via = fx.simulate_flexible(
+            dataclasses.replace(paper, joint=joints[0], extra_joints=joints[1:]), **SHORT
+        )
+        np.testing.assert_array_equal(via.driving_torque, eager[:, 0])
+        np.testing.assert_array_equal(via.slider_force, eager[:, 1])
