@@ -425,6 +425,12 @@ def _number(source: str, where: str, value: Any) -> float:
     return float(value)
 
 
+def _boolean(source: str, where: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _fail(source, where, f"{value!r} must be true or false")
+    return value
+
+
 def _pair_or_number(source: str, where: str, value: Any, pair_only: bool = False) -> tuple[float, float]:
     if isinstance(value, list):
         if len(value) != 2:
@@ -663,9 +669,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         elif key in ("elements_crank", "elements_coupler"):
             links_kw[key] = _integer(source, where, value, 1, 64)
         elif key == "rotary_inertia":
-            if not isinstance(value, bool):
-                raise _fail(source, where, f"{value!r} must be true or false")
-            links_kw[key] = value
+            links_kw[key] = _boolean(source, where, value)
         else:
             links_kw["damping_ratio" if key == "structural_damping" else key] = _number(source, where, value)
     if link_e:
@@ -793,13 +797,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     resolution = _number(source, "[verification] resolution", ve.get("resolution", 1.0))
     if not 0.1 <= resolution <= 4.0:
         raise _fail(source, "[verification] resolution", f"{resolution!r} must lie in [0.1, 4]")
-    nbh = ve.get("neighbourhood", True)
-    if not isinstance(nbh, bool):
-        raise _fail(source, "[verification] neighbourhood", f"{nbh!r} must be true or false")
+    nbh = _boolean(source, "[verification] neighbourhood", ve.get("neighbourhood", True))
     workers = _integer(source, "[verification] workers", ve.get("workers", 2), 1, 64)
-    warm = ve.get("warm_start", False)
-    if not isinstance(warm, bool):
-        raise _fail(source, "[verification] warm_start", f"{warm!r} must be true or false")
+    warm = _boolean(source, "[verification] warm_start", ve.get("warm_start", False))
     # the flexible links: the slider-crank with its clearance at A alone (clearance_env.flexible), the four-bar with
     # one clearance joint other than the driven pin O2 (clearance_env.flexible_linkage)
     flexible_ok = (kind == "slider-crank" and joint_names == ["A"]) or (
