@@ -146,6 +146,21 @@ def test_feasibility_screens_the_dip_windows_first() -> None:
     assert sum(ev.simulator_calls.values()) <= 2
 
 
+def _quick_multi_fidelity(**options: object):  # type: ignore[no-untyped-def]
+    """The multi-fidelity method on the paper preset over ``ENV`` with a short ladder, no bisection, one compass
+    step and rigid refinement (the verification is the test's), ``options`` added."""
+    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
+    base = {
+        "refine_fidelity": "rigid",
+        "ladder": (0.25, 1.0, 4.0),
+        "bisections": 0,
+        "step": 0.1,
+        "min_step": 0.1,
+        "omega_samples": 0,
+    }
+    return robust_design(problem, ENV, "multi-fidelity", budget=400, options={**base, **options})
+
+
 def test_multi_fidelity_says_so_when_the_repairs_run_out(monkeypatch: pytest.MonkeyPatch) -> None:
     """A verification that always fails: each repair adds a dip window and raises the requirement; after
     ``max_repairs`` the result fails with the reason."""
@@ -156,22 +171,7 @@ def test_multi_fidelity_says_so_when_the_repairs_run_out(monkeypatch: pytest.Mon
         return _failing((160.0 + 15.0 * len(seen), 1e-4, 0.05))
 
     monkeypatch.setattr(methods, "verify_design", fake_verify)
-    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
-    res = robust_design(
-        problem,
-        ENV,
-        "multi-fidelity",
-        budget=400,
-        options={
-            "refine_fidelity": "rigid",
-            "max_repairs": 2,
-            "ladder": (0.25, 1.0, 4.0),
-            "bisections": 0,
-            "step": 0.1,
-            "min_step": 0.1,
-            "omega_samples": 0,
-        },
-    )
+    res = _quick_multi_fidelity(max_repairs=2)
     assert len(seen) == 3 and not res.success and res.status == 5
     assert "still fails after 2 repair(s)" in res.message and "dip constraint" in res.message
     assert res.required == pytest.approx(0.1 + 2 * 0.02)  # the default requirement step
@@ -213,22 +213,7 @@ def test_multi_fidelity_says_so_when_no_design_is_feasible_after_a_repair(
     """A requirement raised to 1 (contact force at least the mean bearing force) leaves no chart design
     feasible: the loop stops after that repair and says why, with the last verified design."""
     monkeypatch.setattr(methods, "verify_design", lambda *a, **kw: _failing((175.0, 1e-4, 0.05)))
-    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
-    res = robust_design(
-        problem,
-        ENV,
-        "multi-fidelity",
-        budget=400,
-        options={
-            "refine_fidelity": "rigid",
-            "repair_step": 0.9,
-            "ladder": (0.25, 1.0, 4.0),
-            "bisections": 0,
-            "step": 0.1,
-            "min_step": 0.1,
-            "omega_samples": 0,
-        },
-    )
+    res = _quick_multi_fidelity(repair_step=0.9)
     assert not res.success and res.status == 5 and res.required == 1.0
     assert "after repair 1 no chart margin of the ladder (up to 4)" in res.message
     assert "still fails after 1 repair(s)" in res.message
