@@ -102,6 +102,7 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
             "refine_fidelity": study.verification_model,
             **study.search_options(),
             **chart,
+            **({} if study.search_dip_lines is None else {"dip_lines": study.search_dip_lines}),
         }
     if method.startswith("envelope-chart"):
         return chart

@@ -31,7 +31,8 @@ except the four-bar's lengths and masses. Unknown sections and keys are refused.
     [objective]      kind = "pareto" (a front of balancing against contact); objectives; population;
                      generations; rigid_revolutions
     [search]         method; budget (simulator calls); seed; chart (the chart stage's margin); revolutions,
-                     transient_revolutions (each search point's run and its start-up)
+                     transient_revolutions (each search point's run and its start-up); dip_lines
+                     (the lines a repaired dip constrains)
     [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
                      tolerance (steady-state criterion); resolution; neighbourhood (bool); workers;
                      warm_start (bool: warm starts along omega); model
@@ -95,7 +96,7 @@ from .mechanism_file import (
     counterweight,
     place_counterweights,
 )
-from .methods import METHODS
+from .methods import DIP_LINES, METHODS
 
 __all__ = ["SCHEMA", "DesignStudy", "load_study", "parse_study"]
 
@@ -206,6 +207,8 @@ SCHEMA: dict[str, dict[str, str]] = {
         "revolutions": "revolutions of each simulated point of the search, a number in [2, 200] (default 4)",
         "transient_revolutions": "of them discarded as start-up, a number in [0, revolutions - 1] (default 1; "
         "the contact margin is judged on the rest)",
+        "dip_lines": "lines a repaired dip constrains (multi-fidelity), one of failing, every-stiffness "
+        "(default failing)",
     },
     "verification": {
         "grid": "values of the dense pass [clearances, stiffnesses], extremes included, integers in [1, 16]",
@@ -282,6 +285,8 @@ class DesignStudy:
     """Revolutions of each simulated point of the search (``[search] revolutions``; None: the method's, 4)."""
     search_transient_revolutions: float | None = None
     """Of them discarded as start-up (``[search] transient_revolutions``; None: the method's, 1)."""
+    search_dip_lines: str | None = None
+    """Lines a repaired dip constrains (``[search] dip_lines``; None: the method's, ``"failing"``)."""
     verification_grid: tuple[int, int] = (2, 2)
     """Clearances x stiffnesses of the dense pass."""
     verification_revolutions: int = 8
@@ -782,6 +787,9 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
                 "[search] transient_revolutions",
                 f"{search_transient!r} must lie in [0, revolutions - 1] = [0, {total - 1.0:g}]",
             )
+    dip_lines = se.get("dip_lines")
+    if dip_lines is not None and dip_lines not in DIP_LINES:
+        raise _fail(source, "[search] dip_lines", f"{dip_lines!r} must be one of {', '.join(DIP_LINES)}")
     ve = sec["verification"]
     grid_value = ve.get("grid", [2, 2])
     if not isinstance(grid_value, list) or len(grid_value) != 2:
@@ -849,6 +857,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         chart=None if chart is None else str(chart),
         search_revolutions=search_revs,
         search_transient_revolutions=search_transient,
+        search_dip_lines=dip_lines,
         verification_grid=grid,  # type: ignore[arg-type]
         verification_revolutions=revs,
         verification_max_revolutions=max_revs,

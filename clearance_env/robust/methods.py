@@ -64,11 +64,13 @@ Methods (``robust_design(method=...)``):
   minimum lies within one step of the failing dense speed, and half a step more lets it move; 2.7 rad/s at
   90 rad/s on the paper envelope). Neighbouring failing speeds of one line (a band) share one window, from
   the lowest - h to the highest + h. A new dip inside the window of a constraint on the same line widens
-  that window. The search screens the dip constraints first (they are the ones the last design failed), then the
-  envelope's points; every window simulation counts in ``budget`` (about 12 a window and design). The
-  loop's verifications screen (``stop_at_failure=True``): a design that fails stops at the first failing
-  chunk of the dense pass, a design that passes it gets the full refinement, so the returned verification
-  of a passing design is complete.
+  that window. ``options["dip_lines"] = "every-stiffness"`` (default ``"failing"``) opens each new window on
+  every extreme stiffness of the envelope at its clearance as well, for dips that move little with the
+  contact stiffness (a linkage mode's). The search screens the dip constraints first (they are the ones the
+  last design failed), then the envelope's points; every window simulation counts in ``budget`` (about 12 a
+  window and design). The loop's verifications screen (``stop_at_failure=True``): a design that fails
+  stops at the first failing chunk of the dense pass, a design that passes it gets the full refinement, so
+  the returned verification of a passing design is complete.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -157,6 +159,10 @@ DIP_WINDOW_STEPS = 1.5
 (``relative_step x omega``; :class:`DipConstraint`)."""
 DIP_TOLERANCE = 0.05
 """Length [rad/s] to which a dip constraint's window minimization narrows its bracket."""
+
+DIP_LINES = ("failing", "every-stiffness")
+"""Lines a repaired dip constrains (``options["dip_lines"]``): the failing point's (clearance, stiffness) line
+only, or that clearance at every extreme stiffness of the envelope."""
 
 
 @dataclass(frozen=True)
@@ -703,7 +709,11 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
 
 
 def _repair_dips(
-    verification: Any, half_width: float | None, tolerance: float, limit: int = 6
+    verification: Any,
+    half_width: float | None,
+    tolerance: float,
+    limit: int = 6,
+    lines: str = "failing",
 ) -> list[DipConstraint]:
     """The dip constraints of a failing verification, worst first, at most ``limit`` (:class:`DipConstraint`).
 
@@ -714,7 +724,15 @@ def _repair_dips(
     lines) whose speed lies inside a window chosen on another line is the same dip seen off its worst line
     and is dropped; any other point opens the window ``omega +- h``. ``h`` = ``half_width`` [rad/s] or, None,
     :data:`DIP_WINDOW_STEPS` local steps of the dense pass (``coverage["speeds"]["dense_relative_step"] x
-    omega``)."""
+    omega``).
+
+    ``lines="every-stiffness"`` also opens each window, at the same speeds, on the envelope's other extreme
+    stiffness at the same clearance (a window there that overlaps those speeds widens to hold them): a dip
+    set by a linkage mode moves little with the contact stiffness, and the verification, which stops at its
+    first failing chunk, may have seen it on one stiffness line only; constrained there alone, the search
+    moves the design until the dip fails on the other line (the flexible four-bar of ``examples/four_bar.toml``)."""
+    if lines not in DIP_LINES:
+        raise ValueError(f"option dip_lines = {lines!r} must be one of {', '.join(DIP_LINES)}")
     rel = float(verification.coverage.get("speeds", {}).get("dense_relative_step", 0.02))
     env = getattr(verification, "envelope", None)
 
@@ -739,6 +757,18 @@ def _repair_dips(
             continue
         elif len(windows) < limit:
             windows.append([p.clearance, p.stiffness, p.omega - h, p.omega + h])
+    if lines == "every-stiffness" and env is not None:
+        for e, k, lo, hi in [list(w) for w in windows]:
+            for k_other in sorted(set(env.stiffness)):  # type: ignore[arg-type]
+                if k_other == k:
+                    continue
+                there = next(
+                    (w for w in windows if (w[0], w[1]) == (e, k_other) and w[2] <= hi and lo <= w[3]), None
+                )
+                if there is None:
+                    windows.append([e, k_other, lo, hi])
+                else:  # overlapping speeds on that line: one window holding both
+                    there[2], there[3] = min(there[2], lo), max(there[3], hi)
     return [
         DipConstraint(0.5 * (lo + hi), e, k, 0.5 * (hi - lo), min(tolerance, hi - lo))
         for e, k, lo, hi in windows
@@ -761,6 +791,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "max_repairs": 6,
             "dip_window": None,
             "dip_tolerance": DIP_TOLERANCE,
+            "dip_lines": "failing",
             "verify": True,
             "verify_options": {},
         },
@@ -768,6 +799,8 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
     )
     if "ladder" not in (options or {}):  # a chart may bring its own default (simulated-flypast: from 0)
         opts["ladder"] = getattr(chart_margin(opts["chart"]), "default_ladder", opts["ladder"])
+    if opts["dip_lines"] not in DIP_LINES:
+        raise ValueError(f"option dip_lines = {opts['dip_lines']!r} must be one of {', '.join(DIP_LINES)}")
     ladder = [float(m) for m in opts["ladder"]]
     if not ladder or any(b <= a for a, b in itertools.pairwise(ladder)):
         raise ValueError(f"option ladder = {opts['ladder']!r} must be increasing chart margins")
@@ -886,7 +919,9 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             )
             if verification.passed or search.exhausted or attempt == int(opts["max_repairs"]):
                 break
-            new_dips = _repair_dips(verification, opts["dip_window"], float(opts["dip_tolerance"]))
+            new_dips = _repair_dips(
+                verification, opts["dip_window"], float(opts["dip_tolerance"]), lines=str(opts["dip_lines"])
+            )
             search.repair(float(opts["repair_step"]), dips=new_dips)
             repairs += 1
             stages.append(

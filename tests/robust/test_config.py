@@ -57,6 +57,7 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[requirement]\nobjective = 'cost'", "[requirement] objective", "mass-and-inertia"),
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
         ("[search]\nchart = 'spline'", "[search] chart", "simulated-flypast"),
+        ("[search]\ndip_lines = 'all'", "[search] dip_lines", "every-stiffness"),
         ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 16]"),
         ("[verification]\nrevolutions = 4", "[verification] revolutions", "[5, 200]"),
         (
@@ -169,3 +170,7 @@ def test_search_chart_reaches_the_chart_stage() -> None:
     assert _method_options(study, "multi-fidelity")["chart"] == "simulated-flypast"
     assert _method_options(study, "envelope-chart-slsqp") == {"chart": "simulated-flypast"}
     assert "chart" not in _method_options(study, "cma-es")
+    lines = parse_study("[search]\ndip_lines = 'every-stiffness'\n", "my.toml")
+    assert _method_options(lines, "multi-fidelity")["dip_lines"] == "every-stiffness"
+    assert "dip_lines" not in _method_options(study, "multi-fidelity")  # the method's default
+    assert "dip_lines" not in _method_options(lines, "cma-es")

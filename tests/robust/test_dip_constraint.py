@@ -207,6 +207,36 @@ def test_neighbouring_failing_speeds_make_one_window() -> None:
     assert dips[0].window(WIDE) == pytest.approx((88.9 - 0.03 * 88.9, 89.5 + 0.03 * 89.5))
 
 
+def test_every_stiffness_repair_opens_each_window_on_both_stiffness_lines() -> None:
+    """With dip_lines="every-stiffness" a dip seen on the 5e7 N/m line only (the verification stops at its first
+    failing chunk) is constrained on the 2e8 N/m line too, at the same speeds; a window already there that holds
+    those speeds is not repeated; the default constrains the failing line only; an unknown choice is refused."""
+    v = SimpleNamespace(
+        passed=False,
+        failing=[
+            SteadyPoint(EnvelopePoint(139.3, 3e-4, 5e7), 0.0, 0.0, 0.0, 1.3, 100.0, 8, True),
+            SteadyPoint(EnvelopePoint(120.2, 3e-4, 5e7), 0.04, 4.0, 0.04, 0.0, 100.0, 8, True),
+            SteadyPoint(EnvelopePoint(121.0, 3e-4, 2e8), 0.06, 6.0, 0.06, 0.0, 100.0, 8, True),
+        ],
+        coverage={"speeds": {"dense_relative_step": 0.02}},
+        envelope=WIDE,
+    )
+    failing = _repair_dips(v, None, 0.05)
+    assert [(d.omega, d.stiffness) for d in failing] == [(139.3, 5e7), (120.2, 5e7), (121.0, 2e8)]
+    both = _repair_dips(v, None, 0.05, lines="every-stiffness")
+    windows = sorted((d.stiffness, d.window(WIDE)) for d in both)
+    band = (
+        120.2 - 0.03 * 120.2,
+        121.0 + 0.03 * 121.0,
+    )  # 120.2 (5e7) and 121.0 (2e8) overlap: one band a line
+    top = (139.3 - 0.03 * 139.3, 139.3 + 0.03 * 139.3)
+    assert [k for k, _ in windows] == [5e7, 5e7, 2e8, 2e8]
+    for (_, got), want in zip(windows, [band, top, band, top], strict=True):
+        assert got == pytest.approx(want)
+    with pytest.raises(ValueError, match="dip_lines = 'all' must be one of failing, every-stiffness"):
+        _repair_dips(v, None, 0.05, lines="all")
+
+
 def test_multi_fidelity_says_so_when_no_design_is_feasible_after_a_repair(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
