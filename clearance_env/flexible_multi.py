@@ -69,16 +69,24 @@ from .flexible import (
     FlexibleModel,
     FlexibleOptions,
     GeneralizedAlpha,
+    KernelModel,
     SampledReactions,
+    StepPattern,
     _acceleration_system,
+    _alpha_predictors,
     _alpha_system,
     _alpha_update,
     _assemble,
+    _geometric_coefficients_into,
     _hermite,
+    _link_alpha_system,
+    _link_step_workspace,
     _psi_of,
+    _solve_blocks,
     _solve_dense,
     build_flexible_model,
     kernel_model,
+    step_pattern,
 )
 from .mechanism._linalg import lu_factor, lu_solve
 from .params import ClearanceJoint, Scenario
@@ -296,16 +304,93 @@ def _law_k(base, G, f, cps, active, v_imp, y, law):  # type: ignore[no-untyped-d
             law[nf * j + 2] = cps[j].pin_radius * ft
 
 
+def _step_blocks(km: KernelModel) -> tuple[StepPattern, int]:
+    """The block structure of the several-joint step matrix: the links' blocks of
+    :func:`clearance_env.flexible.step_pattern` and the slider's row.
+
+    ``separate`` when the crank and the coupler share no reduced DOF and both maps increase, and the slider either
+    sits on the coupler (clearance at A only: the single-joint model's pattern) or is a body of its own (clearance at
+    B), whose DOF carries only its mass ``m4`` and is in neither link: ``S`` is then block diagonal with the crank's,
+    the coupler's and (B) the slider's 1-by-1 block ``m4``. The second value is the slider's reduced DOF when it is
+    such a block of its own, else -1. An ideal joint A (crank tip and coupler A node tied) couples the links: not
+    ``separate``, the assembled ``S`` is eliminated whole."""
+    pat = step_pattern(km)
+    if pat.separate or pat.slider_link_dof >= 0:
+        return pat, -1
+    crank, coupler = pat.crank.rows, pat.coupler.rows
+    links = np.union1d(crank, coupler)
+    separate = (
+        not np.intersect1d(crank, coupler).size
+        and all(bool(np.all(np.diff(r) > 0)) for r in (crank, coupler))
+        and links.size == km.dof_scale.size - 1
+        and km.slider_dof not in links
+    )
+    return pat._replace(separate=bool(separate)), int(km.slider_dof) if separate else -1
+
+
+@njit(cache=True, inline="always")
+def _alpha_system_blocks(t, h, U, V, Acc, a, model, pat, slider_row, lws, sch, sol, d, qs, vs):  # type: ignore[no-untyped-def]
+    """The step system at ``t`` block by block (``pat.separate``, :func:`_step_blocks`): each link's block and residual
+    rows by :func:`clearance_env.flexible._link_alpha_system` (the slider on the coupler's DOF
+    ``pat.slider_link_dof`` if it is there), the slider's row ``slider_row`` (its own body) with the residual
+    ``-m4 x_B,nom''`` (no stiffness, no damping); the joint-load columns zeroed. The numbers of :func:`_assemble`
+    and :func:`_alpha_system` (the other terms exact zeros). Returns ``(cb, cg, phi')``."""
+    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
+        t, model, lws[0][8], lws[1][8]
+    )
+    cb, cg = _alpha_predictors(h, U, V, Acc, a, sch, d, qs, vs)
+    for i in range(U.size):
+        for c in range(sol.shape[1] - 1):
+            sol[i, 1 + c] = 0.0
+    _link_alpha_system(
+        model.crank, model.crank_pairs, model.crank_map, pw_crank, th, model.kinematics[1], 0.0, 0.0, 0.0,
+        model.beta, lws[0], pat.crank.free, -1, 0.0, 0.0, cb, cg, qs, vs, sol,
+    )  # fmt: skip
+    _link_alpha_system(
+        model.coupler, model.coupler_pairs, model.coupler_map, pw_coupler, phi, phid, phidd, aax, aay,
+        model.beta, lws[1], pat.coupler.free, pat.slider_link_dof, model.slider_mass, model.slider_mass * abx,
+        cb, cg, qs, vs, sol,
+    )  # fmt: skip
+    if slider_row >= 0:
+        sol[slider_row, 0] = 0.0 - model.slider_mass * abx
+    return cb, cg, phid
+
+
+@njit(cache=True, inline="always")
+def _solve_blocks_k(pat, slider_row, slider_mass, lws, sol):  # type: ignore[no-untyped-def]
+    """``sol <- S^-1 sol`` for the block-diagonal ``S`` of :func:`_alpha_system_blocks`: the links' blocks by
+    :func:`clearance_env.flexible._solve_blocks`, the slider's row times ``1 / m4`` (the last row of the whole
+    elimination: the same numbers). False when singular."""
+    if not _solve_blocks(pat, lws, sol):
+        return False
+    if slider_row >= 0:
+        if slider_mass == 0.0 or not math.isfinite(slider_mass):
+            return False
+        inv = 1.0 / slider_mass
+        for c in range(sol.shape[1]):
+            sol[slider_row, c] = sol[slider_row, c] * inv
+    return True
+
+
 @njit(cache=True)
 def _step_k(
-    h, U, V, Acc, a, mats, jdofs, slopes, crank_rate, omega, cps, active, v_imp, F, sch, phid, new, Fout, ws
-):  # type: ignore[no-untyped-def]
-    """One generalized-alpha step with the joint loads condensed (module docstring); returns success."""
-    S, sol, d, qs, vs, J, piv = ws
+    h, t_new, U, V, Acc, a, mats, wk, model, pat, slider_row, jdofs, slopes, crank_rate, omega, cps, active,
+    v_imp, F, sch, new, Fout, ws,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """One generalized-alpha step to ``t_new = t + h`` with the joint loads condensed (module docstring); returns
+    (success, phi' at ``t_new``). The step system is built and solved block by block when ``pat.separate``
+    (:func:`_step_blocks`), else assembled into ``mats`` and eliminated whole: the same numbers either way."""
+    S, sol, d, qs, vs, J, piv, lws = ws
     k = jdofs.shape[0]
     m = F.size
     nf = m // k
-    cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
+    if pat.separate:
+        cb, cg, phid = _alpha_system_blocks(
+            t_new, h, U, V, Acc, a, model, pat, slider_row, lws, sch, sol, d, qs, vs
+        )
+    else:
+        phid = _assemble(t_new, model, wk, *mats)
+        cb, cg = _alpha_system(h, U, V, Acc, a, mats, sch, S, sol, d, qs, vs)
     for j in range(k):
         for c in range(2):
             _add_unit(sol, jdofs[j, c], 1 + nf * j + c, 1.0)
@@ -313,8 +398,11 @@ def _step_k(
         if nf > 2:
             _add_unit(sol, slopes[j, 0], 1 + nf * j + 2, 1.0)
             _add_unit(sol, slopes[j, 1], 1 + nf * j + 2, -1.0)
-    if not _solve_dense(S, sol):
-        return False
+    if pat.separate:
+        if not _solve_blocks_k(pat, slider_row, model.slider_mass, lws, sol):
+            return False, phid
+    elif not _solve_dense(S, sol):
+        return False, phid
     f = np.zeros(m)
     any_active = False
     for j in range(k):
@@ -389,11 +477,11 @@ def _step_k(
             for c in range(m):
                 f[c] -= res[c]
         if not ok:
-            return False
+            return False, phid
     _alpha_update(sol, f, qs, vs, d, cb, cg, sch, new)
     for c in range(m):
         Fout[c] = f[c]
-    return True
+    return True, phid
 
 
 @njit(cache=True)
@@ -416,12 +504,13 @@ def _switched(s, active):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _integrate_k(
-    model, jdofs, slopes, crank_rate, nf, cps, sch, t1, t_start, h0, rtol, dof_clearance, joint_scale, max_step,
-    max_steps, t_out, log_t, log_kind, accs,
+    model, pat, slider_row, jdofs, slopes, crank_rate, nf, cps, sch, t1, t_start, h0, rtol, dof_clearance,
+    joint_scale, max_step, max_steps, t_out, log_t, log_kind, accs,
 ):  # type: ignore[no-untyped-def]  # fmt: skip
     """A run from the centred, undeformed start with clearance at the joints ``jdofs`` (contact laws ``cps``).
 
-    ``slopes``, ``crank_rate``: :class:`FlexibleMultiModel`; ``nf`` the loads a joint (2, or 3 with the friction
+    ``pat``, ``slider_row``: the step matrix's blocks (:func:`_step_blocks`; ``pat.separate`` False: the assembled
+    route); ``slopes``, ``crank_rate``: :class:`FlexibleMultiModel`; ``nf`` the loads a joint (2, or 3 with the friction
     moment); ``joint_scale`` (k,) each joint's ``d_ref``; ``accs`` (k, n_acc) and the logs ``log_t, log_kind``
     (k, L) are filled per joint. Returns
     ``(status, t, nsol, nacc, nrej, n_done, out_u, out_v, out_a, out_f, out_mode)``; ``out_f`` (n_out, k, 4) each
@@ -448,6 +537,10 @@ def _integrate_k(
         np.zeros(n),
         np.zeros((m, m)),
         np.zeros(m, dtype=np.int64),
+        (
+            _link_step_workspace(nc, pat.crank.free.size, 1 + m, model.crank.geometric_values.shape[0]),
+            _link_step_workspace(npl, pat.coupler.free.size, 1 + m, model.coupler.geometric_values.shape[0]),
+        ),
     )
     n_out = t_out.size
     out_u = np.zeros((n_out, n))
@@ -483,28 +576,10 @@ def _integrate_k(
         if h < 1e-15 * max(1.0, t):
             status = STEP_UNDERFLOW
             break
-        phid_new = _assemble(t + h, model, wk, *mats)
-        ok = _step_k(
-            h,
-            U,
-            V,
-            Acc,
-            a,
-            mats,
-            jdofs,
-            slopes,
-            crank_rate,
-            omega,
-            cps,
-            active,
-            v_imp,
-            F,
-            sch,
-            phid_new,
-            new,
-            Fn,
-            ws,
-        )
+        ok, phid_new = _step_k(
+            h, t + h, U, V, Acc, a, mats, wk, model, pat, slider_row, jdofs, slopes, crank_rate, omega, cps,
+            active, v_imp, F, sch, new, Fn, ws,
+        )  # fmt: skip
         nsol += 1
         if not ok:
             h *= 0.25
@@ -654,7 +729,18 @@ class FlexibleMultiResult(MultiJointResult):
     """The guide's normal force on the slider [N] (computed from the samples' states on first read)."""
     extras: dict[str, object] = field(default_factory=dict, repr=False)
     """``wall_time_s``, ``model`` (:class:`FlexibleMultiModel`), ``dofs`` and ``velocities`` (n, n_dofs),
-    ``contacts`` (each joint's resolved contact)."""
+    ``contacts`` (each joint's resolved contact), ``step_blocks`` (the sizes of the step matrix's diagonal blocks the
+    kernel eliminated one by one: crank, coupler and, with clearance at B, the slider; one size, the whole matrix,
+    with A ideal)."""
+
+
+def _block_sizes(pat: StepPattern, slider_row: int, n: int) -> tuple[int, ...]:
+    """Sizes of the step matrix's diagonal blocks as the kernel eliminated them (crank, coupler[, slider]; one block,
+    the assembled matrix of ``n`` DOFs, when the links are coupled)."""
+    if not pat.separate:
+        return (n,)
+    sizes = (pat.crank.rows.size, pat.coupler.rows.size)
+    return (*sizes, 1) if slider_row >= 0 else sizes
 
 
 # the reactions at the samples are evaluated on first read (no statistic needs them)
@@ -688,6 +774,30 @@ def simulate_flexible_multi(
     -------
     FlexibleMultiResult
     """
+    return _simulate_flexible_multi(
+        scenario,
+        joints,
+        revolutions=revolutions,
+        transient_revolutions=transient_revolutions,
+        samples_per_revolution=samples_per_revolution,
+        options=options,
+        links=links,
+    )
+
+
+def _simulate_flexible_multi(
+    scenario: Scenario,
+    joints: tuple[ClearanceJoint, ...],
+    *,
+    revolutions: float,
+    transient_revolutions: float,
+    samples_per_revolution: int,
+    options: FlexibleOptions | None,
+    links: FlexibleLinks | None,
+    link_blocks: bool = True,
+) -> FlexibleMultiResult:
+    """:func:`simulate_flexible_multi`; ``link_blocks=False`` eliminates the assembled step matrix whole even where
+    it is block diagonal (:func:`_step_blocks`; the same numbers, for comparison)."""
     options = options or FlexibleOptions()
     if not isinstance(options, FlexibleOptions):
         raise ValueError(f"options = {options!r} must be a FlexibleOptions")
@@ -727,6 +837,9 @@ def simulate_flexible_multi(
         w_max = max(w_max, float(cs.frequency))
     k = len(joints)
     kmodel = kernel_model(scenario, mm.model)
+    pat, slider_row = _step_blocks(kmodel)
+    if not link_blocks:
+        pat, slider_row = pat._replace(separate=False), -1
     log_t = np.zeros((k, grid.log_t.size))
     log_kind = np.zeros((k, grid.log_t.size), dtype=np.int64)
     base = new_accumulator()
@@ -735,6 +848,8 @@ def simulate_flexible_multi(
     wall = time.perf_counter()
     status, t_reached, nsol, nacc, nrej, n_done, out_u, out_v, out_a, out_f, out_mode = _integrate_k(
         kmodel,
+        pat,
+        slider_row,
         mm.joint_dofs,
         mm.slope_dofs,
         mm.crank_rate,
@@ -788,5 +903,6 @@ def simulate_flexible_multi(
             "velocities": out_v[:n_done].copy(),
             "accelerations": out_a[:n_done].copy(),
             "contacts": dict(zip(names, contacts, strict=True)),
+            "step_blocks": _block_sizes(pat, slider_row, int(kmodel.dof_scale.size)),
         },
     )
