@@ -39,12 +39,29 @@ the residual and the unit joint loads (one elimination with ``2k + 1`` or ``3k +
 joint state is affine in the loads, ``x_j = x0_j + sum_i A_ji F_i``, ``x_j' = xd0_j + sum_i B_ji F_i`` (the joints
 are coupled through the structure). The ``2k`` unknown loads (``3k`` with friction moments; those of the joints out
 of contact are zero) close by a Newton iteration on ``F_j = law_j(x_j, x_j', slip_j)``, its Jacobian by finite
-differences, solved by the pivoted LU of :mod:`clearance_env.mechanism._linalg` (no BLAS). The step-size control is
-that of the single-joint model with the DOF scales taken for the smallest clearance and every joint offset against
-its own ``rtol d_ref,j``. Events: one switching function per joint (hysteresis ``SWITCH_HYSTERESIS d_ref,j``) on the
-cubic Hermite interpolant of its joint state; the first quarter of the step where any joint switches is searched,
-each switching joint's crossing located (:mod:`clearance_env.simulation.rootfind`), the step cut at the earliest one
-and only that joint's mode flipped; the integrator restarts with consistent accelerations. Statistics: one
+differences, solved by the pivoted LU of :mod:`clearance_env.mechanism._linalg` (no BLAS).
+
+Block structure of ``S = M + h gamma' C + h^2 beta' K``. The joint loads are condensed, so two bodies couple in
+``S`` only where they share a reduced DOF. With A untied the crank and the coupler share none; with B untied the
+slider's DOF ``U_s`` is in neither link and carries only its mass (no stiffness, no damping: its row of ``S`` is
+``m4``, of the residual ``-m4 x_B,nom''``). ``S`` is then block diagonal, and each step builds and eliminates each
+block on its own (the crank's, the coupler's, and with B untied the slider's 1-by-1 block; with B ideal the slider
+mass sits on the coupler's B node, inside the coupler's block): each link's block and residual straight from its
+eq. (29) matrices (:func:`clearance_env.flexible._link_alpha_system`), the blocks solved by
+:func:`clearance_env.flexible._solve_blocks`, the slider's row divided by ``m4``. Assembling ``M, C, K`` and
+eliminating the whole ``S`` does the same operations on the same numbers (the cross-block entries are exact zeros
+that the pivoted elimination skips), so both routes give the same results (tested to 1e-12 relative; identical to
+the bit on this machine); the block route costs less (crank 9, coupler 20 and slider 1 rows against 30 at A + B with
+the default mesh). With an ideal A (clearance at B only) the crank tip and the coupler A node share their
+translations: the links couple, and ``S`` is assembled and eliminated whole. The consistent accelerations at the
+start and after a mode switch solve the assembled ``M`` (once a switch).
+
+The step-size control is that of the single-joint model with the DOF scales taken for the smallest clearance and
+every joint offset against its own ``rtol d_ref,j``. Events: one switching function per joint (hysteresis
+``SWITCH_HYSTERESIS d_ref,j``) on the cubic Hermite interpolant of its joint state; the first quarter of the step
+where any joint switches is searched, each switching joint's crossing located
+(:mod:`clearance_env.simulation.rootfind`), the step cut at the earliest one and only that joint's mode flipped; the
+integrator restarts with consistent accelerations. Statistics: one
 :class:`~clearance_env.simulation.statistics.ContactStatistics` per joint, the top level the worst joint's.
 
 With ``joints = (A,)`` the model and the equations are those of :func:`clearance_env.flexible.simulate_flexible`; only
@@ -380,7 +397,7 @@ def _step_k(
     """One generalized-alpha step to ``t_new = t + h`` with the joint loads condensed (module docstring); returns
     (success, phi' at ``t_new``). The step system is built and solved block by block when ``pat.separate``
     (:func:`_step_blocks`), else assembled into ``mats`` and eliminated whole: the same numbers either way."""
-    S, sol, d, qs, vs, J, piv, lws = ws
+    S, sol, d, qs, vs, J, piv, lws, f, base, G, y, res, law, df = ws
     k = jdofs.shape[0]
     m = F.size
     nf = m // k
@@ -403,13 +420,12 @@ def _step_k(
             return False, phid
     elif not _solve_dense(S, sol):
         return False, phid
-    f = np.zeros(m)
+    for c in range(m):
+        f[c] = 0.0
     any_active = False
     for j in range(k):
         any_active = any_active or active[j]
     if any_active:
-        base = np.empty(5 * k)
-        G = np.empty((5 * k, m))
         for j in range(k):
             # offset and rate (rows 0-3), then the slip (row 4), affine in the loads
             for c in range(3):
@@ -443,10 +459,6 @@ def _step_k(
                         G[5 * j + 4, col] = cg * cps[j].pin_radius * dc
         for c in range(m):
             f[c] = F[c] if active[c // nf] else 0.0
-        y = np.empty(5 * k)
-        res = np.empty(m)
-        law = np.empty(m)
-        df = np.empty(m)
         ok = False
         for _it in range(50):
             _law_k(base, G, f, cps, active, v_imp, y, law)
@@ -541,6 +553,13 @@ def _integrate_k(
             _link_step_workspace(nc, pat.crank.free.size, 1 + m, model.crank.geometric_values.shape[0]),
             _link_step_workspace(npl, pat.coupler.free.size, 1 + m, model.coupler.geometric_values.shape[0]),
         ),
+        np.zeros(m),
+        np.zeros(5 * k),
+        np.zeros((5 * k, m)),
+        np.zeros(5 * k),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
     )
     n_out = t_out.size
     out_u = np.zeros((n_out, n))

@@ -161,3 +161,46 @@ def test_joint_dof_table() -> None:
 def test_refusals(joints, match) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(ValueError, match=match):
         simulate_flexible_multi(_scenario(), joints, revolutions=2.0, links=FlexibleLinks(modes=3))
+
+
+@pytest.mark.parametrize(
+    ("names", "blocks"),
+    [
+        (("A", "B"), (9, 20, 1)),  # crank, coupler, the slider's own row
+        (("A",), (9, 19)),  # the slider on the coupler's B node, B's y guided
+    ],
+)
+def test_link_blocks_equal_the_assembled_elimination(names: tuple[str, ...], blocks: tuple[int, ...]) -> None:
+    # with clearance at A the links share no DOF (and with clearance at B the slider is a body of its own): the step
+    # matrix is block diagonal and eliminated block by block; the assembled matrix eliminated whole must give the same
+    # run (friction moments on, margin-1.4 losing contact at B: mode switches and their restarts included)
+    from clearance_env.flexible_multi import _simulate_flexible_multi
+
+    sc = _scenario("margin-1.4")
+    a = dataclasses.replace(
+        sc.joint, contact=dataclasses.replace(sc.joint.contact, friction=0.1), pin_radius=0.01
+    )
+    joints = tuple(dataclasses.replace(a, name=n) for n in names)
+    kw = dict(
+        revolutions=2.0, transient_revolutions=1.0, samples_per_revolution=720, options=None, links=None
+    )
+    by_blocks = _simulate_flexible_multi(sc, joints, **kw)
+    dense = _simulate_flexible_multi(sc, joints, link_blocks=False, **kw)
+    assert by_blocks.extras["step_blocks"] == blocks
+    assert dense.extras["step_blocks"] == (sum(blocks),)
+    assert by_blocks.status == 0 and dense.status == 0
+    assert (by_blocks.n_accepted, by_blocks.n_rejected) == (dense.n_accepted, dense.n_rejected)
+    if "B" in names:
+        assert by_blocks.joints["B"].loss_events_per_rev > 0  # switches at B inside the compared run
+    for name in names:
+        for got, ref in (
+            (by_blocks.joint_forces[name], dense.joint_forces[name]),
+            (by_blocks.journal_offsets[name], dense.journal_offsets[name]),
+        ):
+            assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref))
+        assert np.array_equal(by_blocks.in_contact[name], dense.in_contact[name])
+    for field in ("driving_torque", "slider_force"):
+        ref = getattr(dense, field)
+        assert np.max(np.abs(getattr(by_blocks, field) - ref)) <= 1e-12 * np.max(np.abs(ref))
+    ref = dense.extras["dofs"]
+    assert np.all(np.abs(by_blocks.extras["dofs"] - ref) <= 1e-12 * np.max(np.abs(ref), axis=0))
