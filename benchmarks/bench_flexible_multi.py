@@ -1,6 +1,7 @@
 """Flexible run with clearance at A and B of the seed's slider-crank (50 um each, k = 1e8 N/m, 100 rad/s, steel
 links, original design), 4 revolutions, against the single-joint flexible run at A (the ratio column: two joints /
-one joint, bounded by 4; about 2.5 times the accepted steps)."""
+one joint, bounded by 4; about 2.5 times the accepted steps, each step's matrix eliminated block by block: crank,
+coupler, slider; docs/models/flexible.md#several-joints)."""
 
 from __future__ import annotations
 
