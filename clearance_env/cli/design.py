@@ -103,6 +103,7 @@ def _method_options(study: Any, method: str) -> dict[str, Any]:
             **study.search_options(),
             **chart,
             **({} if study.search_dip_lines is None else {"dip_lines": study.search_dip_lines}),
+            **({"restore": True} if study.search_restore else {}),
         }
     if method.startswith("envelope-chart"):
         return chart

@@ -32,7 +32,7 @@ except the four-bar's lengths and masses. Unknown sections and keys are refused.
                      generations; rigid_revolutions
     [search]         method; budget (simulator calls); seed; chart (the chart stage's margin); revolutions,
                      transient_revolutions (each search point's run and its start-up); dip_lines
-                     (the lines a repaired dip constrains)
+                     (the lines a repaired dip constrains); restore (bool: feasibility restoration)
     [verification]   grid = [clearances, stiffnesses] of the dense pass; revolutions, max_revolutions,
                      tolerance (steady-state criterion); resolution; neighbourhood (bool); workers;
                      warm_start (bool: warm starts along omega); model
@@ -209,6 +209,8 @@ SCHEMA: dict[str, dict[str, str]] = {
         "the contact margin is judged on the rest)",
         "dip_lines": "lines a repaired dip constrains (multi-fidelity), one of failing, every-stiffness "
         "(default failing)",
+        "restore": "true or false: after a repair that leaves no chart design feasible, a restoration search "
+        "from the last design (multi-fidelity; default false)",
     },
     "verification": {
         "grid": "values of the dense pass [clearances, stiffnesses], extremes included, integers in [1, 16]",
@@ -287,6 +289,8 @@ class DesignStudy:
     """Of them discarded as start-up (``[search] transient_revolutions``; None: the method's, 1)."""
     search_dip_lines: str | None = None
     """Lines a repaired dip constrains (``[search] dip_lines``; None: the method's, ``"failing"``)."""
+    search_restore: bool = False
+    """Feasibility restoration after a repair that leaves no chart design feasible (``[search] restore``)."""
     verification_grid: tuple[int, int] = (2, 2)
     """Clearances x stiffnesses of the dense pass."""
     verification_revolutions: int = 8
@@ -790,6 +794,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
     dip_lines = se.get("dip_lines")
     if dip_lines is not None and dip_lines not in DIP_LINES:
         raise _fail(source, "[search] dip_lines", f"{dip_lines!r} must be one of {', '.join(DIP_LINES)}")
+    restore = _boolean(source, "[search] restore", se.get("restore", False))
     ve = sec["verification"]
     grid_value = ve.get("grid", [2, 2])
     if not isinstance(grid_value, list) or len(grid_value) != 2:
@@ -858,6 +863,7 @@ def parse_study(text: str, source: str = "<string>") -> DesignStudy:
         search_revolutions=search_revs,
         search_transient_revolutions=search_transient,
         search_dip_lines=dip_lines,
+        search_restore=restore,
         verification_grid=grid,  # type: ignore[arg-type]
         verification_revolutions=revs,
         verification_max_revolutions=max_revs,

@@ -66,11 +66,14 @@ Methods (``robust_design(method=...)``):
   the lowest - h to the highest + h. A new dip inside the window of a constraint on the same line widens
   that window. ``options["dip_lines"] = "every-stiffness"`` (default ``"failing"``) opens each new window on
   every extreme stiffness of the envelope at its clearance as well, for dips that move little with the
-  contact stiffness (a linkage mode's). The search screens the dip constraints first (they are the ones the
-  last design failed), then the envelope's points; every window simulation counts in ``budget`` (about 12 a
-  window and design). The loop's verifications screen (``stop_at_failure=True``): a design that fails
-  stops at the first failing chunk of the dense pass, a design that passes it gets the full refinement, so
-  the returned verification of a passing design is complete.
+  contact stiffness (a linkage mode's). When a repair leaves no chart margin of the ladder feasible, the loop
+  stops with the last verified design, or, ``options["restore"] = True``, restores feasibility from it
+  (:func:`_restore`: a compass search lowering the graded shortfall of :func:`_shortfall` on complete
+  evaluations) and runs (3)-(4) from the restored design. The search screens the dip constraints first (they
+  are the ones the last design failed), then the envelope's points; every window simulation counts in
+  ``budget`` (about 12 a window and design). The loop's verifications screen (``stop_at_failure=True``): a
+  design that fails stops at the first failing chunk of the dense pass, a design that passes it gets the full
+  refinement, so the returned verification of a passing design is complete.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -708,6 +711,60 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
     return bounds.from_unit(u), nit
 
 
+def _shortfall(search: EnvelopeSearch, x: np.ndarray) -> float:
+    """How far ``x`` is from the enforced requirement ``r`` on a complete evaluation (every dip window and envelope
+    point): ``sum_p max(0, r - w_p) + r sum_p losses_p`` (``w_p`` the point's contact margin, ``losses_p`` its
+    loss events a revolution), 0 exactly when ``x`` is feasible; graded where the worst margin alone is 0 at
+    several points."""
+    ev = search.evaluate(x)
+    r = search.required
+    return float(
+        sum(
+            max(0.0, r - p.margin) + r * p.loss_events_per_rev + (r if p.status != 0 else 0.0)
+            for p in ev.points
+        )
+    )
+
+
+def _restore(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
+    """Feasibility restoration: a compass (pattern) search in the unit box from ``x0`` that accepts the first move
+    lowering :func:`_shortfall` (the directions of :func:`_compass`, whatever J), halving the step when none does,
+    until the shortfall is 0, the step falls below ``min_step`` or the budget ends. Returns the last accepted
+    design and the iterations."""
+    bounds = search.problem.bounds
+    u = np.clip(bounds.to_unit(x0), -1.0, 1.0)
+    try:
+        gap = _shortfall(search, bounds.from_unit(u))
+    except _Stop as stop:
+        if str(stop) != "budget":
+            raise
+        return bounds.from_unit(u), 0
+    nit = 0
+    while gap > 0.0 and step >= min_step and not search.exhausted:
+        nit += 1
+        moved = False
+        x = bounds.from_unit(u)
+        toward = [-np.sign(x[1]) or -1.0, -np.sign(x[2]) or -1.0]
+        directions = [(0, -1.0), (1, toward[0]), (2, toward[1]), (0, 1.0), (1, -toward[0]), (2, -toward[1])]
+        for i, sign in directions:
+            trial = u.copy()
+            trial[i] = np.clip(trial[i] + sign * step, -1.0, 1.0)
+            if np.array_equal(trial, u):
+                continue
+            try:
+                gt = _shortfall(search, bounds.from_unit(trial))
+            except _Stop as stop:
+                if str(stop) != "budget":
+                    raise
+                return bounds.from_unit(u), nit
+            if gt < gap:
+                u, gap, moved = trial, gt, True
+                break
+        if not moved:
+            step *= 0.5
+    return bounds.from_unit(u), nit
+
+
 def _repair_dips(
     verification: Any,
     half_width: float | None,
@@ -792,6 +849,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "dip_window": None,
             "dip_tolerance": DIP_TOLERANCE,
             "dip_lines": "failing",
+            "restore": False,
             "verify": True,
             "verify_options": {},
         },
@@ -866,7 +924,31 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                     hi = m
                     break
                 lo = m
-            if hi is None:
+            start = None
+            if hi is None and attempt > 0 and opts["restore"] and x is not None:
+                # no chart design is feasible after the repair: restore feasibility from the last design
+                start, n = _restore(search, x, float(opts["step"]), float(opts["min_step"]))
+                nit += n
+                restored = search.feasible(start)
+                stages.append(
+                    {
+                        "stage": f"restore {attempt}",
+                        "x": start.tolist(),
+                        "J": problem.objective(start),
+                        "feasible": restored,
+                        "shortfall": _shortfall(search, start),
+                        "simulator_calls": int(sum(search.calls.values())),
+                    }
+                )
+                if not restored:
+                    message = (
+                        f"{message}; after repair {attempt} no chart margin of the ladder (up to {ladder[-1]:g}) "
+                        f"gave a design feasible at the raised requirement {search.required:.3g} and the dip "
+                        "constraints, nor did the restoration search from the last design, so the last verified "
+                        "design is returned"
+                    )
+                    break
+            elif hi is None:
                 if attempt > 0:
                     message = (
                         f"{message}; after repair {attempt} no chart margin of the ladder (up to "
@@ -874,23 +956,25 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
                         "and the dip constraints, so the last verified design is returned"
                     )
                 break
-            for _ in range(int(opts["bisections"])):
-                mid = 0.5 * ((lo if lo is not None else 0.0) + hi)
-                if feasible_at(mid):
-                    hi = mid
-                else:
-                    lo = mid
-            stages.append(
-                {
-                    "stage": f"calibrate {attempt}",
-                    "chart_margin": hi,
-                    "J": problem.objective(on_chart(hi)),  # type: ignore[arg-type]
-                    "required": search.required,
-                    "simulator_calls": int(sum(search.calls.values())),
-                }
-            )
-            # 2. pattern search from the calibrated design, feasible moves only
-            x, n = _compass(search, on_chart(hi), float(opts["step"]), float(opts["min_step"]))  # type: ignore[arg-type]
+            else:
+                for _ in range(int(opts["bisections"])):
+                    mid = 0.5 * ((lo if lo is not None else 0.0) + hi)
+                    if feasible_at(mid):
+                        hi = mid
+                    else:
+                        lo = mid
+                stages.append(
+                    {
+                        "stage": f"calibrate {attempt}",
+                        "chart_margin": hi,
+                        "J": problem.objective(on_chart(hi)),  # type: ignore[arg-type]
+                        "required": search.required,
+                        "simulator_calls": int(sum(search.calls.values())),
+                    }
+                )
+                start = on_chart(hi)
+            # 2. pattern search from the calibrated (or restored) design, feasible moves only
+            x, n = _compass(search, start, float(opts["step"]), float(opts["min_step"]))  # type: ignore[arg-type]
             nit += n
             stages.append(
                 {

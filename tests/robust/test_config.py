@@ -58,6 +58,7 @@ def test_defaults_fall_back_to_the_preset() -> None:
         ("[search]\nmethod = 'sgd'", "[search] method", "multi-fidelity"),
         ("[search]\nchart = 'spline'", "[search] chart", "simulated-flypast"),
         ("[search]\ndip_lines = 'all'", "[search] dip_lines", "every-stiffness"),
+        ("[search]\nrestore = 1", "[search] restore", "true or false"),
         ("[verification]\ngrid = [0, 4]", "[verification] grid", "[1, 16]"),
         ("[verification]\nrevolutions = 4", "[verification] revolutions", "[5, 200]"),
         (
@@ -174,3 +175,6 @@ def test_search_chart_reaches_the_chart_stage() -> None:
     assert _method_options(lines, "multi-fidelity")["dip_lines"] == "every-stiffness"
     assert "dip_lines" not in _method_options(study, "multi-fidelity")  # the method's default
     assert "dip_lines" not in _method_options(lines, "cma-es")
+    restoring = parse_study("[search]\nrestore = true\n", "my.toml")
+    assert _method_options(restoring, "multi-fidelity")["restore"] is True
+    assert "restore" not in _method_options(study, "multi-fidelity")

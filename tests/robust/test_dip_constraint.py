@@ -237,6 +237,45 @@ def test_every_stiffness_repair_opens_each_window_on_both_stiffness_lines() -> N
         _repair_dips(v, None, 0.05, lines="all")
 
 
+class _BowlSearch:
+    """A stand-in for :class:`EnvelopeSearch`: two points whose margins fall off linearly from the design
+    ``(0.2, -0.05, 0.05)``, the second losing contact beyond 0.3 from it in the unit box (L1), more often the
+    farther (``10 (d - 0.3)`` loss events a revolution), counting evaluations."""
+
+    def __init__(self, required: float = 0.12) -> None:
+        from clearance_env.design import DesignBounds
+
+        self.problem = SimpleNamespace(bounds=DesignBounds())
+        self.required, self.evaluations, self.exhausted = required, 0, False
+        self.centre = self.problem.bounds.to_unit(np.array([0.2, -0.05, 0.05]))
+
+    def evaluate(self, x: np.ndarray) -> SimpleNamespace:
+        self.evaluations += 1
+        d = float(np.abs(self.problem.bounds.to_unit(x) - self.centre).sum())
+        point = SimpleNamespace(margin=max(0.0, 0.3 - d), loss_events_per_rev=0.0, status=0)
+        lossy = SimpleNamespace(margin=0.0, loss_events_per_rev=max(0.0, 10.0 * (d - 0.3)), status=0)
+        if d <= 0.3:
+            lossy.margin = 0.3 - d
+        return SimpleNamespace(points=(point, lossy))
+
+
+def test_restoration_walks_an_infeasible_design_into_the_feasible_set() -> None:
+    """From a design far from the feasible set (losing contact at one point, the worst margin 0 at both, so the
+    worst margin alone does not grade it) the restoration compass lowers the graded shortfall at every accepted
+    move and stops at the first feasible design (shortfall exactly 0), at most ``0.3 - 0.12`` from the centre."""
+    search = _BowlSearch()
+    x0 = search.problem.bounds.from_unit(search.centre + np.array([0.3, -0.2, 0.1]))  # d = 0.6
+    assert methods._shortfall(search, x0) == pytest.approx(2 * 0.12 + 0.12 * 3.0)
+    x, nit = methods._restore(search, x0, 0.1, 0.0125)  # type: ignore[arg-type]
+    assert methods._shortfall(search, x) == 0.0 and nit >= 1
+    d = float(np.abs(search.problem.bounds.to_unit(x) - search.centre).sum())
+    assert 0.3 - 0.12 - 0.1 <= d <= 0.3 - 0.12 + 1e-12  # feasible, and it stopped on entering the set
+    far = _BowlSearch()
+    far.exhausted = True  # no budget: the start comes back unchanged
+    x_same, n_same = methods._restore(far, x0, 0.1, 0.0125)  # type: ignore[arg-type]
+    assert n_same == 0 and np.allclose(x_same, x0)
+
+
 def test_multi_fidelity_says_so_when_no_design_is_feasible_after_a_repair(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
