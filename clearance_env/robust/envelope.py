@@ -38,6 +38,15 @@ motion of a frictionless journal on its pin is undamped; the centred start excit
 (:mod:`clearance_env.robust.verify`) therefore simulates more revolutions at more points than the search.
 
 Deterministic: the points and the simulations depend only on the arguments.
+
+Simulations run ahead (:class:`Lookahead`, ``evaluate_envelope(lookahead=...)``): the evaluation is a serial
+order of simulations, each point's decided by the results before it (the screening stops at the first point
+below ``stop_below``; the omega line is the worst point's). The simulations of that order that are already
+known (the remaining corners and centre; the line's samples; both midpoints) run up to ``workers`` at a time
+in worker processes, and the evaluation takes their results in its own order, one at a time, as the serial
+code does: a point it would not have reached (after the first failing one) is dropped, never counted nor
+returned. A simulation is a pure function of its arguments (the same numbers in any process), so the result,
+its points and its count of simulator calls are those of the serial evaluation whatever the worker count.
 """
 
 from __future__ import annotations
@@ -45,9 +54,11 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass, field, replace
-from typing import Any
+from functools import partial
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,6 +73,7 @@ __all__ = [
     "FAILED_MARGIN",
     "EnvelopeEvaluation",
     "EnvelopePoint",
+    "Lookahead",
     "OperatingEnvelope",
     "PointResult",
     "RobustRequirement",
@@ -371,6 +383,92 @@ class EnvelopeEvaluation:
 _DEFAULT_SAMPLES = 360
 """Output samples per revolution of the envelope simulations (the statistics do not depend on it)."""
 
+T = TypeVar("T")
+
+
+def _call(fn: Callable[[], T]) -> T:
+    """``fn()``: the task of a worker process (a top-level function, so that it pickles)."""
+    return fn()
+
+
+class Lookahead(Generic[T]):
+    """Simulations run ahead of a serial order in worker processes and handed out in that order.
+
+    A serial algorithm that screens (stops at its first failing simulation) or picks its next simulation from
+    the results so far asks for one result at a time (:meth:`__call__`). :meth:`ahead` says which simulations
+    it will probably ask for next, in order: up to ``workers`` of them (the one asked for included) run at once
+    in ``pool``. The caller gets exactly the results it asks for, in its order, so what it computes from them
+    (which simulations it runs, counts and keeps) is the serial algorithm's; a simulation run ahead that it
+    never asks for is dropped by :meth:`close`. This holds when a task is a pure function of its arguments
+    (a numba simulation gives the same numbers in any process). ``pool`` None (one worker): each task runs
+    when asked for, in this process.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor or None
+        ``workers`` worker processes (:func:`clearance_env.robust.verify.worker_pool`), or None.
+    workers : int
+        Tasks run at once, in [1, 256] (1 when ``pool`` is None).
+    """
+
+    def __init__(self, pool: Executor | None, workers: int) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        self.pool = pool if workers > 1 else None
+        self.workers = workers if pool is not None else 1
+        self._plan: list[tuple[Hashable, Callable[[], T]]] = []
+        self._futures: dict[Hashable, Future[T]] = {}
+        self.runs = 0
+        """Tasks run in the pool (those asked for and those run ahead)."""
+        self.used = 0
+        """Of them, the ones asked for (``runs - used`` were run ahead in vain)."""
+
+    def ahead(self, tasks: Sequence[tuple[Hashable, Callable[[], T]]]) -> None:
+        """The tasks ``(key, fn)`` probably asked for next, in order (replaces the previous plan); the first of
+        them that are not running start while workers are free."""
+        if self.pool is None:
+            return
+        self._plan = list(tasks)
+        self._fill()
+
+    def __call__(self, key: Hashable, fn: Callable[[], T]) -> T:
+        """The result of task ``key`` (``fn()``): its run ahead's, waited for, or run now."""
+        if self.pool is None:
+            return fn()
+        if key not in self._futures:
+            self._submit(key, fn)
+        target = self._futures[key]
+        while not target.done():
+            self._fill()
+            wait([f for f in self._futures.values() if not f.done()], return_when=FIRST_COMPLETED)
+        del self._futures[key]
+        self._plan = [t for t in self._plan if t[0] != key]
+        self._fill()
+        self.used += 1
+        return target.result()
+
+    def close(self) -> None:
+        """Drop every result not asked for (a queued task is cancelled, a running one finishes unseen)."""
+        for f in self._futures.values():
+            if f.cancel():
+                self.runs -= 1
+        self._futures.clear()
+        self._plan = []
+
+    def _submit(self, key: Hashable, fn: Callable[[], T]) -> None:
+        assert self.pool is not None
+        self._futures[key] = self.pool.submit(_call, fn)
+        self.runs += 1
+
+    def _fill(self) -> None:
+        running = sum(not f.done() for f in self._futures.values())
+        for key, fn in self._plan:
+            if running >= self.workers:
+                break
+            if key not in self._futures:
+                self._submit(key, fn)
+                running += 1
+
 
 def evaluate_point(
     base: Scenario,
@@ -516,6 +614,7 @@ def evaluate_envelope(
     first: Sequence[EnvelopePoint] = (),
     stop_below: float | None = None,
     space: Any = None,
+    lookahead: Lookahead[PointResult] | None = None,
 ) -> EnvelopeEvaluation:
     """Evaluate ``design`` = (m, a, b) on the mechanism of ``base`` over ``envelope`` (module docstring).
 
@@ -546,6 +645,10 @@ def evaluate_envelope(
     space : CounterweightSpace, optional
         The design space of ``design`` (:class:`clearance_env.robust.mechanism_file.CounterweightSpace`; n
         variables ``body.field``); None: ``design`` is the coupler's (m, a, b).
+    lookahead : Lookahead, optional
+        Runs the simulations that the serial order will probably ask for next in worker processes (module
+        docstring, "Simulations run ahead"); the result is the serial one. It is keyed by point: one per
+        design. None: every simulation in this process, when its turn comes.
 
     Returns
     -------
@@ -570,45 +673,73 @@ def evaluate_envelope(
     calls: Counter[str] = Counter()
     done: dict[EnvelopePoint, PointResult] = {}
 
+    def simulation(pt: EnvelopePoint) -> Callable[[], PointResult]:
+        return partial(
+            evaluate_point,
+            base,
+            envelope,
+            x,
+            pt,
+            fidelity,
+            revolutions=revolutions,
+            transient_revolutions=transient_revolutions,
+            simulation_options=simulation_options,
+            space=space,
+        )
+
     def run(pt: EnvelopePoint) -> PointResult:
         if pt not in done:
             if fidelity == "chart":
                 done[pt] = _chart_point(base, envelope, x, pt, space)
+            elif lookahead is not None:
+                done[pt] = lookahead(pt, simulation(pt))
             else:
-                done[pt] = evaluate_point(
-                    base,
-                    envelope,
-                    x,
-                    pt,
-                    fidelity,
-                    revolutions=revolutions,
-                    transient_revolutions=transient_revolutions,
-                    simulation_options=simulation_options,
-                    space=space,
-                )
+                done[pt] = simulation(pt)()
             calls[fidelity] += 1
         return done[pt]
 
+    def ahead(points: Sequence[EnvelopePoint]) -> None:
+        if lookahead is not None and fidelity != "chart":
+            lookahead.ahead([(p, simulation(p)) for p in dict.fromkeys(points) if p not in done])
+
+    search_omega = fidelity != "chart" and omega_samples > 0 and envelope.omega[0] < envelope.omega[1]
+
+    def line_of(worst: EnvelopePoint) -> list[EnvelopePoint]:
+        """The omega search's samples on the line of ``worst``."""
+        return [
+            EnvelopePoint(w, worst.clearance, worst.stiffness)
+            for w in omega_search_points(envelope, omega_samples)
+        ]
+
     complete = True
-    for pt in [*first, *envelope_points(envelope), *extra_points]:
+    order = [*first, *envelope_points(envelope), *extra_points]
+    for i, pt in enumerate(order):
+        if lookahead is not None and pt not in done:
+            # the rest of the order, then the omega line of the worst point so far (a guess: the line is
+            # the worst point's of the whole order)
+            guess = min(done.values(), key=lambda r: (r.margin, r.point)).point if done else pt
+            ahead([*order[i:], *(line_of(guess) if search_omega else [])])
         if stop_below is not None and run(pt).margin < stop_below:
             complete = False
             break
         run(pt)
-    if complete and fidelity != "chart" and omega_samples > 0 and envelope.omega[0] < envelope.omega[1]:
+    if complete and search_omega:
         worst = min(done.values(), key=lambda r: (r.margin, r.point)).point
-        line = [
-            EnvelopePoint(w, worst.clearance, worst.stiffness)
-            for w in omega_search_points(envelope, omega_samples)
-        ]
+        line = line_of(worst)
+        ahead(line)
         results = [run(p) for p in line]
         i = int(np.argmin([r.margin for r in results]))
         ws = [envelope.omega[0], *(p.omega for p in line), envelope.omega[1]]
-        for w in (0.5 * (ws[i] + ws[i + 1]), 0.5 * (ws[i + 1] + ws[i + 2])):
+        middles = [
+            EnvelopePoint(w, worst.clearance, worst.stiffness)
+            for w in (0.5 * (ws[i] + ws[i + 1]), 0.5 * (ws[i + 1] + ws[i + 2]))
+        ]
+        ahead(middles)
+        for p in middles:
             if stop_below is not None and min(r.margin for r in done.values()) < stop_below:
                 complete = False
                 break
-            run(EnvelopePoint(w, worst.clearance, worst.stiffness))
+            run(p)
     pts = tuple(done.values())
     worst_r = min(pts, key=lambda r: (r.margin, r.point))
     return EnvelopeEvaluation(

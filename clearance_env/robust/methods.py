@@ -98,7 +98,9 @@ import math
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -111,13 +113,15 @@ from .chart import EnvelopeChartConstraint, chart_margin
 from .envelope import (
     EnvelopeEvaluation,
     EnvelopePoint,
+    Lookahead,
     OperatingEnvelope,
     PointResult,
     RobustRequirement,
+    envelope_points,
     evaluate_envelope,
     evaluate_point,
 )
-from .verify import golden_section, verify_design
+from .verify import _GOLD, golden_section, verify_design, worker_pool
 
 __all__ = [
     "DIP_TOLERANCE",
@@ -255,6 +259,7 @@ def dip_minima(
     envelope: OperatingEnvelope,
     margins: Callable[[list[EnvelopePoint]], list[float]],
     stop_below: float | None = None,
+    ahead: Callable[[list[EnvelopePoint], bool], object] | None = None,
 ) -> list[tuple[float, float]] | None:
     """Each dip constraint's window minimum ``(omega_min, margin_min)`` for one design (:class:`DipConstraint`).
 
@@ -262,9 +267,19 @@ def dip_minima(
     ``margins(points)`` per iteration, one new speed per unfinished window) to each constraint's tolerance; the
     smallest margin seen in a window is its minimum. A window reduced to one speed (an envelope of one speed)
     is that point. ``stop_below``: return None at the first margin below it (a feasibility test; the points
-    evaluated so far are the caller's)."""
+    evaluated so far are the caller's). ``ahead(points, last)``: told each batch before its points are asked
+    for one at a time, and whether it is the last batch (every window then shorter than its tolerance: a
+    golden-section step shortens a bracket by the golden ratio whichever side it keeps), so that a caller can
+    run them ahead in worker processes (:class:`clearance_env.robust.envelope.Lookahead`)."""
+    rounds = [0]
 
     def f(items: list[tuple[int, float]]) -> list[float]:
+        if ahead is not None:
+            k = rounds[0]  # golden-section batch: 0 the two first speeds per window, then one per step
+            last = all(
+                (windows[j][1] - windows[j][0]) * _GOLD**k <= dips[j].tolerance for j in {j for j, _ in items}
+            )
+            ahead([dips[j].at(w) for j, w in items], last)
         out = []
         for j, w in items:  # one at a time, so that a screening stops at the first failing point
             (v,) = margins([dips[j].at(w)])
@@ -281,11 +296,13 @@ def dip_minima(
             if hi <= lo:
                 found[j] = (lo, f([(j, lo)])[0])
         if wide:
-            res = golden_section(
-                [windows[j] for j in wide],
-                lambda items: f([(wide[i], w) for i, w in items]),
-                [dips[j].tolerance for j in wide],
-            )
+
+            def batch(items: list[tuple[int, float]]) -> list[float]:
+                out = f([(wide[i], w) for i, w in items])
+                rounds[0] += 1
+                return out
+
+            res = golden_section([windows[j] for j in wide], batch, [dips[j].tolerance for j in wide])
             for j, (w, v, _) in zip(wide, res, strict=True):
                 found[j] = (float(w), float(v))
     except _Below:
@@ -308,6 +325,13 @@ class EnvelopeSearch:
     evaluate_options : keyword arguments of :func:`clearance_env.robust.envelope.evaluate_envelope`.
     callback : ``callback(OptimizeResult(x, fun, worst_margin, nfev, simulator_calls))`` after every
         evaluation (``nfev`` evaluations, ``simulator_calls`` so far); True stops.
+    workers : worker processes of the simulations, in [1, 256] (default 1: all in this process). With more,
+        an evaluation runs the simulations its serial order will probably ask for next (the rest of a
+        golden-section batch of the dip windows, then the envelope's points; the omega line's samples) up to
+        ``workers`` at a time, and takes their results in that order one at a time
+        (:class:`clearance_env.robust.envelope.Lookahead`): a screening that stops at its first failing point
+        drops what ran past it. Every result, count of simulator calls, budget decision and history is the
+        serial one. The processes start at the first evaluation and stop at :meth:`close`.
     """
 
     def __init__(
@@ -320,7 +344,14 @@ class EnvelopeSearch:
         budget: int | None = None,
         evaluate_options: dict[str, Any] | None = None,
         callback: Callable[[OptimizeResult], object] | None = None,
+        workers: int = 1,
     ) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        self.workers = workers
+        self._pool: Executor | None = None
+        self.lookahead_runs = Counter({"runs": 0, "used": 0})
+        """Simulations run in the worker processes, and of them those the serial order asked for."""
         self.problem, self.envelope, self.requirement = problem, envelope, requirement
         self.fidelity = fidelity
         self.budget = budget
@@ -340,6 +371,19 @@ class EnvelopeSearch:
         self._hot: list[EnvelopePoint] = []
         self._dip_points: dict[bytes, dict[EnvelopePoint, PointResult]] = {}
         """Simulations of the dip windows, per design (a window search reuses the points it has run)."""
+
+    @property
+    def pool(self) -> Executor | None:
+        """The ``workers`` worker processes (started on first use; None with one worker)."""
+        if self.workers > 1 and self._pool is None:
+            self._pool = worker_pool(self.workers)
+        return self._pool
+
+    def close(self) -> None:
+        """Stop the worker processes (a later evaluation starts them again)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
     @property
     def exhausted(self) -> bool:
@@ -396,22 +440,35 @@ class EnvelopeSearch:
         if self.exhausted:
             raise _Stop("budget")
         t0 = time.perf_counter()
-        (dip_points, dips_complete), dip_calls = self._dip_windows(
-            x, key, self.required if feasibility else None
-        )
         kwargs = dict(self.evaluate_options)
-        if dips_complete:
-            kwargs["extra_points"] = [*kwargs.get("extra_points", ()), *self.extra_points]
-            if feasibility:
-                kwargs["first"] = list(self._hot)
-                kwargs["stop_below"] = self.required
-            if self.problem.space is not None:
-                kwargs["space"] = self.problem.space
-            ev = evaluate_envelope(self.problem.scenario, self.envelope, x, self.fidelity, **kwargs)
-            if dip_points:
-                ev = _with_points(ev, dip_points, dip_calls, ev.complete, time.perf_counter() - t0)
-        else:  # a dip window fails the feasibility test: the evaluation stops there
-            ev = _with_points(None, dip_points, dip_calls, False, time.perf_counter() - t0, self, x)
+        kwargs["extra_points"] = [*kwargs.get("extra_points", ()), *self.extra_points]
+        if feasibility:
+            kwargs["first"] = list(self._hot)
+            kwargs["stop_below"] = self.required
+        if self.problem.space is not None:
+            kwargs["space"] = self.problem.space
+        # the simulations of this design, run ahead in the worker processes (one worker: none)
+        lookahead: Lookahead[PointResult] = Lookahead(self.pool, self.workers)
+        try:
+            envelope_order = [
+                *kwargs.get("first", ()),
+                *envelope_points(self.envelope),
+                *kwargs["extra_points"],
+            ]
+            (dip_points, dips_complete), dip_calls = self._dip_windows(
+                x, key, self.required if feasibility else None, lookahead, envelope_order
+            )
+            if dips_complete:
+                ev = evaluate_envelope(
+                    self.problem.scenario, self.envelope, x, self.fidelity, lookahead=lookahead, **kwargs
+                )
+                if dip_points:
+                    ev = _with_points(ev, dip_points, dip_calls, ev.complete, time.perf_counter() - t0)
+            else:  # a dip window fails the feasibility test: the evaluation stops there
+                ev = _with_points(None, dip_points, dip_calls, False, time.perf_counter() - t0, self, x)
+        finally:
+            lookahead.close()
+            self.lookahead_runs.update({"runs": lookahead.runs, "used": lookahead.used})
         in_dip = any(d.covers(ev.worst_point) for d in self.dips)  # the dips are screened first anyway
         if (not ev.complete or ev.worst_margin < self.required) and not in_dip:
             self._hot = [ev.worst_point, *(p for p in self._hot if p != ev.worst_point)][:4]
@@ -453,35 +510,52 @@ class EnvelopeSearch:
         return self.evaluate(x).worst_margin
 
     def _dip_windows(
-        self, x: np.ndarray, key: bytes, stop_below: float | None
+        self,
+        x: np.ndarray,
+        key: bytes,
+        stop_below: float | None,
+        lookahead: Lookahead[PointResult] | None = None,
+        then: Sequence[EnvelopePoint] = (),
     ) -> tuple[tuple[list[PointResult], bool], Counter[str]]:
         """The dip constraints of ``x`` (:func:`dip_minima`): the results of each window's minimum, worst
         first (with every point a stopped screening ran), whether every window was completed, and the new
-        simulations by fidelity."""
+        simulations by fidelity. ``lookahead`` runs each golden-section batch ahead, and after the last batch
+        the points ``then`` (the envelope's, which the evaluation asks for next when every window passes)."""
         calls: Counter[str] = Counter()
         if not self.dips:
             return ([], True), calls
         done = self._dip_points.setdefault(key, {})
         opts = {k: self.evaluate_options[k] for k in _POINT_KEYS if k in self.evaluate_options}
 
+        def simulation(pt: EnvelopePoint) -> Callable[[], PointResult]:
+            return partial(
+                evaluate_point,
+                self.problem.scenario,
+                self.envelope,
+                x,
+                pt,
+                self.fidelity,
+                space=self.problem.space,
+                **opts,
+            )
+
         def margins(points: list[EnvelopePoint]) -> list[float]:
             out = []
             for pt in points:
                 if pt not in done:
-                    done[pt] = evaluate_point(
-                        self.problem.scenario,
-                        self.envelope,
-                        x,
-                        pt,
-                        self.fidelity,
-                        space=self.problem.space,
-                        **opts,
-                    )
+                    done[pt] = simulation(pt)() if lookahead is None else lookahead(pt, simulation(pt))
                     calls[self.fidelity] += 1
                 out.append(done[pt].margin)
             return out
 
-        minima = dip_minima(self.dips, self.envelope, margins, stop_below)
+        def ahead(points: list[EnvelopePoint], last: bool) -> None:
+            assert lookahead is not None
+            todo = [p for p in points if p not in done]
+            lookahead.ahead([(p, simulation(p)) for p in dict.fromkeys([*todo, *(then if last else ())])])
+
+        minima = dip_minima(
+            self.dips, self.envelope, margins, stop_below, ahead=None if lookahead is None else ahead
+        )
         if minima is None:  # stopped at a failing point: it is the worst seen so far
             seen = sorted(
                 (r for d in self.dips for p, r in done.items() if d.covers(p)), key=lambda r: r.margin
@@ -794,9 +868,15 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             "dip_lines": "failing",
             "verify": True,
             "verify_options": {},
+            "workers": None,
         },
         name,
     )
+    workers = opts["workers"]
+    if workers is None:  # the verification's (verify_design's default 2)
+        workers = dict(opts["verify_options"]).get("workers", 2)
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise ValueError(f"option workers = {workers!r} must be an integer in [1, 256]")
     if "ladder" not in (options or {}):  # a chart may bring its own default (simulated-flypast: from 0)
         opts["ladder"] = getattr(chart_margin(opts["chart"]), "default_ladder", opts["ladder"])
     if opts["dip_lines"] not in DIP_LINES:
@@ -812,7 +892,18 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         budget=budget,
         evaluate_options=eval_opts,
         callback=callback,
+        workers=workers,
     )
+    try:
+        return _multi_fidelity_search(problem, envelope, requirement, search, opts, name, t0)
+    finally:
+        search.close()
+
+
+def _multi_fidelity_search(problem, envelope, requirement, search, opts, name, t0):
+    # type: ignore[no-untyped-def]
+    """Stages (1)-(4) of the multi-fidelity method (module docstring) with ``search``'s worker processes."""
+    ladder = [float(m) for m in opts["ladder"]]
     chart_calls: Counter[str] = Counter()
     family: dict[float, OptimizeResult | None] = {}
     stages: list[dict[str, Any]] = []
@@ -906,9 +997,10 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
             # 3. the one verification; repair: its failing points join the search, the requirement is raised
             # a failing design only needs its failing points (screening stops at the first failing chunk
             # of the dense pass); a design that passes the dense pass is refined in full
-            verification = verify_design(
-                problem, envelope, x, requirement, **{"stop_at_failure": True, **opts["verify_options"]}
-            )
+            verify_options = {"stop_at_failure": True, **opts["verify_options"]}
+            if search.workers > 1 and search.workers == verify_options.get("workers", 2):
+                verify_options.setdefault("executor", search.pool)  # the same processes as the search's
+            verification = verify_design(problem, envelope, x, requirement, **verify_options)
             stages.append(
                 {
                     "stage": f"verify {attempt}",
@@ -976,6 +1068,7 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         verification=verification,
         required=search.required,
         dip_constraints=[d.as_dict() for d in search.dips],
+        search_workers={"workers": search.workers, **search.lookahead_runs},
     )
 
 

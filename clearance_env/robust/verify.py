@@ -85,7 +85,7 @@ import os
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
@@ -111,12 +111,37 @@ __all__ = [
     "steady_chain",
     "steady_point",
     "verify_design",
+    "worker_pool",
 ]
 
 DEFAULT_NEIGHBOURHOOD = {"omega": (0.9, 1.1), "clearance": (0.8, 1.2), "stiffness": (0.5, 2.0)}
 """Factors of the robustness neighbourhood of a one-point envelope."""
 
 _GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """``workers`` spawned worker processes, started now, each with one thread per thread pool (OpenMP, BLAS,
+    numba's parallel layer: :func:`clearance_env.sweep.executors.thread_environment`), so that the workers do
+    not oversubscribe the cores. The caller shuts it down."""
+    import multiprocessing
+
+    from ..sweep.executors import thread_environment
+
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+    saved = {k: os.environ.get(k) for k in thread_environment(1)}
+    os.environ.update(thread_environment(1))
+    try:
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        list(pool.map(int, range(workers)))  # start the workers while the limits are set
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return pool
 
 
 @dataclass(frozen=True)
@@ -445,6 +470,9 @@ class SimulatorEvaluator:
     criterion : SteadyState, optional
     workers : int
         Worker processes (spawned once, kept until :meth:`close`); 1 runs in this process.
+    executor : concurrent.futures.Executor, optional
+        Run in these ``workers`` processes (e.g. a design run's :func:`worker_pool`, shared with its search)
+        instead of spawning them; :meth:`close` leaves it open.
     """
 
     def __init__(
@@ -455,6 +483,7 @@ class SimulatorEvaluator:
         simulation_options: dict[str, Any] | None = None,
         criterion: SteadyState | None = None,
         workers: int = 1,
+        executor: Executor | None = None,
     ) -> None:
         if fidelity not in simulator_names():
             raise ValueError(f"fidelity = {fidelity!r} must be one of {simulator_names()}")
@@ -465,7 +494,8 @@ class SimulatorEvaluator:
         self.criterion = criterion or SteadyState()
         self.workers = workers
         self.cache: dict[EnvelopePoint, SteadyPoint] = {}
-        self._pool: ProcessPoolExecutor | None = None
+        self._pool: Executor | None = executor
+        self._own_pool = executor is None
 
     def _map(self, points: list[EnvelopePoint]) -> list[SteadyPoint]:
         tasks = [(self.base, self.envelope, p, self.fidelity, self.options, self.criterion) for p in points]
@@ -476,23 +506,7 @@ class SimulatorEvaluator:
         if self.workers == 1 or len(tasks) <= 1:
             return [fn(t) for t in tasks]
         if self._pool is None:
-            import multiprocessing
-
-            from ..sweep.executors import thread_environment
-
-            saved = {k: os.environ.get(k) for k in thread_environment(1)}
-            os.environ.update(thread_environment(1))
-            try:
-                self._pool = ProcessPoolExecutor(
-                    self.workers, mp_context=multiprocessing.get_context("spawn")
-                )
-                list(self._pool.map(int, range(self.workers)))  # start the workers while the limits are set
-            finally:
-                for k, v in saved.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
+            self._pool = worker_pool(self.workers)
         return list(self._pool.map(fn, tasks))
 
     def __call__(self, points: Sequence[EnvelopePoint]) -> list[SteadyPoint]:
@@ -502,9 +516,10 @@ class SimulatorEvaluator:
         return [self.cache[p] for p in points]
 
     def close(self) -> None:
-        if self._pool is not None:
+        """Stop the worker processes this evaluator started (a shared ``executor`` stays open)."""
+        if self._pool is not None and self._own_pool:
             self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        self._pool = None if self._own_pool else self._pool
 
 
 _ChainLink = tuple[EnvelopePoint, Any, float | None, bool]
@@ -548,7 +563,7 @@ class WarmStartEvaluator(SimulatorEvaluator):
 
     Parameters
     ----------
-    base, envelope, fidelity, simulation_options, criterion, workers
+    base, envelope, fidelity, simulation_options, criterion, workers, executor
         As for :class:`SimulatorEvaluator`.
     warm_revolutions : int, optional
         Revolutions of a warm point's first run, in [window + 1, criterion.revolutions] (default
@@ -568,8 +583,9 @@ class WarmStartEvaluator(SimulatorEvaluator):
         workers: int = 1,
         warm_revolutions: int | None = None,
         max_speed_step: float = 0.05,
+        executor: Executor | None = None,
     ) -> None:
-        super().__init__(base, envelope, fidelity, simulation_options, criterion, workers)
+        super().__init__(base, envelope, fidelity, simulation_options, criterion, workers, executor)
         crit = self.criterion
         w = crit.revolutions if warm_revolutions is None else warm_revolutions
         if (
@@ -805,6 +821,7 @@ def verify_design(
     stop_at_failure: bool = False,
     progress: Callable[[str], object] | None = None,
     warm_start: bool = False,
+    executor: Executor | None = None,
 ) -> Verification:
     """Verify ``design`` on ``problem``'s mechanism over ``envelope`` (module docstring).
 
@@ -847,6 +864,9 @@ def verify_design(
         True: the evaluator warm-starts each point from the steady state of its neighbour along omega
         (:class:`WarmStartEvaluator`; module docstring, "Warm starts"); False (default): every point from the
         centred start (:class:`SimulatorEvaluator`).
+    executor : concurrent.futures.Executor, optional
+        The default evaluator's ``workers`` processes, already running (a design run's :func:`worker_pool`,
+        shared with its search; left open); None: the evaluator spawns its own and stops them at the end.
 
     Returns
     -------
@@ -890,7 +910,7 @@ def verify_design(
     own = evaluator is None
     crit = criterion or SteadyState()
     ev: PointEvaluator = evaluator or (WarmStartEvaluator if warm_start else SimulatorEvaluator)(
-        base, env, fidelity, simulation_options, crit, workers=workers
+        base, env, fidelity, simulation_options, crit, workers=workers, executor=executor
     )
     campbell = None
     try:
