@@ -70,7 +70,14 @@ Methods (``robust_design(method=...)``):
   last design failed), then the envelope's points; every window simulation counts in ``budget`` (about 12 a
   window and design). The loop's verifications screen (``stop_at_failure=True``): a design that fails
   stops at the first failing chunk of the dense pass, a design that passes it gets the full refinement, so
-  the returned verification of a passing design is complete.
+  the returned verification of a passing design is complete. ``options["workers"]`` (default: the
+  ``workers`` of ``verify_options`` when given, else 1): worker processes of the search's simulations
+  (:class:`EnvelopeSearch` ``workers``), shared with the verifications when their ``workers`` is the same.
+  Each evaluation runs ahead the simulations its serial order will probably ask for (the rest of a
+  golden-section batch of the dip windows, after the last batch the envelope's points, the omega line's
+  samples) and takes their results in that order, one at a time; a screening drops what ran past its first
+  failing point. The design, history, stages and simulator calls do not depend on ``workers``: the serial
+  order decides what runs and counts, and a simulation gives the same numbers in any process.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -85,7 +92,9 @@ Every result is a :class:`scipy.optimize.OptimizeResult` with ``x, fun (J), nit,
 message,
 history, simulator_calls`` (by fidelity, ``"chart"`` counting h-parameter evaluations), ``wall_time_s``,
 ``method``, ``worst_margin`` (at the method's own fidelity; the chart margin for chart methods) and, for
-``"multi-fidelity"``, ``verification``, ``stages`` and ``dip_constraints``. ``budget`` counts simulator
+``"multi-fidelity"``, ``verification``, ``stages``, ``dip_constraints`` and ``search_workers`` (``workers``;
+``runs``, the search's simulations run in worker processes, and ``used``, those of them the serial order asked
+for: ``runs - used`` ran ahead in vain; both 0 with one worker). ``budget`` counts simulator
 calls (the refinement's for ``"multi-fidelity"``, the verification not included); chart methods take no
 simulator budget. Deterministic for a given ``seed``.
 """
@@ -873,8 +882,8 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
         name,
     )
     workers = opts["workers"]
-    if workers is None:  # the verification's (verify_design's default 2)
-        workers = dict(opts["verify_options"]).get("workers", 2)
+    if workers is None:  # the verification's when given (the design command's [verification] workers)
+        workers = dict(opts["verify_options"]).get("workers", 1)
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise ValueError(f"option workers = {workers!r} must be an integer in [1, 256]")
     if "ladder" not in (options or {}):  # a chart may bring its own default (simulated-flypast: from 0)

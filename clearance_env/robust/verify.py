@@ -120,10 +120,22 @@ DEFAULT_NEIGHBOURHOOD = {"omega": (0.9, 1.1), "clearance": (0.8, 1.2), "stiffnes
 _GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
+def _init_worker(parent_pid: int) -> None:
+    """In a worker process of :func:`worker_pool`: Ctrl-C is the driver's (it stops the pool; a worker that
+    raised KeyboardInterrupt too would only print a traceback), and the worker exits with its driver."""
+    import signal
+
+    from ..sweep.executors import exit_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent_pid)
+
+
 def worker_pool(workers: int) -> ProcessPoolExecutor:
     """``workers`` spawned worker processes, started now, each with one thread per thread pool (OpenMP, BLAS,
     numba's parallel layer: :func:`clearance_env.sweep.executors.thread_environment`), so that the workers do
-    not oversubscribe the cores. The caller shuts it down."""
+    not oversubscribe the cores; Ctrl-C is left to the driver, and a worker exits with it. The caller shuts
+    it down."""
     import multiprocessing
 
     from ..sweep.executors import thread_environment
@@ -133,7 +145,12 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
     saved = {k: os.environ.get(k) for k in thread_environment(1)}
     os.environ.update(thread_environment(1))
     try:
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        pool = ProcessPoolExecutor(
+            workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_init_worker,
+            initargs=(os.getpid(),),
+        )
         list(pool.map(int, range(workers)))  # start the workers while the limits are set
     finally:
         for k, v in saved.items():
