@@ -82,6 +82,8 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import threading
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -123,8 +125,6 @@ _GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
 def _init_worker(parent_pid: int) -> None:
     """In a worker process of :func:`worker_pool`: Ctrl-C is the driver's (it stops the pool; a worker that
     raised KeyboardInterrupt too would only print a traceback), and the worker exits with its driver."""
-    import signal
-
     from ..sweep.executors import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -144,6 +144,10 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
         raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
     saved = {k: os.environ.get(k) for k in thread_environment(1)}
     os.environ.update(thread_environment(1))
+    # a worker is spawned with Ctrl-C ignored (inherited through exec: a Ctrl-C while it imports the package
+    # would print a traceback), in the main thread only (signal handlers are the main thread's)
+    main = threading.current_thread() is threading.main_thread()
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         pool = ProcessPoolExecutor(
             workers,
@@ -151,13 +155,17 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
             initializer=_init_worker,
             initargs=(os.getpid(),),
         )
-        list(pool.map(int, range(workers)))  # start the workers while the limits are set
+        started = [pool.submit(int, i) for i in range(workers)]  # one process each, spawned now
     finally:
+        if main:
+            signal.signal(signal.SIGINT, handler)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+    for f in started:
+        f.result()
     return pool
 
 
