@@ -219,7 +219,8 @@ SCHEMA: dict[str, dict[str, str]] = {
         "resolution": "factor on the Campbell diagram's speed step, in [0.1, 4] (smaller: denser)",
         "neighbourhood": "verify a one-point envelope over omega +-10 %, clearance x0.8-1.2, stiffness "
         "x0.5-2 (true, the default) or at the point only (false)",
-        "workers": "worker processes of the verification, an integer in [1, 64]",
+        "workers": "worker processes of the verification and of the multi-fidelity search's simulations, an "
+        "integer in [1, 64]",
         "warm_start": "start each verification point from the steady state of its neighbour along omega (true; "
         "the flexible slider-crank, every other model starts cold) or from the centred, undeformed start (false, "
         "the default)",
