@@ -70,14 +70,7 @@ Methods (``robust_design(method=...)``):
   last design failed), then the envelope's points; every window simulation counts in ``budget`` (about 12 a
   window and design). The loop's verifications screen (``stop_at_failure=True``): a design that fails
   stops at the first failing chunk of the dense pass, a design that passes it gets the full refinement, so
-  the returned verification of a passing design is complete. ``options["workers"]`` (default: the
-  ``workers`` of ``verify_options`` when given, else 1): worker processes of the search's simulations
-  (:class:`EnvelopeSearch` ``workers``), shared with the verifications when their ``workers`` is the same.
-  Each evaluation runs ahead the simulations its serial order will probably ask for (the rest of a
-  golden-section batch of the dip windows, after the last batch the envelope's points, the omega line's
-  samples) and takes their results in that order, one at a time; a screening drops what ran past its first
-  failing point. The design, history, stages and simulator calls do not depend on ``workers``: the serial
-  order decides what runs and counts, and a simulation gives the same numbers in any process.
+  the returned verification of a passing design is complete.
 * ``"cma-es"`` (``cma``), ``"tpe"`` (Optuna's TPE), ``"random"``: black-box searches at ``fidelity`` at the
   same
   budget of simulator calls. Constraint handling: CMA-ES minimizes the penalized ``J / J_box + rho max(0, r
@@ -97,6 +90,15 @@ history, simulator_calls`` (by fidelity, ``"chart"`` counting h-parameter evalua
 for: ``runs - used`` ran ahead in vain; both 0 with one worker). ``budget`` counts simulator
 calls (the refinement's for ``"multi-fidelity"``, the verification not included); chart methods take no
 simulator budget. Deterministic for a given ``seed``.
+
+Worker processes of ``"multi-fidelity"``: ``options["workers"]`` (default: the ``workers`` of
+``verify_options`` when given, else 1) runs the search's simulations in that many processes
+(:class:`EnvelopeSearch` ``workers``), shared with the verifications when their ``workers`` is the same.
+Each evaluation runs ahead the simulations its serial order will probably ask for (the rest of a
+golden-section batch of the dip windows, after the last batch the envelope's points, the omega line's
+samples) and takes their results in that order, one at a time; a screening drops what ran past its first
+failing point. The design, history, stages and simulator calls do not depend on ``workers``: the serial order
+decides what runs and counts, and a simulation gives the same numbers in any process.
 """
 
 from __future__ import annotations
