@@ -1264,6 +1264,16 @@ def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  #
     ``lws`` the crank's and the coupler's scratch), without the reduced ``M, C, K``: the same ``S``, residual,
     predictors and ``(cb, cg)``, and ``phi'``; ``S`` as the links' diagonal blocks in ``lws`` (:func:`_solve_blocks`).
     Requires ``model.pattern.separate``."""
+    cb, cg, phid, _ = _alpha_system_pattern(
+        t, h, U, V, Acc, a, model, model.pattern, lws, sch, sol, d, qs, vs
+    )
+    return cb, cg, phid
+
+
+@njit(cache=True, inline="always")
+def _alpha_system_pattern(t, h, U, V, Acc, a, model, pat, lws, sch, sol, d, qs, vs):  # type: ignore[no-untyped-def]
+    """:func:`_alpha_system_links` on the block pattern ``pat`` (a model's own, or the several-joint model's, whose
+    slider may be a body of its own); also returns the slider's nominal acceleration ``x_B''``."""
     th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
         t, model, lws[0][8], lws[1][8]
     )
@@ -1271,7 +1281,6 @@ def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  #
     for i in range(U.size):
         for k in range(sol.shape[1] - 1):
             sol[i, 1 + k] = 0.0
-    pat = model.pattern
     _link_alpha_system(
         model.crank, model.crank_pairs, model.crank_map, pw_crank, th, model.kinematics[1], 0.0, 0.0, 0.0,
         model.beta, lws[0], pat.crank.free, -1, 0.0, 0.0, cb, cg, qs, vs, sol,
@@ -1281,7 +1290,7 @@ def _alpha_system_links(t, h, U, V, Acc, a, model, lws, sch, sol, d, qs, vs):  #
         model.beta, lws[1], pat.coupler.free, pat.slider_link_dof, model.slider_mass, model.slider_mass * abx,
         cb, cg, qs, vs, sol,
     )  # fmt: skip
-    return cb, cg, phid
+    return cb, cg, phid, abx
 
 
 @njit(cache=True)

@@ -90,13 +90,11 @@ from .flexible import (
     SampledReactions,
     StepPattern,
     _acceleration_system,
-    _alpha_predictors,
     _alpha_system,
+    _alpha_system_pattern,
     _alpha_update,
     _assemble,
-    _geometric_coefficients_into,
     _hermite,
-    _link_alpha_system,
     _link_step_workspace,
     _psi_of,
     _solve_blocks,
@@ -348,26 +346,11 @@ def _step_blocks(km: KernelModel) -> tuple[StepPattern, int]:
 @njit(cache=True, inline="always")
 def _alpha_system_blocks(t, h, U, V, Acc, a, model, pat, slider_row, lws, sch, sol, d, qs, vs):  # type: ignore[no-untyped-def]
     """The step system at ``t`` block by block (``pat.separate``, :func:`_step_blocks`): each link's block and residual
-    rows by :func:`clearance_env.flexible._link_alpha_system` (the slider on the coupler's DOF
+    rows by :func:`clearance_env.flexible._alpha_system_pattern` (the slider on the coupler's DOF
     ``pat.slider_link_dof`` if it is there), the slider's row ``slider_row`` (its own body) with the residual
     ``-m4 x_B,nom''`` (no stiffness, no damping); the joint-load columns zeroed. The numbers of :func:`_assemble`
     and :func:`_alpha_system` (the other terms exact zeros). Returns ``(cb, cg, phi')``."""
-    th, phi, phid, phidd, aax, aay, abx, pw_crank, pw_coupler = _geometric_coefficients_into(
-        t, model, lws[0][8], lws[1][8]
-    )
-    cb, cg = _alpha_predictors(h, U, V, Acc, a, sch, d, qs, vs)
-    for i in range(U.size):
-        for c in range(sol.shape[1] - 1):
-            sol[i, 1 + c] = 0.0
-    _link_alpha_system(
-        model.crank, model.crank_pairs, model.crank_map, pw_crank, th, model.kinematics[1], 0.0, 0.0, 0.0,
-        model.beta, lws[0], pat.crank.free, -1, 0.0, 0.0, cb, cg, qs, vs, sol,
-    )  # fmt: skip
-    _link_alpha_system(
-        model.coupler, model.coupler_pairs, model.coupler_map, pw_coupler, phi, phid, phidd, aax, aay,
-        model.beta, lws[1], pat.coupler.free, pat.slider_link_dof, model.slider_mass, model.slider_mass * abx,
-        cb, cg, qs, vs, sol,
-    )  # fmt: skip
+    cb, cg, phid, abx = _alpha_system_pattern(t, h, U, V, Acc, a, model, pat, lws, sch, sol, d, qs, vs)
     if slider_row >= 0:
         sol[slider_row, 0] = 0.0 - model.slider_mass * abx
     return cb, cg, phid

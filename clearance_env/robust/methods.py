@@ -760,6 +760,13 @@ def _search_result(
     )
 
 
+def _compass_directions(x: np.ndarray) -> list[tuple[int, float]]:
+    """The poll order of the compass searches at design ``x`` (mass, a, b), as (component, sign): lighter first
+    (less mass), then the arms towards the coupler's centre of mass, then the other ways."""
+    toward = [-np.sign(x[1]) or -1.0, -np.sign(x[2]) or -1.0]
+    return [(0, -1.0), (1, toward[0]), (2, toward[1]), (0, 1.0), (1, -toward[0]), (2, -toward[1])]
+
+
 def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
     """Compass (pattern) search in the unit box from the feasible ``x0``: accept the first coordinate move
     that
@@ -772,11 +779,7 @@ def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
     while step >= min_step and not search.exhausted:
         nit += 1
         moved = False
-        # lighter first: less mass, then the arms towards the coupler's centre of mass, then the other ways
-        x = bounds.from_unit(u)
-        toward = [-np.sign(x[1]) or -1.0, -np.sign(x[2]) or -1.0]
-        directions = [(0, -1.0), (1, toward[0]), (2, toward[1]), (0, 1.0), (1, -toward[0]), (2, -toward[1])]
-        for i, sign in directions:
+        for i, sign in _compass_directions(bounds.from_unit(u)):
             trial = u.copy()
             trial[i] = np.clip(trial[i] + sign * step, -1.0, 1.0)
             jt = search.problem.objective(bounds.from_unit(trial))
@@ -828,10 +831,7 @@ def _restore(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: floa
     while gap > 0.0 and step >= min_step and not search.exhausted:
         nit += 1
         moved = False
-        x = bounds.from_unit(u)
-        toward = [-np.sign(x[1]) or -1.0, -np.sign(x[2]) or -1.0]
-        directions = [(0, -1.0), (1, toward[0]), (2, toward[1]), (0, 1.0), (1, -toward[0]), (2, -toward[1])]
-        for i, sign in directions:
+        for i, sign in _compass_directions(bounds.from_unit(u)):
             trial = u.copy()
             trial[i] = np.clip(trial[i] + sign * step, -1.0, 1.0)
             if np.array_equal(trial, u):
