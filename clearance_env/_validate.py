@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-__all__ = ["Interval", "require_finite", "require_nonnegative", "require_positive"]
+__all__ = ["Interval", "require_finite", "require_integer", "require_nonnegative", "require_positive"]
 
 
 def _number(v: float) -> str:
@@ -64,3 +64,10 @@ def require_nonnegative(label: str, value: float) -> float:
     if v < 0.0:
         raise ValueError(f"{label} = {value!r} must be >= 0 (allowed range: [0, inf))")
     return v
+
+
+def require_integer(label: str, value: object, low: int, high: int) -> int:
+    """``value`` as an int when it is one (not a bool) in ``[low, high]``, else ``ValueError`` naming it."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"{label} = {value!r} must be an integer in [{low}, {high}]")
+    return value

@@ -2066,6 +2066,16 @@ def _joint_error_scale(
     return contact_scales(scenario, contact, effective_mass, reference_force).offset
 
 
+def _links_uncoupled(crank_rows: np.ndarray, coupler_rows: np.ndarray) -> bool:
+    """Whether the two links' reduced DOFs ``crank_rows``, ``coupler_rows`` make separate blocks of the step matrix
+    that can be built link by link: no DOF shared, each map increasing (a row's sum over its link's columns then
+    runs in the assembled order)."""
+    return bool(
+        not np.intersect1d(crank_rows, coupler_rows).size
+        and all(bool(np.all(np.diff(r) > 0)) for r in (crank_rows, coupler_rows))
+    )
+
+
 def step_pattern(km: KernelModel) -> StepPattern:
     """The block structure of the step matrix of a :class:`KernelModel`: each link's free DOFs and their reduced DOFs;
     ``separate`` when no reduced DOF is shared between the links (``S`` block diagonal: a clearance joint; an ideal
@@ -2079,8 +2089,7 @@ def step_pattern(km: KernelModel) -> StepPattern:
     rows = [b.rows for b in blocks]
     slider_link = np.flatnonzero(km.coupler_map == km.slider_dof)
     separate = (
-        not np.intersect1d(rows[0], rows[1]).size
-        and all(bool(np.all(np.diff(r) > 0)) for r in rows)
+        _links_uncoupled(rows[0], rows[1])
         and np.union1d(rows[0], rows[1]).size == n
         and slider_link.size == 1
     )

@@ -101,6 +101,7 @@ from .flexible import (
     _solve_dense,
     build_flexible_model,
     kernel_model,
+    _links_uncoupled,
     step_pattern,
 )
 from .mechanism._linalg import lu_factor, lu_solve
@@ -335,8 +336,7 @@ def _step_blocks(km: KernelModel) -> tuple[StepPattern, int]:
     crank, coupler = pat.crank.rows, pat.coupler.rows
     links = np.union1d(crank, coupler)
     separate = (
-        not np.intersect1d(crank, coupler).size
-        and all(bool(np.all(np.diff(r) > 0)) for r in (crank, coupler))
+        _links_uncoupled(crank, coupler)
         and links.size == km.dof_scale.size - 1
         and km.slider_dof not in links
     )

@@ -63,6 +63,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._validate import require_integer
 from ..contact import CONTACT_LAWS as _LAW_TABLE
 from ..params import CLEARANCE_RANGE, CONTACT_LAWS, CONTACT_STIFFNESS_RANGE, MAX_OMEGA, Scenario
 from ..simulation.grid import check_run_arguments
@@ -412,8 +413,7 @@ class Lookahead(Generic[T]):
     """
 
     def __init__(self, pool: Executor | None, workers: int) -> None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        require_integer("workers", workers, 1, 256)
         self.pool = pool if workers > 1 else None
         self.workers = workers if pool is not None else 1
         self._plan: list[tuple[Hashable, Callable[[], T]]] = []

@@ -121,7 +121,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeResult
 
-from .._validate import require_positive
+from .._validate import require_integer, require_positive
 from ..design import CounterweightProblem
 from .chart import EnvelopeChartConstraint, chart_margin
 from .envelope import (
@@ -360,8 +360,7 @@ class EnvelopeSearch:
         callback: Callable[[OptimizeResult], object] | None = None,
         workers: int = 1,
     ) -> None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        require_integer("workers", workers, 1, 256)
         self.workers = workers
         self._pool: Executor | None = None
         self.lookahead_runs = Counter({"runs": 0, "used": 0})
@@ -767,36 +766,64 @@ def _compass_directions(x: np.ndarray) -> list[tuple[int, float]]:
     return [(0, -1.0), (1, toward[0]), (2, toward[1]), (0, 1.0), (1, -toward[0]), (2, -toward[1])]
 
 
-def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
-    """Compass (pattern) search in the unit box from the feasible ``x0``: accept the first coordinate move
-    that
-    lowers J and stays feasible, halve the step when none does; returns (design, iterations). When the budget
-    ends the search in the middle of an iteration, the last accepted (feasible) design is returned."""
+def _poll_start(search: EnvelopeSearch, x0: np.ndarray) -> np.ndarray:
+    """The design :func:`_poll` starts from: ``x0`` through the unit box (clipped to it)."""
+    bounds = search.problem.bounds
+    return bounds.from_unit(np.clip(bounds.to_unit(x0), -1.0, 1.0))
+
+
+def _poll(
+    search: EnvelopeSearch,
+    x0: np.ndarray,
+    step: float,
+    min_step: float,
+    accepts: Callable[[np.ndarray], bool],
+    done: Callable[[], bool] = lambda: False,
+) -> tuple[np.ndarray, int]:
+    """The compass (pattern) search of :func:`_compass` and :func:`_restore` in the unit box from ``x0``: poll the
+    coordinate moves of :func:`_compass_directions` and take the first that ``accepts(x_trial)`` (which may
+    simulate), halve the step when none does, until ``done()``, the step falls below ``min_step`` or the budget
+    ends. Returns the last accepted design (the budget ending a poll included) and the iterations."""
     bounds = search.problem.bounds
     u = np.clip(bounds.to_unit(x0), -1.0, 1.0)
-    j = search.problem.objective(bounds.from_unit(u))
     nit = 0
-    while step >= min_step and not search.exhausted:
+    while not done() and step >= min_step and not search.exhausted:
         nit += 1
         moved = False
         for i, sign in _compass_directions(bounds.from_unit(u)):
             trial = u.copy()
             trial[i] = np.clip(trial[i] + sign * step, -1.0, 1.0)
-            jt = search.problem.objective(bounds.from_unit(trial))
-            if jt >= j or np.array_equal(trial, u):
+            if np.array_equal(trial, u):
                 continue
             try:
-                ok = search.feasible(bounds.from_unit(trial))
+                ok = accepts(bounds.from_unit(trial))
             except _Stop as stop:
                 if str(stop) != "budget":
                     raise
                 return bounds.from_unit(u), nit
             if ok:
-                u, j, moved = trial, jt, True
+                u, moved = trial, True
                 break
         if not moved:
             step *= 0.5
     return bounds.from_unit(u), nit
+
+
+def _compass(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
+    """Compass (pattern) search in the unit box from the feasible ``x0`` (:func:`_poll`): accept the first
+    coordinate move that lowers J and stays feasible, halve the step when none does; returns (design,
+    iterations). When the budget ends the search in the middle of an iteration, the last accepted (feasible)
+    design is returned."""
+    best = [search.problem.objective(_poll_start(search, x0))]
+
+    def lighter_and_feasible(x: np.ndarray) -> bool:
+        jt = search.problem.objective(x)
+        if jt >= best[0] or not search.feasible(x):
+            return False
+        best[0] = jt
+        return True
+
+    return _poll(search, x0, step, min_step, lighter_and_feasible)
 
 
 def _shortfall(search: EnvelopeSearch, x: np.ndarray) -> float:
@@ -815,39 +842,30 @@ def _shortfall(search: EnvelopeSearch, x: np.ndarray) -> float:
 
 
 def _restore(search: EnvelopeSearch, x0: np.ndarray, step: float, min_step: float) -> tuple[np.ndarray, int]:
-    """Feasibility restoration: a compass (pattern) search in the unit box from ``x0`` that accepts the first move
-    lowering :func:`_shortfall` (the directions of :func:`_compass`, whatever J), halving the step when none does,
-    until the shortfall is 0, the step falls below ``min_step`` or the budget ends. Returns the last accepted
-    design and the iterations."""
-    bounds = search.problem.bounds
-    u = np.clip(bounds.to_unit(x0), -1.0, 1.0)
+    """Feasibility restoration: the compass search of :func:`_poll` from ``x0`` accepting the first move that
+    lowers :func:`_shortfall` (whatever J), until the shortfall is 0, the step falls below ``min_step`` or the
+    budget ends. Returns the last accepted design and the iterations."""
     try:
-        gap = _shortfall(search, bounds.from_unit(u))
+        gap = [_shortfall(search, _poll_start(search, x0))]
     except _Stop as stop:
         if str(stop) != "budget":
             raise
-        return bounds.from_unit(u), 0
-    nit = 0
-    while gap > 0.0 and step >= min_step and not search.exhausted:
-        nit += 1
-        moved = False
-        for i, sign in _compass_directions(bounds.from_unit(u)):
-            trial = u.copy()
-            trial[i] = np.clip(trial[i] + sign * step, -1.0, 1.0)
-            if np.array_equal(trial, u):
-                continue
-            try:
-                gt = _shortfall(search, bounds.from_unit(trial))
-            except _Stop as stop:
-                if str(stop) != "budget":
-                    raise
-                return bounds.from_unit(u), nit
-            if gt < gap:
-                u, gap, moved = trial, gt, True
-                break
-        if not moved:
-            step *= 0.5
-    return bounds.from_unit(u), nit
+        return _poll_start(search, x0), 0
+
+    def closer(x: np.ndarray) -> bool:
+        g = _shortfall(search, x)
+        if g >= gap[0]:
+            return False
+        gap[0] = g
+        return True
+
+    return _poll(search, x0, step, min_step, closer, done=lambda: gap[0] <= 0.0)
+
+
+def _check_dip_lines(lines: object) -> None:
+    """``ValueError`` unless ``lines`` is one of :data:`DIP_LINES` (``options["dip_lines"]``)."""
+    if lines not in DIP_LINES:
+        raise ValueError(f"option dip_lines = {lines!r} must be one of {', '.join(DIP_LINES)}")
 
 
 def _repair_dips(
@@ -873,8 +891,7 @@ def _repair_dips(
     set by a linkage mode moves little with the contact stiffness, and the verification, which stops at its
     first failing chunk, may have seen it on one stiffness line only; constrained there alone, the search
     moves the design until the dip fails on the other line (the flexible four-bar of ``examples/four_bar.toml``)."""
-    if lines not in DIP_LINES:
-        raise ValueError(f"option dip_lines = {lines!r} must be one of {', '.join(DIP_LINES)}")
+    _check_dip_lines(lines)
     rel = float(verification.coverage.get("speeds", {}).get("dense_relative_step", 0.02))
     env = getattr(verification, "envelope", None)
 
@@ -944,12 +961,10 @@ def _multi_fidelity(problem, envelope, requirement, *, budget, seed, options, ca
     workers = opts["workers"]
     if workers is None:  # the verification's when given (the design command's [verification] workers)
         workers = dict(opts["verify_options"]).get("workers", 1)
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-        raise ValueError(f"option workers = {workers!r} must be an integer in [1, 256]")
+    require_integer("option workers", workers, 1, 256)
     if "ladder" not in (options or {}):  # a chart may bring its own default (simulated-flypast: from 0)
         opts["ladder"] = getattr(chart_margin(opts["chart"]), "default_ladder", opts["ladder"])
-    if opts["dip_lines"] not in DIP_LINES:
-        raise ValueError(f"option dip_lines = {opts['dip_lines']!r} must be one of {', '.join(DIP_LINES)}")
+    _check_dip_lines(opts["dip_lines"])
     ladder = [float(m) for m in opts["ladder"]]
     if not ladder or any(b <= a for a, b in itertools.pairwise(ladder)):
         raise ValueError(f"option ladder = {opts['ladder']!r} must be increasing chart margins")
@@ -1011,6 +1026,12 @@ def _multi_fidelity_search(problem, envelope, requirement, search, opts, name, t
         x_m = on_chart(margin)
         return x_m is not None and search.feasible(x_m)
 
+    def no_chart_design(attempt: int) -> str:
+        return (
+            f"after repair {attempt} no chart margin of the ladder (up to {ladder[-1]:g}) gave a design feasible "
+            f"at the raised requirement {search.required:.3g} and the dip constraints"
+        )
+
     verification = None
     x = None
     message = "no chart margin of the ladder gave a feasible design"
@@ -1044,18 +1065,14 @@ def _multi_fidelity_search(problem, envelope, requirement, search, opts, name, t
                 )
                 if not restored:
                     message = (
-                        f"{message}; after repair {attempt} no chart margin of the ladder (up to {ladder[-1]:g}) "
-                        f"gave a design feasible at the raised requirement {search.required:.3g} and the dip "
-                        "constraints, nor did the restoration search from the last design, so the last verified "
-                        "design is returned"
+                        f"{message}; {no_chart_design(attempt)}, nor did the restoration search from the last "
+                        "design, so the last verified design is returned"
                     )
                     break
             elif hi is None:
                 if attempt > 0:
                     message = (
-                        f"{message}; after repair {attempt} no chart margin of the ladder (up to "
-                        f"{ladder[-1]:g}) gave a design feasible at the raised requirement {search.required:.3g} "
-                        "and the dip constraints, so the last verified design is returned"
+                        f"{message}; {no_chart_design(attempt)}, so the last verified design is returned"
                     )
                 break
             else:

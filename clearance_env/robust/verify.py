@@ -94,6 +94,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._validate import require_integer
 from ..design import CounterweightProblem
 from ..params import CLEARANCE_RANGE, CONTACT_STIFFNESS_RANGE, Scenario
 from ..simulation.registry import get_simulator, simulator_names
@@ -140,8 +141,7 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
 
     from ..sweep.executors import thread_environment
 
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-        raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+    require_integer("workers", workers, 1, 256)
     saved = {k: os.environ.get(k) for k in thread_environment(1)}
     os.environ.update(thread_environment(1))
     # a worker is spawned with Ctrl-C ignored (inherited through exec: a Ctrl-C while it imports the package
@@ -512,8 +512,7 @@ class SimulatorEvaluator:
     ) -> None:
         if fidelity not in simulator_names():
             raise ValueError(f"fidelity = {fidelity!r} must be one of {simulator_names()}")
-        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-            raise ValueError(f"workers = {workers!r} must be an integer in [1, 256]")
+        require_integer("workers", workers, 1, 256)
         self.base, self.envelope, self.fidelity = base, envelope, fidelity
         self.options = dict(simulation_options or {})
         self.criterion = criterion or SteadyState()
