@@ -146,9 +146,9 @@ def test_feasibility_screens_the_dip_windows_first() -> None:
     assert sum(ev.simulator_calls.values()) <= 2
 
 
-def _quick_multi_fidelity(**options: object):  # type: ignore[no-untyped-def]
+def _quick_multi_fidelity(budget: int = 400, **options: object):  # type: ignore[no-untyped-def]
     """The multi-fidelity method on the paper preset over ``ENV`` with a short ladder, no bisection, one compass
-    step and rigid refinement (the verification is the test's), ``options`` added."""
+    step and rigid refinement (the verification is the test's), ``options`` added (they override these)."""
     problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
     base = {
         "refine_fidelity": "rigid",
@@ -158,7 +158,7 @@ def _quick_multi_fidelity(**options: object):  # type: ignore[no-untyped-def]
         "min_step": 0.1,
         "omega_samples": 0,
     }
-    return robust_design(problem, ENV, "multi-fidelity", budget=400, options={**base, **options})
+    return robust_design(problem, ENV, "multi-fidelity", budget=budget, options={**base, **options})
 
 
 def test_multi_fidelity_says_so_when_the_repairs_run_out(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -10,14 +10,10 @@ import numpy as np
 import pytest
 
 import clearance_env.robust.methods as methods
-from clearance_env.design import CounterweightProblem
-from clearance_env.params import preset
-from clearance_env.robust.envelope import EnvelopePoint, Lookahead, OperatingEnvelope
-from clearance_env.robust.methods import robust_design
+from clearance_env.robust.envelope import EnvelopePoint, Lookahead
 from clearance_env.robust.verify import SteadyPoint, worker_pool
 
-# small, cheap envelope (rigid simulations of ~0.02 s)
-ENV = OperatingEnvelope(omega=(150.0, 200.0), clearance=(5e-5, 1e-4))
+from .test_dip_constraint import ENV, _quick_multi_fidelity
 
 
 def _failing_verification(omega: float) -> SimpleNamespace:
@@ -43,19 +39,15 @@ def _design(workers: int, monkeypatch: pytest.MonkeyPatch):  # type: ignore[no-u
         return _failing_verification((165.0, 185.0, 175.0)[len(seen) - 1])
 
     monkeypatch.setattr(methods, "verify_design", fake_verify)
-    problem = CounterweightProblem(preset("paper"), objective="mass-and-inertia")
-    options = {
-        "refine_fidelity": "rigid",
-        "ladder": (0.25, 1.0, 4.0),
-        "bisections": 1,
-        "step": 0.2,
-        "min_step": 0.1,
-        "omega_samples": 2,
-        "max_repairs": 2,
-        "workers": workers,
-        "verify_options": {"workers": workers},
-    }
-    res = robust_design(problem, ENV, "multi-fidelity", budget=600, options=options)
+    res = _quick_multi_fidelity(
+        budget=600,
+        bisections=1,
+        step=0.2,
+        omega_samples=2,
+        max_repairs=2,
+        workers=workers,
+        verify_options={"workers": workers},
+    )
     return res, seen
 
 
