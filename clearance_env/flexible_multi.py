@@ -96,12 +96,12 @@ from .flexible import (
     _assemble,
     _hermite,
     _link_step_workspace,
+    _links_uncoupled,
     _psi_of,
     _solve_blocks,
     _solve_dense,
     build_flexible_model,
     kernel_model,
-    _links_uncoupled,
     step_pattern,
 )
 from .mechanism._linalg import lu_factor, lu_solve
